@@ -1,0 +1,353 @@
+"""ConSeqOpt (Algorithms 1 and 2 of Dey et al.) and SCP (Ross et al., ICML 2013).
+
+All three predict, per environment, an ordered list of ``n_slots`` distinct action indices.
+They follow the scikit-learn estimator contract: ``__init__`` only stores parameters, ``fit``
+validates and returns ``self``, learned attributes end in ``_`` and a second ``fit`` forgets
+the first.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator, clone
+from sklearn.linear_model import Ridge
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.utils import check_random_state
+from sklearn.utils.validation import check_is_fitted
+
+from toolbox.conseqopt._validation import (
+    check_action_features,
+    check_context,
+    check_n_slots,
+    check_outcomes,
+)
+from toolbox.conseqopt.cost_sensitive import ConstantScores, CostSensitiveRegression
+from toolbox.conseqopt.objectives import default_objective
+
+__all__ = [
+    "ConSeqOptClassifier",
+    "ConSeqOptRegressor",
+    "SCP",
+    "context_action_features",
+    "default_regressor",
+]
+
+
+def default_regressor():
+    """Standardized ridge regression: the default squared-loss regressor of every slot."""
+    return make_pipeline(StandardScaler(), Ridge(alpha=1.0))
+
+
+def context_action_features(X, n_actions: int) -> np.ndarray:
+    """Per-action features from context features: ``[X ⊗ onehot(a), onehot(a)]``.
+
+    Lets the regression methods (Algorithm 2, SCP, SortFirstSlot) run on a domain that only
+    describes environments: a linear model on these features has one weight vector and one
+    bias per action, i.e. the regression reduction of Algorithm 1. Shape
+    ``(n_environments, n_actions, n_actions * (n_features + 1))``.
+    """
+    X = check_context(X)
+    eye = np.eye(n_actions)
+    inter = np.einsum("ab,nf->nabf", eye, X).reshape(len(X), n_actions, -1)
+    return np.concatenate([inter, np.broadcast_to(eye, (len(X), n_actions, n_actions))], axis=2)
+
+
+def _seeded_clone(estimator, rng: np.random.RandomState):
+    """Clone ``estimator`` and give every ``random_state`` parameter a draw from ``rng``."""
+    est = clone(estimator)
+    seeds = {
+        key: int(rng.randint(np.iinfo(np.int32).max))
+        for key in sorted(est.get_params(deep=True))
+        if key == "random_state" or key.endswith("__random_state")
+    }
+    if seeds:
+        est.set_params(**seeds)
+    return est
+
+
+def _pick(scores: np.ndarray, lists: np.ndarray) -> np.ndarray:
+    """Best-scoring action per row among those not already in the row's list."""
+    scores = np.array(scores, dtype=float, copy=True)
+    if lists.shape[1]:
+        scores[np.arange(len(scores))[:, None], lists] = -np.inf
+    return scores.argmax(axis=1)
+
+
+def _append(lists: np.ndarray, picks: np.ndarray) -> np.ndarray:
+    return np.column_stack([lists, picks]).astype(np.intp)
+
+
+def _empty_lists(n: int) -> np.ndarray:
+    return np.empty((n, 0), dtype=np.intp)
+
+
+def _rows_constant(matrix: np.ndarray) -> bool:
+    """True when every row is the same: a predictor that ignores features is exact."""
+    return bool(np.all(matrix == matrix[:1]))
+
+
+class ConSeqOptClassifier(BaseEstimator):
+    """Algorithm 1: one cost-sensitive multi-class classifier per slot.
+
+    Slot ``i`` is trained on the marginal loss matrix ``M_L`` given the actions that the
+    *trained* classifiers of slots ``1..i-1`` pick on the training environments (not the
+    oracle's), then classifies the training environments to produce the next prefix.
+    At prediction time an action already chosen in an earlier slot is never repeated: the
+    slot's best-scoring remaining action is taken.
+
+    Parameters
+    ----------
+    estimator : cost-sensitive classifier, default :class:`CostSensitiveRegression`
+        Anything with ``fit(X, costs)`` and ``decision_function(X)`` (higher is better),
+        e.g. :class:`OnlineSlackRescalingSVM`. Cloned once per slot.
+    n_slots : int, default 3
+    objective : Objective, default :class:`BestCost` (``ProbabilityOfSuccess`` for boolean
+        outcomes)
+    random_state : int, RandomState or None
+        Seeds every slot's clone of ``estimator``.
+    """
+
+    def __init__(self, estimator=None, *, n_slots: int = 3, objective=None, random_state=None):
+        self.estimator = estimator
+        self.n_slots = n_slots
+        self.objective = objective
+        self.random_state = random_state
+
+    def fit(self, X, outcomes):
+        outcomes = check_outcomes(outcomes)
+        X = check_context(X, n_env=outcomes.shape[0])
+        n_slots = check_n_slots(self.n_slots, outcomes.shape[1], type(self).__name__)
+        self.objective_ = (self.objective or default_objective(outcomes)).prepare(outcomes)
+        base = CostSensitiveRegression() if self.estimator is None else self.estimator
+        rng = check_random_state(self.random_state)
+        lists = _empty_lists(len(X))
+        self.estimators_ = []
+        for _ in range(n_slots):
+            losses = self.objective_.loss_matrix(outcomes, lists)
+            if _rows_constant(losses):
+                est = ConstantScores(-losses[0]).fit(X)
+            else:
+                est = _seeded_clone(base, rng).fit(X, losses)
+            self.estimators_.append(est)
+            lists = _append(lists, _pick(est.decision_function(X), lists))
+        self.n_actions_ = outcomes.shape[1]
+        self.n_features_in_ = X.shape[1]
+        self.train_lists_ = lists
+        return self
+
+    def slot_scores(self, X, lists: np.ndarray, slot: int) -> np.ndarray:
+        """Scores of every action for ``slot`` (0-based) given earlier picks; higher is better."""
+        check_is_fitted(self, "estimators_")
+        return self.estimators_[slot].decision_function(X)
+
+    def predict(self, X) -> np.ndarray:
+        check_is_fitted(self, "estimators_")
+        X = check_context(X)
+        if X.shape[1] != self.n_features_in_:
+            raise ValueError(
+                f"'X' has {X.shape[1]} features but {type(self).__name__} was fitted with "
+                f"{self.n_features_in_}: shape (n_environments, {self.n_features_in_}) expected."
+            )
+        lists = _empty_lists(len(X))
+        for slot in range(len(self.estimators_)):
+            lists = _append(lists, _pick(self.slot_scores(X, lists, slot), lists))
+        return lists
+
+
+class ConSeqOptRegressor(BaseEstimator):
+    """Algorithm 2: one squared-loss regressor per slot predicts each action's marginal benefit.
+
+    Features are per action: ``F[e, a]`` of shape ``(n_environments, n_actions, n_features)``.
+    Slot ``i`` sees ``[F[e, a], d(F[e, a], F[e, s_1]), ..., d(F[e, a], F[e, s_{i-1}])]`` where
+    ``s_j`` are the actions that the trained earlier slots picked and ``d`` is the
+    element-wise absolute difference (``difference="abs"``, default) or the signed one
+    (``"signed"``). The absolute value is the default because with a linear regressor a
+    signed difference ``w·(F_a - F_s)`` shifts every action of an environment by the same
+    ``w·F_s`` and cannot change which action wins; the absolute difference measures how far
+    an action is from those already chosen, which is what diversity needs.
+
+    Because features are per action, :meth:`predict` accepts an ``F`` with more (or other)
+    actions than seen in training: actions added to the library need no retraining.
+
+    Parameters
+    ----------
+    estimator : scikit-learn regressor, default standardized ``Ridge(alpha=1.0)``
+    n_slots : int, default 3
+    objective : Objective, default :class:`BestCost` (``ProbabilityOfSuccess`` for boolean
+        outcomes)
+    difference : {"abs", "signed"}, default "abs"
+    random_state : int, RandomState or None
+    """
+
+    def __init__(self, estimator=None, *, n_slots: int = 3, objective=None,
+                 difference: str = "abs", random_state=None):
+        self.estimator = estimator
+        self.n_slots = n_slots
+        self.objective = objective
+        self.difference = difference
+        self.random_state = random_state
+
+    def _slot_features(self, F: np.ndarray, lists: np.ndarray) -> np.ndarray:
+        rows = np.arange(F.shape[0])
+        parts = [F]
+        for j in range(lists.shape[1]):
+            diff = F - F[rows, lists[:, j]][:, None, :]
+            parts.append(np.abs(diff) if self.difference == "abs" else diff)
+        Z = np.concatenate(parts, axis=2)
+        return Z.reshape(F.shape[0] * F.shape[1], Z.shape[2])
+
+    def fit(self, F, outcomes):
+        outcomes = check_outcomes(outcomes)
+        F = check_action_features(F, n_env=outcomes.shape[0], n_actions=outcomes.shape[1])
+        n_slots = check_n_slots(self.n_slots, outcomes.shape[1], type(self).__name__)
+        if self.difference not in ("abs", "signed"):
+            raise ValueError(
+                f"The 'difference' parameter of {type(self).__name__} must be 'abs' or "
+                f"'signed'. Got {self.difference!r} instead."
+            )
+        self.objective_ = (self.objective or default_objective(outcomes)).prepare(outcomes)
+        base = default_regressor() if self.estimator is None else self.estimator
+        rng = check_random_state(self.random_state)
+        n, n_actions, _ = F.shape
+        lists = _empty_lists(n)
+        self.estimators_ = []
+        for _ in range(n_slots):
+            benefit = self.objective_.benefit_matrix(outcomes, lists)
+            Z = self._slot_features(F, lists)
+            if np.all(benefit == benefit.flat[0]):
+                est = ConstantScores(float(benefit.flat[0])).fit(Z)
+            else:
+                est = _seeded_clone(base, rng).fit(Z, benefit.ravel())
+            self.estimators_.append(est)
+            lists = _append(lists, _pick(est.predict(Z).reshape(n, n_actions), lists))
+        self.n_actions_ = n_actions
+        self.n_features_in_ = F.shape[2]
+        self.train_lists_ = lists
+        return self
+
+    def slot_scores(self, F, lists: np.ndarray, slot: int) -> np.ndarray:
+        """Predicted marginal benefit of every action for ``slot`` (0-based) given ``lists``."""
+        check_is_fitted(self, "estimators_")
+        pred = self.estimators_[slot].predict(self._slot_features(F, lists[:, :slot]))
+        return np.asarray(pred, dtype=float).reshape(F.shape[0], F.shape[1])
+
+    def predict(self, F) -> np.ndarray:
+        check_is_fitted(self, "estimators_")
+        F = _check_predict_features(self, F, len(self.estimators_))
+        lists = _empty_lists(F.shape[0])
+        for slot in range(len(self.estimators_)):
+            lists = _append(lists, _pick(self.slot_scores(F, lists, slot), lists))
+        return lists
+
+
+def _check_predict_features(estimator, F, n_slots: int) -> np.ndarray:
+    """Per-action features at predict time: any number of actions, the fitted feature count."""
+    F = check_action_features(F)
+    name = type(estimator).__name__
+    if F.shape[2] != estimator.n_features_in_:
+        raise ValueError(
+            f"'F' has {F.shape[2]} features per action but {name} was fitted with "
+            f"{estimator.n_features_in_}: shape (n_environments, n_actions, "
+            f"{estimator.n_features_in_}) expected."
+        )
+    if F.shape[1] < n_slots:
+        raise ValueError(f"'F' has {F.shape[1]} actions, fewer than the {n_slots} slots to fill.")
+    return F
+
+
+class SCP(BaseEstimator):
+    """SCP: one regressor shared by every slot (after Ross et al., ICML 2013).
+
+    Ross, Zhou, Yue, Dey and Bagnell, "Learning Policies for Contextual Submodular
+    Prediction", learn a *single* policy that scores an action given the context and the
+    list built so far, trained by a no-regret reduction on examples from every slot. No
+    public implementation exists; this one does the following:
+
+    * List features of action ``a`` after prefix ``S`` (fixed size for every slot):
+      ``[F[a], min_{s in S} |F[a] - F[s]| (element-wise; 0 for an empty prefix),
+      1{S empty}, |S| / n_slots]``.
+    * Targets: the true marginal benefit ``f(S + a) - f(S)`` of every action.
+    * Training by data aggregation (DAgger-style, as in Ross et al.): round 0 collects the
+      examples of every slot along the greedy oracle's prefixes; each later round rolls out
+      the current policy on the training environments, adds the examples of every slot
+      along *its* prefixes to the aggregate, and refits one regressor on all of them.
+    * Prediction: greedy list construction with the one regressor, no repeated actions.
+
+    Parameters
+    ----------
+    estimator : scikit-learn regressor, default standardized ``Ridge(alpha=1.0)``
+    n_slots : int, default 3
+    objective : Objective
+    n_rounds : int, default 3
+        Aggregation rounds after round 0.
+    random_state : int, RandomState or None
+    """
+
+    def __init__(self, estimator=None, *, n_slots: int = 3, objective=None, n_rounds: int = 3,
+                 random_state=None):
+        self.estimator = estimator
+        self.n_slots = n_slots
+        self.objective = objective
+        self.n_rounds = n_rounds
+        self.random_state = random_state
+
+    def _list_features(self, F: np.ndarray, lists: np.ndarray, n_slots: int) -> np.ndarray:
+        n, n_actions, d = F.shape
+        rows = np.arange(n)
+        nearest = np.zeros_like(F)
+        if lists.shape[1]:
+            nearest = np.min(
+                [np.abs(F - F[rows, lists[:, j]][:, None, :]) for j in range(lists.shape[1])],
+                axis=0,
+            )
+        flags = np.empty((n, n_actions, 2))
+        flags[..., 0] = float(lists.shape[1] == 0)
+        flags[..., 1] = lists.shape[1] / n_slots
+        return np.concatenate([F, nearest, flags], axis=2).reshape(n * n_actions, 2 * d + 2)
+
+    def fit(self, F, outcomes):
+        outcomes = check_outcomes(outcomes)
+        F = check_action_features(F, n_env=outcomes.shape[0], n_actions=outcomes.shape[1])
+        n_slots = check_n_slots(self.n_slots, outcomes.shape[1], type(self).__name__)
+        if not (isinstance(self.n_rounds, (int, np.integer)) and self.n_rounds >= 0):
+            raise ValueError(
+                f"The 'n_rounds' parameter of SCP must be an int >= 0. Got {self.n_rounds!r} "
+                "instead."
+            )
+        self.objective_ = (self.objective or default_objective(outcomes)).prepare(outcomes)
+        base = default_regressor() if self.estimator is None else self.estimator
+        rng = check_random_state(self.random_state)
+        self.n_slots_ = n_slots
+        self.n_features_in_ = F.shape[2]
+        self.n_actions_ = F.shape[1]
+        inputs, targets = [], []
+        rollout = self.objective_.greedy(outcomes, n_slots)  # round 0: the oracle's prefixes
+        for _ in range(self.n_rounds + 1):
+            for k in range(n_slots):
+                inputs.append(self._list_features(F, rollout[:, :k], n_slots))
+                targets.append(self.objective_.benefit_matrix(outcomes, rollout[:, :k]).ravel())
+            Z, y = np.concatenate(inputs), np.concatenate(targets)
+            if np.all(y == y[0]):
+                self.estimator_ = ConstantScores(float(y[0])).fit(Z)
+            else:
+                self.estimator_ = _seeded_clone(base, rng).fit(Z, y)
+            rollout = self._rollout(F, n_slots)
+        self.train_lists_ = rollout
+        return self
+
+    def _rollout(self, F: np.ndarray, n_slots: int) -> np.ndarray:
+        lists = _empty_lists(F.shape[0])
+        for _ in range(n_slots):
+            scores = self.estimator_.predict(self._list_features(F, lists, n_slots))
+            lists = _append(lists, _pick(np.reshape(scores, F.shape[:2]), lists))
+        return lists
+
+    def slot_scores(self, F, lists: np.ndarray, slot: int) -> np.ndarray:
+        check_is_fitted(self, "estimator_")
+        pred = self.estimator_.predict(self._list_features(F, lists[:, :slot], self.n_slots_))
+        return np.asarray(pred, dtype=float).reshape(F.shape[0], F.shape[1])
+
+    def predict(self, F) -> np.ndarray:
+        check_is_fitted(self, "estimator_")
+        return self._rollout(_check_predict_features(self, F, self.n_slots_), self.n_slots_)

@@ -1,0 +1,83 @@
+"""What a domain is, as the pipeline sees it: plain data in, plain data out.
+
+A domain (the 7-DOF arm on a table, the rover on a terrain map, the synthetic benchmark)
+makes environments from seeds, evaluates library actions on one environment and computes
+features. The learner never sees a domain and a domain never sees a learner: they meet as
+numpy arrays in :mod:`toolbox.pipeline`.
+
+Heavy objects (Drake plants, collision checkers, k-means models) stay inside the domain
+object; a worker process builds its own domain once from the plain scenario
+(:func:`toolbox.pipeline.domain_for`) and reuses it for every task it receives.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+SPLITS = ("train", "test")
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Outcome of one action on one environment.
+
+    A failed optimization or plan is data (``success=False`` and a status string), never an
+    exception. ``cost`` is finite: a failure carries the domain's penalty.
+    ``arrays`` holds what a report may want to replay later (a trajectory, a path); the store
+    keeps them as float32 blobs.
+    """
+
+    cost: float
+    success: bool
+    time_s: float
+    status: str
+    arrays: Mapping[str, np.ndarray] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Features:
+    """Features of one environment.
+
+    ``X``: context features, shape ``(n_features,)``, for Algorithm 1 (classifiers).
+    ``F``: per-action features, shape ``(n_actions, n_action_features)``, for Algorithm 2
+    (regressors) and SCP. A domain provides at least one; the pipeline derives the other
+    when a method needs it (:func:`toolbox.conseqopt.context_action_features`).
+    """
+
+    X: np.ndarray | None = None
+    F: np.ndarray | None = None
+
+
+Policy = Callable[[Features], np.ndarray]
+"""A fitted method seen by a domain's closed loop: features of one state -> ordered action indices."""
+
+
+@runtime_checkable
+class Domain(Protocol):
+    """The few methods every domain has (both robot domains and the synthetic one)."""
+
+    def action_ids(self) -> list[str]:
+        """Stable ids of the library's actions; their order defines the action indices."""
+
+    def reference_ids(self) -> list[str]:
+        """Extra actions evaluated beside the library (e.g. the straight-line "No Seed")."""
+
+    def evaluation_key(self) -> Mapping[str, Any]:
+        """JSON-able description of everything that determines evaluations and features.
+
+        The evaluation store hashes it: a change here re-evaluates, a change elsewhere
+        (a learner parameter) does not.
+        """
+
+    def environment(self, split: str, index: int, seed: np.random.SeedSequence) -> Any:
+        """Build environment ``index`` of ``split`` deterministically from ``seed``."""
+
+    def evaluate(self, environment: Any, action_ids: Sequence[str]) -> list[Evaluation]:
+        """Evaluate the given actions (library or reference ids) on one environment."""
+
+    def features(self, environment: Any) -> Features:
+        """Features of one environment (X and/or F)."""
