@@ -9,10 +9,26 @@ derive from :class:`StrictModel` too.
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict
+from pathlib import Path
+from typing import Annotated
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationInfo
 
 
 class StrictModel(BaseModel):
     """Closed, strict and frozen pydantic model."""
 
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+
+def _existing_file(value: str, info: ValidationInfo) -> str:
+    """Resolve ``value`` against the scenario file's folder and require that it exists."""
+    base = (info.context or {}).get("base_dir")
+    path = Path(value) if Path(value).is_absolute() or base is None else Path(base) / value
+    if not path.is_file():
+        raise ValueError(f"file not found: {path}")
+    return str(path.resolve())
+
+
+ExistingFile = Annotated[str, AfterValidator(_existing_file)]
+"""A path to a file that must exist; relative paths are relative to the scenario file."""

@@ -1,0 +1,516 @@
+"""The one flow of every run, whatever its domain::
+
+    Scenario -> environments per split -> evaluate(env x library) [parallel, stored]
+             -> features -> fit every method on train -> predict on test
+             -> per-slot metrics with CIs, oracle gap, timings -> results (-> report)
+
+The learner never sees a robot and a domain never sees a learner: they meet here, as numpy
+arrays. The domain protocol itself is in :mod:`toolbox.domain`.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Mapping
+from concurrent.futures import Executor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from sklearn.ensemble import ExtraTreesRegressor, HistGradientBoostingRegressor
+from sklearn.linear_model import Ridge
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+from tqdm import tqdm
+
+import toolbox
+from toolbox import conseqopt as co
+from toolbox import scenario as sc
+from toolbox.domain import SPLITS, Domain, Features
+from toolbox.files import atomic_write_text
+from toolbox.store import EnvironmentRecord, Store
+
+log = logging.getLogger("toolbox")
+
+EVALUATION_VERSION = 1
+"""Part of every evaluation key: bump when evaluation code changes what it computes."""
+
+
+# --- domains --------------------------------------------------------------------------------
+def build_domain(scenario: sc.Scenario) -> Domain:
+    """The domain object of a scenario (heavy: builds plants, maps, ...)."""
+    kind = scenario.domain.kind
+    if kind == "synthetic":
+        from toolbox.synthetic.domain import SyntheticDomain as cls
+    elif kind == "manipulation":
+        from toolbox.manipulation.domain import ManipulationDomain as cls
+    elif kind == "navigation":
+        from toolbox.navigation.domain import NavigationDomain as cls
+    else:  # the scenario schema admits no other kind
+        raise ValueError(f"unknown domain kind {kind!r}")
+    return cls(scenario.domain, scenario.random_seed)
+
+
+_DOMAINS: dict[str, Domain] = {}
+
+
+def domain_for(scenario_json: str) -> Domain:
+    """The domain of a scenario given as JSON, built once per process and reused."""
+    domain = _DOMAINS.get(scenario_json)
+    if domain is None:
+        scenario = sc.Scenario.model_validate_json(scenario_json)
+        _DOMAINS.clear()  # one scenario per worker at a time keeps memory bounded
+        domain = _DOMAINS[scenario_json] = build_domain(scenario)
+    return domain
+
+
+def environment_seed(random_seed: int, split: str, index: int) -> np.random.SeedSequence:
+    """Seed of environment ``index`` of ``split``: disjoint streams for train and test."""
+    return np.random.SeedSequence(entropy=random_seed, spawn_key=(SPLITS.index(split), index))
+
+
+def evaluate_environment(scenario_json: str, split: str, index: int,
+                         action_ids: tuple[str, ...]) -> EnvironmentRecord:
+    """The unit of parallel work: build one environment, evaluate actions, compute features."""
+    t0 = time.perf_counter()
+    domain = domain_for(scenario_json)
+    random_seed = json.loads(scenario_json)["random_seed"]
+    seed = environment_seed(random_seed, split, index)
+    environment = domain.environment(split, index, seed)
+    evaluations = domain.evaluate(environment, action_ids)
+    features = domain.features(environment)
+    info = dict(getattr(environment, "info", {}) or {})
+    info["seed"] = {"entropy": random_seed, "spawn_key": list(seed.spawn_key)}
+    return EnvironmentRecord(
+        split=split, index=index, action_ids=tuple(action_ids),
+        cost=np.array([e.cost for e in evaluations], dtype=float),
+        success=np.array([e.success for e in evaluations], dtype=bool),
+        time_s=np.array([e.time_s for e in evaluations], dtype=float),
+        status=tuple(e.status for e in evaluations),
+        X=None if features.X is None else np.asarray(features.X, dtype=float),
+        F=None if features.F is None else np.asarray(features.F, dtype=float),
+        arrays={a: dict(e.arrays) for a, e in zip(action_ids, evaluations) if e.arrays},
+        info=info, wall_s=time.perf_counter() - t0,
+    )
+
+
+def evaluation_key(scenario: sc.Scenario, domain: Domain) -> str:
+    """Hash of everything that determines an evaluation; learners and split sizes are not in it."""
+    return sc._digest({"version": EVALUATION_VERSION, "random_seed": scenario.random_seed,
+                       "domain": domain.evaluation_key()})
+
+
+# --- datasets -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Dataset:
+    """One split as arrays; columns are the library's actions, then the references."""
+
+    split: str
+    action_ids: tuple[str, ...]
+    n_library: int
+    cost: np.ndarray
+    success: np.ndarray
+    time_s: np.ndarray
+    status: tuple[tuple[str, ...], ...]
+    X: np.ndarray | None
+    F: np.ndarray | None
+    info: tuple[dict, ...]
+
+    @property
+    def n(self) -> int:
+        return self.cost.shape[0]
+
+    def library_cost(self) -> np.ndarray:
+        return self.cost[:, : self.n_library]
+
+    def library_success(self) -> np.ndarray:
+        return self.success[:, : self.n_library]
+
+    def context(self) -> np.ndarray:
+        """Context features X (flattened per-action features when the domain has no X)."""
+        if self.X is not None:
+            return self.X
+        return self.F.reshape(self.n, -1)
+
+    def per_action(self) -> np.ndarray:
+        """Per-action features F (built from X when the domain has no F)."""
+        if self.F is not None:
+            return self.F
+        return co.context_action_features(self.X, self.n_library)
+
+
+def _dataset(split: str, records: list[EnvironmentRecord], action_ids: tuple[str, ...],
+             n_library: int) -> Dataset:
+    def cols(rec: EnvironmentRecord, values: np.ndarray) -> np.ndarray:
+        where = {a: i for i, a in enumerate(rec.action_ids)}
+        return values[[where[a] for a in action_ids]]
+
+    def stack(name: str):
+        arrays = [getattr(r, name) for r in records]
+        return None if any(a is None for a in arrays) else np.stack(arrays)
+
+    F = stack("F")
+    return Dataset(
+        split=split, action_ids=action_ids, n_library=n_library,
+        cost=np.stack([cols(r, r.cost) for r in records]),
+        success=np.stack([cols(r, r.success) for r in records]),
+        time_s=np.stack([cols(r, r.time_s) for r in records]),
+        status=tuple(tuple(np.asarray(r.status, dtype=object)[[r.action_ids.index(a) for a in action_ids]])
+                     for r in records),
+        X=stack("X"), F=None if F is None else F[:, :n_library],
+        info=tuple(dict(r.info) for r in records),
+    )
+
+
+@dataclass
+class EvaluationStats:
+    evaluated: int = 0
+    reused: int = 0
+    wall_s: float = 0.0
+
+
+def collect(scenario: sc.Scenario, domain: Domain, store: Store, key: str, executor: Executor,
+            fresh: bool = False, progress: bool | None = None) -> tuple[dict[str, Dataset], EvaluationStats]:
+    """Evaluate every missing environment of every split (in parallel) and load all from the store."""
+    library = tuple(domain.action_ids())
+    action_ids = library + tuple(domain.reference_ids())
+    scenario_json = scenario.model_dump_json()
+    sizes = {"train": scenario.train, "test": scenario.test}
+    stats = EvaluationStats()
+    todo: list[tuple[str, int]] = []
+    for split in SPLITS:
+        have = set() if fresh else store.have(key, split, action_ids)
+        missing = [i for i in range(sizes[split]) if i not in have]
+        stats.reused += sizes[split] - len(missing)
+        todo.extend((split, i) for i in missing)
+    log.info("evaluation: %d environments to evaluate, %d reused from %s", len(todo), stats.reused,
+             store.path)
+    t0 = time.perf_counter()
+    if todo:
+        futures = {executor.submit(evaluate_environment, scenario_json, split, i, action_ids): (split, i)
+                   for split, i in todo}
+        with tqdm(total=len(todo), desc="evaluating environments", unit="env",
+                  disable=_quiet(progress)) as bar:
+            try:
+                for future in as_completed(futures):
+                    store.put(key, future.result())
+                    stats.evaluated += 1
+                    bar.update()
+            except BaseException:
+                for f in futures:
+                    f.cancel()
+                raise
+    stats.wall_s = time.perf_counter() - t0
+    datasets = {
+        split: _dataset(split, [store.get(key, split, i) for i in range(sizes[split])],
+                        action_ids, len(library))
+        for split in SPLITS
+    }
+    return datasets, stats
+
+
+def _quiet(progress: bool | None) -> bool:
+    return not sys.stderr.isatty() if progress is None else not progress
+
+
+# --- methods --------------------------------------------------------------------------------
+def _regressor(spec):
+    if spec.kind == "ridge":
+        return make_pipeline(StandardScaler(), Ridge(alpha=spec.alpha))
+    if spec.kind == "extra_trees":
+        return ExtraTreesRegressor(n_estimators=spec.n_estimators, min_samples_leaf=spec.min_samples_leaf,
+                                   max_features=spec.max_features, n_jobs=1)
+    if spec.kind == "gradient_boosting":
+        return HistGradientBoostingRegressor(max_iter=spec.max_iter, learning_rate=spec.learning_rate,
+                                             max_leaf_nodes=spec.max_leaf_nodes)
+    raise ValueError(f"unknown regressor kind {spec.kind!r}")
+
+
+def _cost_sensitive(spec):
+    if spec.kind == "regression":
+        return co.CostSensitiveRegression(_regressor(spec.regressor))
+    if spec.kind == "slack_svm":
+        return co.OnlineSlackRescalingSVM(alpha=spec.alpha, n_epochs=spec.n_epochs, eta0=spec.eta0)
+    raise ValueError(f"unknown cost-sensitive learner kind {spec.kind!r}")
+
+
+def objective_of(scenario: sc.Scenario) -> co.Objective:
+    spec = scenario.objective
+    if spec.kind == "best_cost":
+        return co.BestCost(normalizer=spec.normalizer)
+    return co.ProbabilityOfSuccess()
+
+
+@dataclass
+class FittedMethod:
+    """A method of the scenario, fitted, with what it needs at prediction time."""
+
+    name: str
+    kind: str
+    estimator: object
+    features: str  # "X" | "F" | "none"
+    success_outcomes: bool = False  # learn from success flags (ProbabilityOfSuccess), else costs
+    reference: int | None = None  # column of a reference action
+    fit_s: float = 0.0
+
+    def outcomes(self, data: Dataset) -> np.ndarray:
+        return data.library_success() if self.success_outcomes else data.library_cost()
+
+    def predict(self, data: Dataset, rows: slice | np.ndarray | None = None) -> np.ndarray:
+        rows = slice(None) if rows is None else rows
+        if self.reference is not None:
+            n = len(np.arange(data.n)[rows])
+            return np.full((n, self.estimator), self.reference, dtype=np.intp)
+        if self.kind == "oracle":
+            outcomes = self.outcomes(data)[rows]
+            return self.estimator.predict(outcomes, outcomes)
+        return self.estimator.predict(self._features(data)[rows])
+
+    def _features(self, data: Dataset) -> np.ndarray:
+        return data.context() if self.features == "X" else data.per_action()
+
+    def policy(self, n_slots: int) -> Callable[[Features], np.ndarray]:
+        """Closed-loop view for a domain: features of one state -> ordered action indices."""
+        if self.kind == "oracle" or self.reference is not None:
+            raise ValueError(f"method {self.name!r} cannot run closed loop from features alone")
+
+        def act(features: Features) -> np.ndarray:
+            if self.features == "X":
+                x = features.X if features.X is not None else np.ravel(features.F)
+                return self.estimator.predict(np.asarray(x, dtype=float)[None])[0]
+            F = features.F
+            if F is None:
+                F = co.context_action_features(np.asarray(features.X)[None], self.estimator.n_actions_)[0]
+            return self.estimator.predict(np.asarray(F, dtype=float)[None])[0]
+
+        return act
+
+
+def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> FittedMethod:
+    """An unfitted method from its scenario entry."""
+    n = scenario.slots
+    objective = objective_of(scenario)
+    random_state = int(np.random.SeedSequence(entropy=scenario.random_seed,
+                                              spawn_key=(len(SPLITS), index)).generate_state(1)[0])
+    kind = spec.kind
+    if kind == "conseqopt_classifier":
+        est, feats = co.ConSeqOptClassifier(_cost_sensitive(spec.estimator), n_slots=n,
+                                            objective=objective, random_state=random_state), "X"
+    elif kind == "conseqopt_regressor":
+        est, feats = co.ConSeqOptRegressor(_regressor(spec.estimator), n_slots=n, objective=objective,
+                                           difference=spec.difference, random_state=random_state), "F"
+    elif kind == "scp":
+        est, feats = co.SCP(_regressor(spec.estimator), n_slots=n, objective=objective,
+                            n_rounds=spec.n_rounds, random_state=random_state), "F"
+    elif kind == "sort_first_slot":
+        est, feats = co.SortFirstSlot(_regressor(spec.estimator), n_slots=n, objective=objective,
+                                      random_state=random_state), "F"
+    elif kind == "static_greedy":
+        est, feats = co.StaticGreedy(n_slots=n, objective=objective), "X"
+    elif kind == "success_rate":
+        est, feats = co.SuccessRateOrder(n_slots=n, objective=objective), "X"
+    elif kind == "random_order":
+        est, feats = co.RandomOrder(n_slots=n, random_state=random_state), "X"
+    elif kind == "oracle":
+        est, feats = co.Oracle(n_slots=n, objective=objective), "X"
+    elif kind == "reference":
+        if spec.action not in data.action_ids[data.n_library:]:
+            raise sc.scenario_error(
+                scenario, ("methods", index, "action"),
+                f"unknown reference action {spec.action!r}; this domain has "
+                f"{list(data.action_ids[data.n_library:]) or 'none'}")
+        return FittedMethod(spec.display_name, kind, n, "none",
+                            reference=data.action_ids.index(spec.action))
+    else:  # the scenario schema admits no other kind
+        raise ValueError(f"unknown method kind {kind!r}")
+    return FittedMethod(spec.display_name, kind, est, feats,
+                        success_outcomes=scenario.objective.kind == "probability_of_success")
+
+
+def fit_method(method: FittedMethod, data: Dataset) -> FittedMethod:
+    if method.reference is not None:
+        return method
+    t0 = time.perf_counter()
+    method.estimator.fit(method._features(data), method.outcomes(data))
+    method.fit_s = time.perf_counter() - t0
+    return method
+
+
+# --- the run --------------------------------------------------------------------------------
+def _latency_ms(method: FittedMethod, data: Dataset, max_queries: int = 100) -> dict[str, float]:
+    times = []
+    for i in range(min(data.n, max_queries)):
+        t0 = time.perf_counter()
+        method.predict(data, np.array([i]))
+        times.append(time.perf_counter() - t0)
+    arr = 1e3 * np.asarray(times)
+    return {"median": float(np.median(arr)), "p90": float(np.percentile(arr, 90)),
+            "queries": len(times)}
+
+
+def library_statistics(data: Dataset) -> dict:
+    """Facts about a split that say whether the library leaves room for learning."""
+    cost, success = data.library_cost(), data.library_success()
+    best = cost.argmin(axis=1)
+    counts = np.bincount(best, minlength=data.n_library)
+    stats = {
+        "environments": data.n,
+        "some_action_succeeds": float(success.any(axis=1).mean()),
+        "most_frequent_best_action": data.action_ids[int(counts.argmax())],
+        "most_frequent_best_share": float(counts.max() / data.n),
+        "best_single_action": data.action_ids[int(success.mean(axis=0).argmax())],
+        "best_single_action_success": float(success.mean(axis=0).max()),
+        "action_success_rate": {a: float(s) for a, s in zip(data.action_ids, data.success.mean(axis=0))},
+        "references": {},
+    }
+    for j, ref in enumerate(data.action_ids[data.n_library:], start=data.n_library):
+        stats["references"][ref] = {"failure_rate": float(1 - data.success[:, j].mean()),
+                                    "failures": int((~data.success[:, j]).sum()),
+                                    "mean_cost": float(data.cost[:, j].mean())}
+    return stats
+
+
+def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
+        scheduler: str | None = None, fresh: bool = False, progress: bool | None = None,
+        executor: Executor | None = None) -> dict:
+    """Run a scenario end to end; write ``results.json``; return the results."""
+    from toolbox.parallel import make_executor
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    domain = build_domain(scenario)
+    n_library = len(domain.action_ids())
+    if scenario.slots > n_library:
+        raise sc.scenario_error(scenario, ("slots",),
+                                f"must be <= the library size ({n_library} actions); found {scenario.slots}")
+    key = evaluation_key(scenario, domain)
+    with Store(out_dir / "store.sqlite") as store:
+        if executor is not None:
+            datasets, stats = collect(scenario, domain, store, key, executor, fresh, progress)
+        else:
+            with make_executor(workers or scenario.evaluation.workers, scheduler) as pool:
+                datasets, stats = collect(scenario, domain, store, key, pool, fresh, progress)
+    train, test = datasets["train"], datasets["test"]
+    results = evaluate_methods(scenario, domain, train, test)
+    results["evaluation"] = {
+        "key": key, "evaluated": stats.evaluated, "reused": stats.reused,
+        "wall_s": stats.wall_s,
+        "compute_s_per_action": {
+            "median": float(np.median(np.concatenate([train.time_s.ravel(), test.time_s.ravel()]))),
+            "p90": float(np.percentile(np.concatenate([train.time_s.ravel(), test.time_s.ravel()]), 90)),
+            "total": float(train.time_s.sum() + test.time_s.sum()),
+        },
+    }
+    results["total_wall_s"] = time.perf_counter() - t_start
+    write_results(out_dir, results)
+    return results
+
+
+def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test: Dataset) -> dict:
+    """Fit every method on train, predict on test, and compute the per-slot metrics."""
+    objective = objective_of(scenario).prepare(
+        train.success if scenario.objective.kind == "probability_of_success" else train.cost)
+    outcomes_test = test.success if scenario.objective.kind == "probability_of_success" else test.cost
+    confidence = scenario.report.confidence
+    resamples = scenario.report.bootstrap_resamples
+    specs = list(scenario.methods)
+    if not any(s.kind == "oracle" for s in specs):
+        specs.append(sc.OracleMethod(kind="oracle", name="oracle"))
+    fitted: list[FittedMethod] = []
+    for i, spec in enumerate(tqdm(specs, desc="fitting methods", unit="method", disable=_quiet(None))):
+        fitted.append(fit_method(build_method(spec, i, scenario, train), train))
+    lists = {m.name: m.predict(test) for m in fitted}
+    curves = {name: co.slot_curves(l, outcomes_test, objective, test.success) for name, l in lists.items()}
+    oracle_name = next(m.name for m in fitted if m.kind == "oracle")
+    methods = {}
+    for m in fitted:
+        c = curves[m.name]
+        summary = co.summarize(c, confidence, resamples, random_state=0)
+        if c.best_cost is None:
+            summary["best_cost"] = co.summarize(
+                co.slot_curves(lists[m.name], test.cost, co.BestCost().prepare(train.cost)),
+                confidence, resamples, random_state=0)["best_cost"]
+        gap, low, high = co.paired_difference_ci(curves[oracle_name].value, c.value, confidence,
+                                                 resamples, random_state=0)
+        methods[m.name] = {
+            "kind": m.kind,
+            "in_scenario": m.name in {s.display_name for s in scenario.methods},
+            "fit_s": m.fit_s,
+            "predict_ms_per_query": _latency_ms(m, test),
+            "slots": summary,
+            "gap_to_oracle": {"mean": np.atleast_1d(gap).tolist(), "low": np.atleast_1d(low).tolist(),
+                              "high": np.atleast_1d(high).tolist()},
+            "test_lists": lists[m.name].tolist(),
+        }
+    results = {
+        "schema": 1,
+        "scenario": {
+            "name": scenario.name, "description": scenario.description, "hash": scenario.digest(),
+            "path": str(scenario.source.resolve()) if scenario.source else None,
+            "domain": scenario.domain.kind, "random_seed": scenario.random_seed,
+            "settings": scenario.model_dump(mode="json"),
+        },
+        "code_version": code_version(),
+        "sizes": {"train": train.n, "test": test.n, "n_actions": train.n_library,
+                  "n_references": len(train.action_ids) - train.n_library, "slots": scenario.slots},
+        "action_ids": list(train.action_ids),
+        "objective": {"kind": scenario.objective.kind, "normalizer": getattr(objective, "normalizer", None)},
+        "library": {"train": library_statistics(train), "test": library_statistics(test)},
+        "methods": methods,
+    }
+    closed_loop = getattr(domain, "closed_loop", None)
+    if callable(closed_loop):
+        policies = {m.name: m.policy(scenario.slots) for m in fitted
+                    if m.kind != "oracle" and m.reference is None}
+        t0 = time.perf_counter()
+        results["closed_loop"] = closed_loop("test", list(range(test.n)), policies, scenario.slots)
+        results["closed_loop_wall_s"] = time.perf_counter() - t0
+    return results
+
+
+def code_version() -> dict:
+    version = {"toolbox": toolbox.__version__, "git": None}
+    try:
+        root = Path(toolbox.__file__).resolve().parents[1]
+        out = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty"],
+                             capture_output=True, text=True, timeout=5)
+        if out.returncode == 0:
+            version["git"] = out.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return version
+
+
+def _finite(obj):
+    """NaN and infinities become ``None`` so that results.json is strict JSON."""
+    if isinstance(obj, float):
+        return obj if np.isfinite(obj) else None
+    if isinstance(obj, Mapping):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def _json_default(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"not JSON serializable: {type(obj).__name__}")
+
+
+def write_results(out_dir: Path, results: Mapping) -> Path:
+    """Atomically write ``results.json`` (temp file, fsync, rename)."""
+    path = Path(out_dir) / "results.json"
+    text = json.dumps(_finite(json.loads(json.dumps(results, default=_json_default))), indent=1,
+                      allow_nan=False)
+    atomic_write_text(path, text)
+    return path
