@@ -29,6 +29,8 @@ _SINGLE_THREAD_ENV = {
 class InProcessExecutor(Executor):
     """Runs every task in the calling process at submission (``--workers 1``)."""
 
+    _max_workers = 1
+
     def submit(self, fn, /, *args, **kwargs) -> Future:
         future: Future = Future()
         try:

@@ -16,7 +16,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable, Mapping
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import FIRST_COMPLETED, Executor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -191,19 +191,13 @@ def collect(scenario: sc.Scenario, domain: Domain, store: Store, key: str, execu
              store.path)
     t0 = time.perf_counter()
     if todo:
-        futures = {executor.submit(evaluate_environment, scenario_json, split, i, action_ids): (split, i)
-                   for split, i in todo}
+        tasks = ((evaluate_environment, scenario_json, split, i, action_ids) for split, i in todo)
         with tqdm(total=len(todo), desc="evaluating environments", unit="env",
                   disable=_quiet(progress)) as bar:
-            try:
-                for future in as_completed(futures):
-                    store.put(key, future.result())
-                    stats.evaluated += 1
-                    bar.update()
-            except BaseException:
-                for f in futures:
-                    f.cancel()
-                raise
+            for record in _completed(executor, tasks, window=_window(executor)):
+                store.put(key, record)
+                stats.evaluated += 1
+                bar.update()
     stats.wall_s = time.perf_counter() - t0
     datasets = {
         split: _dataset(split, [store.get(key, split, i) for i in range(sizes[split])],
@@ -211,6 +205,41 @@ def collect(scenario: sc.Scenario, domain: Domain, store: Store, key: str, execu
         for split in SPLITS
     }
     return datasets, stats
+
+
+def _window(executor: Executor) -> int:
+    """Tasks kept in flight: enough to keep every worker busy, few enough to store as we go."""
+    workers = getattr(executor, "_max_workers", None)
+    if workers is None:  # Dask: as many as its workers have threads, or a generous default
+        client = getattr(executor, "_client", None)
+        try:
+            workers = sum(w["nthreads"] for w in client.scheduler_info()["workers"].values())
+        except Exception:  # noqa: BLE001 - any failure to ask just means the default
+            workers = 16
+    return 1 if workers == 1 else 2 * int(workers)
+
+
+def _completed(executor: Executor, tasks, window: int):
+    """Results of ``tasks`` (tuples ``(fn, *args)``) as they complete, at most ``window`` in flight.
+
+    An in-process executor runs each task at submission; with ``window=1`` each result is
+    handed back (and stored) before the next task starts.
+    """
+    pending = set()
+    try:
+        for fn, *args in tasks:
+            pending.add(executor.submit(fn, *args))
+            if len(pending) >= window:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    yield future.result()
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                yield future.result()
+    finally:
+        for future in pending:
+            future.cancel()
 
 
 def _quiet(progress: bool | None) -> bool:
