@@ -209,15 +209,18 @@ DomainConfig = Annotated[Union[ManipulationConfig, NavigationConfig, SyntheticCo
 class Scenario(StrictModel):
     """One run: a domain, split sizes, the methods to compare, and settings."""
 
-    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$", max_length=80)
-    description: str = ""
-    random_seed: int = Field(ge=0, le=2**32 - 1)
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$", max_length=80,
+                      description="names the output folder reports/<name>/")
+    description: str = Field("", description="free text shown at the top of the report")
+    random_seed: int = Field(ge=0, le=2**32 - 1, description="every environment and learner "
+                             "derives its own generator from it (SeedSequence)")
     train: int = Field(ge=1, le=1_000_000, description="training environments")
     test: int = Field(ge=1, le=1_000_000, description="test environments")
     slots: int = Field(ge=1, le=1000, description="the largest N; curves for k = 1..N")
-    objective: ObjectiveSpec = BestCostObjective()
-    domain: DomainConfig
-    methods: list[Method] = Field(min_length=1)
+    objective: ObjectiveSpec = Field(BestCostObjective(), description="what a list is worth")
+    domain: DomainConfig = Field(description="the robot domain and its environments")
+    methods: list[Method] = Field(min_length=1, description="methods to compare (the oracle is "
+                                  "always added for the gap)")
     evaluation: EvaluationSettings = EvaluationSettings()
     report: ReportSettings = ReportSettings()
 
@@ -489,3 +492,81 @@ def _allowed_keys(loc: tuple) -> list[str]:
         if _is_model(cand):
             keys.extend(k for k in cand.model_fields if k not in keys)
     return keys
+
+
+# --- the field reference (README) -----------------------------------------------------------
+def _type_text(annotation) -> str:
+    members = _union_members(annotation)
+    parts = []
+    for m in members:
+        if _is_model(m):
+            tag = _tag_of(m)
+            parts.append(f"`{m.__name__}`" + (f" (kind `{tag}`)" if tag else ""))
+        elif m is type(None):
+            parts.append("null")
+        elif typing.get_origin(m) is Literal:
+            parts.append(" \\| ".join(f"`{a}`" for a in typing.get_args(m)))
+        elif typing.get_origin(m) in (list, tuple):
+            parts.append(f"list of {' / '.join(_type_text(a) for a in typing.get_args(m)[:1] if a is not Ellipsis)}")
+        else:
+            parts.append(getattr(m, "__name__", str(m)).replace("typing.", ""))
+    return " or ".join(parts)
+
+
+def _constraints(field) -> str:
+    out = []
+    for meta in field.metadata:
+        for name, symbol in (("ge", "≥"), ("gt", ">"), ("le", "≤"), ("lt", "<"),
+                             ("min_length", "min length"), ("max_length", "max length"),
+                             ("pattern", "pattern")):
+            value = getattr(meta, name, None)
+            if value is not None:
+                out.append(f"{symbol} {value}")
+    return ", ".join(out)
+
+
+def reference_markdown() -> str:
+    """Markdown tables of every scenario model and field, generated from the models."""
+    order, stack, seen = [], [Scenario], set()
+    while stack:
+        model = stack.pop(0)
+        if model in seen:
+            continue
+        seen.add(model)
+        order.append(model)
+        for field in model.model_fields.values():
+            stack.extend(m for m in _iter_models(field.annotation) if m not in seen)
+    lines = []
+    for model in order:
+        doc = (model.__doc__ or "").strip().splitlines()[0] if model.__doc__ else ""
+        lines += [f"#### `{model.__name__}`", "", doc, "",
+                  "| key | type | default | constraints | meaning |", "|---|---|---|---|---|"]
+        for name, field in model.model_fields.items():
+            default = "required" if field.is_required() else (
+                "…" if _is_model(type(field.default)) else f"`{json.dumps(field.default, default=str)}`")
+            desc = (field.description or "").replace("|", "\\|")
+            lines.append(f"| `{name}` | {_type_text(field.annotation)} | {default} | "
+                         f"{_constraints(field)} | {desc} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+README_MARKERS = ("<!-- reference:start -->", "<!-- reference:end -->")
+
+
+def readme_with_reference(text: str) -> str:
+    """``text`` (the README) with the block between the reference markers regenerated."""
+    start, end = README_MARKERS
+    head, _, rest = text.partition(start)
+    _, _, tail = rest.partition(end)
+    return f"{head}{start}\n{reference_markdown()}\n{end}{tail}"
+
+
+if __name__ == "__main__":
+    import sys
+
+    if sys.argv[1:2] == ["--readme"] and len(sys.argv) == 3:
+        readme = Path(sys.argv[2])
+        readme.write_text(readme_with_reference(readme.read_text(encoding="utf-8")), encoding="utf-8")
+    else:
+        print(reference_markdown())
