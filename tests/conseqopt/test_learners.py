@@ -215,3 +215,20 @@ def test_svm_learns_a_separable_cost_sensitive_problem():
     costs[np.arange(300), best] = 0.0
     svm = OnlineSlackRescalingSVM(alpha=1e-4, n_epochs=10, random_state=0).fit(X, costs)
     assert (svm.predict(X) == best).mean() > 0.95
+
+
+@pytest.mark.parametrize("learner", [ConSeqOptRegressor(n_slots=3), SCP(n_slots=3, n_rounds=1)],
+                         ids=["regressor", "scp"])
+def test_compiled_linear_prediction_equals_sklearn(grouped, learner):
+    import pickle
+
+    from toolbox.conseqopt.learners import _compiled_predict
+
+    train, test = grouped
+    learner.fit(train.F, train.costs)
+    estimators = getattr(learner, "estimators_", None) or [learner.estimator_]
+    for est in estimators:
+        Z = np.random.default_rng(0).normal(size=(50, est.n_features_in_))
+        np.testing.assert_allclose(_compiled_predict(est)(Z), est.predict(Z), rtol=1e-10, atol=1e-10)
+    again = pickle.loads(pickle.dumps(learner))
+    np.testing.assert_array_equal(again.predict(test.F), learner.predict(test.F))

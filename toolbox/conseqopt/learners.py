@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import BaseEstimator, clone
 from sklearn.linear_model import Ridge
-from sklearn.pipeline import make_pipeline
+from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
@@ -64,6 +64,39 @@ def _seeded_clone(estimator, rng: np.random.RandomState):
     if seeds:
         est.set_params(**seeds)
     return est
+
+
+def _compiled_predict(estimator):
+    """A fast ``predict`` for fitted linear models (optionally after a StandardScaler).
+
+    scikit-learn's input validation costs ~0.2 ms per call, several times the arithmetic of
+    a per-slot linear prediction; a query calls one predictor per slot. For a fitted
+    ``[StandardScaler] -> linear model`` the prediction is folded into one ``Z @ w + b``
+    (tested equal to ``estimator.predict``); any other estimator keeps its own ``predict``.
+    """
+    steps = [s for _, s in estimator.steps] if isinstance(estimator, Pipeline) else [estimator]
+    *pre, last = steps
+    coef = getattr(last, "coef_", None)
+    if coef is None or np.ndim(coef) != 1 or not all(isinstance(p, StandardScaler) for p in pre):
+        return estimator.predict
+    w = np.asarray(coef, dtype=float)
+    b = float(np.ravel(getattr(last, "intercept_", 0.0))[0])
+    for scaler in reversed(pre):
+        if scaler.scale_ is not None:
+            w = w / scaler.scale_
+        if scaler.mean_ is not None:
+            b -= float(scaler.mean_ @ w)
+    return _LinearPredictor(w, b)
+
+
+class _LinearPredictor:
+    """``Z @ w + b`` (picklable, unlike a closure)."""
+
+    def __init__(self, w: np.ndarray, b: float):
+        self.w, self.b = w, b
+
+    def __call__(self, Z) -> np.ndarray:
+        return np.asarray(Z, dtype=float) @ self.w + self.b
 
 
 def _pick(scores: np.ndarray, lists: np.ndarray) -> np.ndarray:
@@ -221,6 +254,7 @@ class ConSeqOptRegressor(BaseEstimator):
                 est = _seeded_clone(base, rng).fit(Z, benefit.ravel())
             self.estimators_.append(est)
             lists = _append(lists, _pick(est.predict(Z).reshape(n, n_actions), lists))
+        self._predictors = [_compiled_predict(e) for e in self.estimators_]
         self.n_actions_ = n_actions
         self.n_features_in_ = F.shape[2]
         self.train_lists_ = lists
@@ -229,7 +263,7 @@ class ConSeqOptRegressor(BaseEstimator):
     def slot_scores(self, F, lists: np.ndarray, slot: int) -> np.ndarray:
         """Predicted marginal benefit of every action for ``slot`` (0-based) given ``lists``."""
         check_is_fitted(self, "estimators_")
-        pred = self.estimators_[slot].predict(self._slot_features(F, lists[:, :slot]))
+        pred = self._predictors[slot](self._slot_features(F, lists[:, :slot]))
         return np.asarray(pred, dtype=float).reshape(F.shape[0], F.shape[1])
 
     def predict(self, F) -> np.ndarray:
@@ -332,6 +366,7 @@ class SCP(BaseEstimator):
                 self.estimator_ = ConstantScores(float(y[0])).fit(Z)
             else:
                 self.estimator_ = _seeded_clone(base, rng).fit(Z, y)
+            self._predictor = _compiled_predict(self.estimator_)
             rollout = self._rollout(F, n_slots)
         self.train_lists_ = rollout
         return self
@@ -339,13 +374,13 @@ class SCP(BaseEstimator):
     def _rollout(self, F: np.ndarray, n_slots: int) -> np.ndarray:
         lists = _empty_lists(F.shape[0])
         for _ in range(n_slots):
-            scores = self.estimator_.predict(self._list_features(F, lists, n_slots))
+            scores = self._predictor(self._list_features(F, lists, n_slots))
             lists = _append(lists, _pick(np.reshape(scores, F.shape[:2]), lists))
         return lists
 
     def slot_scores(self, F, lists: np.ndarray, slot: int) -> np.ndarray:
         check_is_fitted(self, "estimator_")
-        pred = self.estimator_.predict(self._list_features(F, lists[:, :slot], self.n_slots_))
+        pred = self._predictor(self._list_features(F, lists[:, :slot], self.n_slots_))
         return np.asarray(pred, dtype=float).reshape(F.shape[0], F.shape[1])
 
     def predict(self, F) -> np.ndarray:
