@@ -81,3 +81,27 @@ class Domain(Protocol):
 
     def features(self, environment: Any) -> Features:
         """Features of one environment (X and/or F)."""
+
+
+@dataclass(frozen=True)
+class ReportContext:
+    """What a domain may use to add pictures and recordings to a report (main process only).
+
+    ``outcomes[split]`` holds ``cost``/``success`` arrays ``(n_env, n_actions + n_refs)`` in
+    the column order of ``action_ids``; ``lists[method]`` the predicted test lists (column
+    indices); ``main_method`` the scenario's first learned method. ``environment(split, i)``
+    rebuilds an environment from its seed, ``arrays(split, i)`` loads the stored arrays of
+    its evaluations (``{action_id: {name: array}}``). Assets go into ``out_dir``; a domain
+    returns them as dicts: ``{"kind": "image" | "recording" | "html", "path": relative path
+    (or "html": markup), "caption": str, "section": str, "title": str}``.
+    """
+
+    out_dir: Any
+    action_ids: tuple[str, ...]
+    n_library: int
+    outcomes: Mapping[str, Mapping[str, np.ndarray]]
+    lists: Mapping[str, np.ndarray]
+    main_method: str | None
+    n_recordings: int
+    environment: Callable[[str, int], Any]
+    arrays: Callable[[str, int], Mapping[str, Mapping[str, np.ndarray]]]

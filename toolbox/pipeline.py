@@ -30,7 +30,7 @@ from tqdm import tqdm
 import toolbox
 from toolbox import conseqopt as co
 from toolbox import scenario as sc
-from toolbox.domain import SPLITS, Domain, Features
+from toolbox.domain import SPLITS, Domain, Features, ReportContext
 from toolbox.files import atomic_write_text
 from toolbox.store import EnvironmentRecord, Store
 
@@ -381,6 +381,26 @@ def _latency_ms(method: FittedMethod, data: Dataset, max_queries: int = 100) -> 
             "queries": len(times)}
 
 
+def anytime(lists: np.ndarray, data: Dataset) -> dict[str, list[float]]:
+    """Try a list's actions in order and stop at the first success: cost of quality.
+
+    For every budget k = 1..K: the mean number of actions evaluated per query, the mean
+    measured compute seconds they took (the stored evaluation times), and the failures.
+    """
+    rows = np.arange(data.n)[:, None]
+    success = data.success[rows, lists]
+    times = data.time_s[rows, lists]
+    first = np.where(success.any(axis=1), success.argmax(axis=1), lists.shape[1])
+    out = {"actions_per_query": [], "compute_s_per_query": [], "failures": []}
+    for k in range(1, lists.shape[1] + 1):
+        used = np.minimum(first + 1, k)
+        mask = np.arange(lists.shape[1])[None, :] < used[:, None]
+        out["actions_per_query"].append(float(used.mean()))
+        out["compute_s_per_query"].append(float((times * mask).sum(axis=1).mean()))
+        out["failures"].append(int((first >= k).sum()))
+    return out
+
+
 def library_statistics(data: Dataset) -> dict:
     """Facts about a split that say whether the library leaves room for learning."""
     cost, success = data.library_cost(), data.library_success()
@@ -426,6 +446,7 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
                 datasets, stats = collect(scenario, domain, store, key, pool, fresh, progress)
     train, test = datasets["train"], datasets["test"]
     results = evaluate_methods(scenario, domain, train, test)
+    results["assets"] = _domain_assets(scenario, domain, out_dir, key, datasets, results)
     results["evaluation"] = {
         "key": key, "evaluated": stats.evaluated, "reused": stats.reused,
         "wall_s": stats.wall_s,
@@ -492,6 +513,15 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
         "library": {"train": library_statistics(train), "test": library_statistics(test)},
         "methods": methods,
     }
+    order = {
+        "library order (all actions)": np.arange(test.n_library),
+        "success-rate order (all actions)": np.argsort(-train.library_success().mean(axis=0), kind="stable"),
+    }
+    results["anytime"] = {
+        **{name: anytime(np.asarray(m["test_lists"]), test) for name, m in methods.items()
+           if m["kind"] not in ("oracle", "reference")},
+        **{name: anytime(np.tile(o, (test.n, 1)), test) for name, o in order.items()},
+    }
     closed_loop = getattr(domain, "closed_loop", None)
     if callable(closed_loop):
         policies = {m.name: m.policy(scenario.slots) for m in fitted
@@ -500,6 +530,35 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
         results["closed_loop"] = closed_loop("test", list(range(test.n)), policies, scenario.slots)
         results["closed_loop_wall_s"] = time.perf_counter() - t0
     return results
+
+
+def _domain_assets(scenario: sc.Scenario, domain: Domain, out_dir: Path, key: str,
+                   datasets: Mapping[str, Dataset], results: Mapping) -> list[dict]:
+    """Pictures and recordings from the domain's optional ``report_assets(ReportContext)``."""
+    hook = getattr(domain, "report_assets", None)
+    if not callable(hook):
+        return []
+    learned = [m.display_name for m in scenario.methods
+               if m.kind in ("conseqopt_regressor", "conseqopt_classifier", "scp")]
+
+    def arrays(split: str, index: int):
+        with Store(out_dir / "store.sqlite") as store:
+            return store.get(key, split, index, with_arrays=True).arrays
+
+    test = datasets["test"]
+    context = ReportContext(
+        out_dir=out_dir, action_ids=test.action_ids, n_library=test.n_library,
+        outcomes={s: {"cost": d.cost, "success": d.success} for s, d in datasets.items()},
+        lists={name: np.asarray(m["test_lists"]) for name, m in results["methods"].items()},
+        main_method=learned[0] if learned else None, n_recordings=scenario.report.recordings,
+        environment=lambda split, i: domain.environment(
+            split, i, environment_seed(scenario.random_seed, split, i)),
+        arrays=arrays,
+    )
+    t0 = time.perf_counter()
+    assets = list(hook(context))
+    log.info("domain report assets: %d in %.1f s", len(assets), time.perf_counter() - t0)
+    return assets
 
 
 def code_version() -> dict:

@@ -110,6 +110,30 @@ def _legend(colors: Mapping[str, str], results: Mapping) -> str:
     return " ".join(items)
 
 
+def _anytime_figure(results: Mapping, colors: Mapping[str, str]) -> str:
+    data = results.get("anytime")
+    if not data:
+        return ""
+    fig = go.Figure()
+    extra = ["#555555", "#aaaaaa"]
+    for i, (name, d) in enumerate(data.items()):
+        color = colors.get(name, extra[i % 2])
+        dash = "solid" if name in colors else "dash"
+        fig.add_trace(go.Scatter(
+            x=d["actions_per_query"], y=d["failures"], mode="lines+markers", name=name,
+            line=dict(color=color, dash=dash, width=2), marker=dict(size=5),
+            customdata=d["compute_s_per_query"],
+            hovertemplate=(f"{_esc(name)}<br>%{{x:.2f}} actions/query<br>%{{y}} failures"
+                           "<br>%{customdata:.3f} s compute/query<extra></extra>")))
+    fig.update_layout(title=dict(text="Quality vs. compute: actions tried per query (stop at the "
+                                 "first success) vs. failures", font=dict(size=14)),
+                      height=380, margin=dict(l=60, r=12, t=40, b=45), template="plotly_white",
+                      legend=dict(font=dict(size=11)))
+    fig.update_xaxes(title="mean actions evaluated per query", type="log")
+    fig.update_yaxes(title="failures", rangemode="tozero")
+    return fig.to_html(full_html=False, include_plotlyjs=False, config={"displaylogo": False})
+
+
 def _fmt(value, pattern: str) -> str:
     return "–" if value is None else pattern.format(value)
 
@@ -261,6 +285,10 @@ first k actions of each method's list; bands are 95% bootstrap confidence interv
 builds the greedy list on each test environment's true outcomes: no learner can beat it.</p>
 <p class=note>{_legend(colors, results)}</p>
 <div class=grid>{''.join(f'<div class=fig>{f}</div>' for f in figs)}</div>
+<div class=fig style='margin-top:14px'>{_anytime_figure(results, colors)}</div>
+<p class=note>Each point is a budget k: the list's first k actions are tried in order until one
+succeeds. The dashed grey lines try the whole library in a fixed order; hover for the measured
+compute seconds per query.</p>
 <h2>Tables</h2>{tables}
 <h2>Library</h2>{_library_table(results)}
 <h2>Timings</h2>{_timing_table(results)}
