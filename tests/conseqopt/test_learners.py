@@ -232,3 +232,12 @@ def test_compiled_linear_prediction_equals_sklearn(grouped, learner):
         np.testing.assert_allclose(_compiled_predict(est)(Z), est.predict(Z), rtol=1e-10, atol=1e-10)
     again = pickle.loads(pickle.dumps(learner))
     np.testing.assert_array_equal(again.predict(test.F), learner.predict(test.F))
+
+
+@pytest.mark.parametrize("estimator", [None, OnlineSlackRescalingSVM(random_state=0)],
+                         ids=["regression-reduction", "svm"])
+def test_compiled_classifier_scores_equal_decision_function(grouped, estimator):
+    train, test = grouped
+    model = ConSeqOptClassifier(estimator, n_slots=3).fit(train.X, train.costs)
+    for est, scorer in zip(model.estimators_, model._scorers):
+        np.testing.assert_allclose(scorer(test.X), est.decision_function(test.X), rtol=1e-9, atol=1e-9)

@@ -22,7 +22,11 @@ from toolbox.conseqopt._validation import (
     check_n_slots,
     check_outcomes,
 )
-from toolbox.conseqopt.cost_sensitive import ConstantScores, CostSensitiveRegression
+from toolbox.conseqopt.cost_sensitive import (
+    ConstantScores,
+    CostSensitiveRegression,
+    OnlineSlackRescalingSVM,
+)
 from toolbox.conseqopt.objectives import default_objective
 
 __all__ = [
@@ -77,26 +81,39 @@ def _compiled_predict(estimator):
     steps = [s for _, s in estimator.steps] if isinstance(estimator, Pipeline) else [estimator]
     *pre, last = steps
     coef = getattr(last, "coef_", None)
-    if coef is None or np.ndim(coef) != 1 or not all(isinstance(p, StandardScaler) for p in pre):
+    if coef is None or np.ndim(coef) not in (1, 2) or not all(isinstance(p, StandardScaler) for p in pre):
         return estimator.predict
-    w = np.asarray(coef, dtype=float)
-    b = float(np.ravel(getattr(last, "intercept_", 0.0))[0])
+    W = np.asarray(coef, dtype=float).T  # (n_features,) or (n_features, n_outputs)
+    b = np.asarray(getattr(last, "intercept_", 0.0), dtype=float) + np.zeros(W.shape[1:])
     for scaler in reversed(pre):
-        if scaler.scale_ is not None:
-            w = w / scaler.scale_
-        if scaler.mean_ is not None:
-            b -= float(scaler.mean_ @ w)
-    return _LinearPredictor(w, b)
+        scale = scaler.scale_ if scaler.scale_ is not None else np.ones(W.shape[0])
+        mean = scaler.mean_ if scaler.mean_ is not None else np.zeros(W.shape[0])
+        W = W / (scale if W.ndim == 1 else scale[:, None])
+        b = b - mean @ W
+    return _LinearPredictor(W, b)
+
+
+def _compiled_scores(estimator):
+    """Fast ``decision_function`` of a slot's cost-sensitive classifier (see above)."""
+    if isinstance(estimator, CostSensitiveRegression) and len(estimator.estimators_) == 1 \
+            and estimator.n_classes_ > 1:
+        predict = _compiled_predict(estimator.estimators_[0])
+        if isinstance(predict, _LinearPredictor):
+            return _LinearPredictor(-predict.W, -predict.b)
+    if isinstance(estimator, OnlineSlackRescalingSVM):
+        W = estimator.coef_.T / estimator.scale_[:, None]
+        return _LinearPredictor(W, estimator.intercept_ - estimator.mean_ @ W)
+    return estimator.decision_function
 
 
 class _LinearPredictor:
-    """``Z @ w + b`` (picklable, unlike a closure)."""
+    """``Z @ W + b`` (picklable, unlike a closure)."""
 
-    def __init__(self, w: np.ndarray, b: float):
-        self.w, self.b = w, b
+    def __init__(self, W: np.ndarray, b):
+        self.W, self.b = W, b
 
     def __call__(self, Z) -> np.ndarray:
-        return np.asarray(Z, dtype=float) @ self.w + self.b
+        return np.asarray(Z, dtype=float) @ self.W + self.b
 
 
 def _pick(scores: np.ndarray, lists: np.ndarray) -> np.ndarray:
@@ -164,6 +181,7 @@ class ConSeqOptClassifier(BaseEstimator):
                 est = _seeded_clone(base, rng).fit(X, losses)
             self.estimators_.append(est)
             lists = _append(lists, _pick(est.decision_function(X), lists))
+        self._scorers = [_compiled_scores(e) for e in self.estimators_]
         self.n_actions_ = outcomes.shape[1]
         self.n_features_in_ = X.shape[1]
         self.train_lists_ = lists
@@ -172,7 +190,7 @@ class ConSeqOptClassifier(BaseEstimator):
     def slot_scores(self, X, lists: np.ndarray, slot: int) -> np.ndarray:
         """Scores of every action for ``slot`` (0-based) given earlier picks; higher is better."""
         check_is_fitted(self, "estimators_")
-        return self.estimators_[slot].decision_function(X)
+        return self._scorers[slot](X)
 
     def predict(self, X) -> np.ndarray:
         check_is_fitted(self, "estimators_")
