@@ -534,10 +534,9 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
 
 def _domain_assets(scenario: sc.Scenario, domain: Domain, out_dir: Path, key: str,
                    datasets: Mapping[str, Dataset], results: Mapping) -> list[dict]:
-    """Pictures and recordings from the domain's optional ``report_assets(ReportContext)``."""
-    hook = getattr(domain, "report_assets", None)
-    if not callable(hook):
-        return []
+    """Pictures and recordings of the domain (:func:`toolbox.report.assets.domain_assets`)."""
+    from toolbox.report.assets import domain_assets
+
     learned = [m.display_name for m in scenario.methods
                if m.kind in ("conseqopt_regressor", "conseqopt_classifier", "scp")]
 
@@ -556,7 +555,7 @@ def _domain_assets(scenario: sc.Scenario, domain: Domain, out_dir: Path, key: st
         arrays=arrays,
     )
     t0 = time.perf_counter()
-    assets = list(hook(context))
+    assets = domain_assets(scenario.domain.kind, domain, context)
     log.info("domain report assets: %d in %.1f s", len(assets), time.perf_counter() - t0)
     return assets
 

@@ -1,0 +1,118 @@
+"""Meshcat recordings of manipulation test episodes, made in the main process.
+
+A recording replays stored data only (no optimization): the scene (table, target,
+obstacles), the arm, the library's seeds as end-effector traces (thin blue), the
+straight-line seed (orange), the seeds ConSeqOpt chose (green) and the optimized trajectory
+of the best successful chosen seed animated on the arm, timed as executed at the joint
+speed limit. ``Meshcat.StaticHtml()`` turns it into one HTML file that opens from disk.
+
+Meshcat listens on ``localhost`` only; one instance is reused for every recording of a run
+(each instance takes a port).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role
+from pydrake.planning import RobotDiagramBuilder
+
+from toolbox.files import atomic_write_text
+from toolbox.manipulation.robot import ARM_URL, BASE_LINK, make_parser
+
+BLUE = Rgba(0.25, 0.45, 0.95, 0.45)
+ORANGE = Rgba(1.0, 0.55, 0.0, 1.0)
+GREEN = Rgba(0.1, 0.75, 0.25, 1.0)
+RED = Rgba(0.85, 0.1, 0.1, 1.0)
+
+
+@dataclass(frozen=True)
+class Episode:
+    """Plain data of one recorded test episode."""
+
+    scene_sdf: str
+    library_paths: Sequence[np.ndarray]  # (n, 3) tool paths of every library seed
+    straight_path: np.ndarray  # (n, 3) tool path of the straight-line seed
+    chosen_paths: Sequence[np.ndarray]  # tool paths of the seeds the method chose
+    trajectory: np.ndarray | None  # (T, 7) optimized trajectory to animate (None: failed)
+    failed_path: np.ndarray | None = None  # tool path of the optimized straight line, if it failed
+    max_speed_rad_s: float = 1.0
+
+
+_MESHCAT: Meshcat | None = None
+
+
+def _meshcat() -> Meshcat:
+    global _MESHCAT
+    if _MESHCAT is None:
+        params = MeshcatParams()
+        params.host = "localhost"
+        _MESHCAT = Meshcat(params)
+    return _MESHCAT
+
+
+def _line(meshcat: Meshcat, path: str, points: np.ndarray, width: float, rgba: Rgba) -> None:
+    meshcat.SetLine(path, np.asarray(points, dtype=float).T, width, rgba)
+
+
+def _timed(trajectory: np.ndarray, max_speed_rad_s: float, fps: float = 30.0) -> tuple[np.ndarray, np.ndarray]:
+    """Times of the waypoints when every joint moves at most ``max_speed_rad_s``, resampled."""
+    steps = np.abs(np.diff(trajectory, axis=0)).max(axis=1) / max_speed_rad_s
+    t = np.concatenate([[0.0], np.cumsum(steps)])
+    if t[-1] <= 0:
+        return np.array([0.0]), trajectory[:1]
+    grid = np.arange(0.0, t[-1] + 1e-9, 1.0 / fps)
+    q = np.column_stack([np.interp(grid, t, trajectory[:, j]) for j in range(trajectory.shape[1])])
+    return grid, q
+
+
+def record_episode(episode: Episode, path: str | Path) -> Path:
+    """Write one episode as a self-contained meshcat HTML file; return its path."""
+    meshcat = _meshcat()
+    meshcat.Delete()
+    meshcat.DeleteRecording()
+    meshcat.SetCameraPose(np.array([1.9, -1.5, 1.4]), np.array([0.55, 0.0, 0.25]))
+    builder = RobotDiagramBuilder(time_step=0.0)
+    plant = builder.plant()
+    parser = make_parser(plant)
+    (arm,) = parser.AddModelsFromUrl(ARM_URL)
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_LINK, arm))
+    parser.SetAutoRenaming(True)
+    parser.AddModelsFromString(episode.scene_sdf, "sdf")
+    plant.Finalize()
+    visualizer = MeshcatVisualizer.AddToBuilder(
+        builder.builder(), builder.scene_graph(), meshcat,
+        MeshcatVisualizerParams(role=Role.kIllustration, prefix="scene"))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyContextFromRoot(context)
+    vis_context = visualizer.GetMyContextFromRoot(context)
+
+    for i, p in enumerate(episode.library_paths):
+        _line(meshcat, f"library/seed_{i:02d}", p, 1.0, BLUE)
+    _line(meshcat, "straight_line_seed", episode.straight_path, 3.0, ORANGE)
+    for i, p in enumerate(episode.chosen_paths):
+        _line(meshcat, f"chosen/slot_{i + 1}", p, 4.0, GREEN)
+    if episode.failed_path is not None:
+        _line(meshcat, "straight_line_optimized_failed", episode.failed_path, 2.0, RED)
+
+    trajectory = episode.trajectory
+    if trajectory is None:  # nothing succeeded: show the start configuration still
+        plant.SetPositions(plant_context, arm, np.zeros(plant.num_positions(arm)))
+        visualizer.ForcedPublish(vis_context)
+    else:
+        times, q = _timed(np.asarray(trajectory, dtype=float), episode.max_speed_rad_s)
+        visualizer.StartRecording(set_transforms_while_recording=False)
+        for t, qi in zip(times, q):
+            context.SetTime(float(t))
+            plant.SetPositions(plant_context, arm, qi)
+            visualizer.ForcedPublish(vis_context)
+        visualizer.StopRecording()
+        visualizer.PublishRecording()
+    html = meshcat.StaticHtml()
+    out = Path(path)
+    atomic_write_text(out, html)
+    return out
