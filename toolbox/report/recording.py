@@ -71,6 +71,18 @@ def _timed(trajectory: np.ndarray, max_speed_rad_s: float, fps: float = 30.0) ->
 
 def record_episode(episode: Episode, path: str | Path) -> Path:
     """Write one episode as a self-contained meshcat HTML file; return its path."""
+    meshcat = _show(episode, animate=True)
+    out = Path(path)
+    atomic_write_text(out, meshcat.StaticHtml())
+    return out
+
+
+def serve_episode(episode: Episode) -> str:
+    """Show one episode live (the arm at its start) and return the Meshcat URL."""
+    return _show(episode, animate=False).web_url()
+
+
+def _show(episode: Episode, animate: bool) -> Meshcat:
     meshcat = _meshcat()
     meshcat.Delete()
     meshcat.DeleteRecording()
@@ -100,8 +112,9 @@ def record_episode(episode: Episode, path: str | Path) -> Path:
         _line(meshcat, "straight_line_optimized_failed", episode.failed_path, 2.0, RED)
 
     trajectory = episode.trajectory
-    if trajectory is None:  # nothing succeeded: show the start configuration still
-        plant.SetPositions(plant_context, arm, np.zeros(plant.num_positions(arm)))
+    if trajectory is None or not animate:  # show the first configuration still
+        q0 = np.zeros(plant.num_positions(arm)) if trajectory is None else trajectory[0]
+        plant.SetPositions(plant_context, arm, q0)
         visualizer.ForcedPublish(vis_context)
     else:
         times, q = _timed(np.asarray(trajectory, dtype=float), episode.max_speed_rad_s)
@@ -112,7 +125,4 @@ def record_episode(episode: Episode, path: str | Path) -> Path:
             visualizer.ForcedPublish(vis_context)
         visualizer.StopRecording()
         visualizer.PublishRecording()
-    html = meshcat.StaticHtml()
-    out = Path(path)
-    atomic_write_text(out, html)
-    return out
+    return meshcat
