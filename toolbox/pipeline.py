@@ -525,11 +525,52 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
     closed_loop = getattr(domain, "closed_loop", None)
     if callable(closed_loop):
         policies = {m.name: m.policy(scenario.slots) for m in fitted
-                    if m.kind != "oracle" and m.reference is None}
+                    if m.kind not in ("oracle", "random_order") and m.reference is None}
         t0 = time.perf_counter()
-        results["closed_loop"] = closed_loop("test", list(range(test.n)), policies, scenario.slots)
+        budgets = sorted(set(scenario.evaluation.closed_loop_slots) or {scenario.slots})
+        results["closed_loop"] = {}
+        for n_slots in tqdm(budgets, desc="closed-loop runs", unit="budget", disable=_quiet(None)):
+            runs = closed_loop("test", list(range(test.n)), policies, n_slots)
+            runs["summary"] = summarize_closed_loop(runs, confidence, resamples)
+            results["closed_loop"][str(n_slots)] = runs
         results["closed_loop_wall_s"] = time.perf_counter() - t0
     return results
+
+
+def _ratio_ci(a: np.ndarray, b: np.ndarray, confidence: float, resamples: int) -> dict:
+    """(mean(a) - mean(b)) / mean(b) in percent, with a paired bootstrap CI over runs."""
+    rng = np.random.default_rng(0)
+    idx = rng.integers(0, len(a), size=(resamples, len(a)))
+    boot = 100 * (a[idx].mean(axis=1) - b[idx].mean(axis=1)) / b[idx].mean(axis=1)
+    tail = (1 - confidence) / 2 * 100
+    low, high = np.percentile(boot, [tail, 100 - tail])
+    return {"percent": float(100 * (a.mean() - b.mean()) / b.mean()), "low": float(low),
+            "high": float(high)}
+
+
+def summarize_closed_loop(runs: Mapping, confidence: float = 0.95, resamples: int = 2000,
+                          baseline: str = "green_kelly") -> dict:
+    """Per method over the same runs: mean traversal cost (all runs, failures charged their
+    penalty; and over the runs every method finished), success rate, and the paired
+    percentage difference against ``baseline`` with a bootstrap CI."""
+    methods = list(runs["methods"])
+    cost = {m: np.array([r["results"][m]["traversal_cost"] for r in runs["runs"]]) for m in methods}
+    ok = {m: np.array([r["results"][m]["success"] for r in runs["runs"]], dtype=bool) for m in methods}
+    all_ok = np.logical_and.reduce([ok[m] for m in methods]) if methods else np.zeros(0, bool)
+    out = {"runs": len(runs["runs"]), "finished_by_all": int(all_ok.sum()), "baseline": baseline,
+           "methods": {}}
+    for m in methods:
+        mean, low, high = co.bootstrap_ci(cost[m], confidence, resamples, random_state=0)
+        entry = {"mean_cost": float(mean), "low": float(low), "high": float(high),
+                 "success_rate": float(ok[m].mean()),
+                 "mean_cost_finished_by_all": float(cost[m][all_ok].mean()) if all_ok.any() else None}
+        if baseline in cost and len(cost[m]):
+            entry["vs_baseline"] = _ratio_ci(cost[m], cost[baseline], confidence, resamples)
+            if all_ok.sum() > 1:
+                entry["vs_baseline_finished_by_all"] = _ratio_ci(cost[m][all_ok], cost[baseline][all_ok],
+                                                                 confidence, resamples)
+        out["methods"][m] = entry
+    return out
 
 
 def _domain_assets(scenario: sc.Scenario, domain: Domain, out_dir: Path, key: str,

@@ -192,6 +192,9 @@ class EvaluationSettings(StrictModel):
     """How the expensive evaluation runs (the CLI's --workers overrides ``workers``)."""
 
     workers: int | None = Field(None, ge=1, le=512, description="processes; default: all cores")
+    closed_loop_slots: list[int] = Field(
+        default_factory=list, description="budgets N for a domain's closed-loop runs (e.g. the "
+        "rover's [5, 10, 30]); default: just `slots`")
 
 
 class ReportSettings(StrictModel):
@@ -236,6 +239,14 @@ class Scenario(StrictModel):
                     f"methods.{seen[method.display_name]}); give each method a distinct 'name'"
                 )
             seen[method.display_name] = i
+        return self
+
+    @model_validator(mode="after")
+    def _closed_loop_slots_within_slots(self):
+        for i, n in enumerate(self.evaluation.closed_loop_slots):
+            if not 1 <= n <= self.slots:
+                raise ValueError(f"evaluation.closed_loop_slots.{i}: must be in [1, slots={self.slots}]; "
+                                 f"found {n}")
         return self
 
     @property

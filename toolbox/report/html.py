@@ -134,6 +134,54 @@ def _anytime_figure(results: Mapping, colors: Mapping[str, str]) -> str:
     return fig.to_html(full_html=False, include_plotlyjs=False, config={"displaylogo": False})
 
 
+def _closed_loop(results: Mapping, colors: Mapping[str, str]) -> str:
+    closed = results.get("closed_loop")
+    if not closed:
+        return ""
+    budgets = sorted(closed, key=int)
+    parts = ["<h2>Closed loop</h2><p class=note>Every method drives the same runs (start and goal "
+             "pairs on held-out maps). A run that does not reach its goal is charged its penalty. "
+             "Percentages are the paired difference of mean traversal cost against the baseline, "
+             "with 95% bootstrap CIs over runs.</p>"]
+    fig = go.Figure()
+    names = list(closed[budgets[0]]["summary"]["methods"])
+    extra = {"green_kelly": "#000000", "oracle": "#7f7f7f", "random_order": "#e377c2"}
+    for name in names:
+        xs = [int(b) for b in budgets if name in closed[b]["summary"]["methods"]]
+        ys = [closed[str(b)]["summary"]["methods"][name]["mean_cost"] for b in xs]
+        lo = [closed[str(b)]["summary"]["methods"][name]["low"] for b in xs]
+        hi = [closed[str(b)]["summary"]["methods"][name]["high"] for b in xs]
+        color = colors.get(name, extra.get(name, "#555555"))
+        fig.add_trace(go.Scatter(x=xs, y=ys, name=name, mode="lines+markers",
+                                 line=dict(color=color, dash="dot" if name == "oracle" else "solid"),
+                                 error_y=dict(type="data", symmetric=False,
+                                              array=[h - y for h, y in zip(hi, ys)],
+                                              arrayminus=[y - l for l, y in zip(lo, ys)])))
+    fig.update_layout(title=dict(text="Mean traversal cost vs. trajectories per step N", font=dict(size=14)),
+                      height=380, margin=dict(l=60, r=12, t=40, b=45), template="plotly_white")
+    fig.update_xaxes(title="N (trajectories costed per step)", type="log", tickvals=[int(b) for b in budgets])
+    fig.update_yaxes(title="mean traversal cost")
+    parts.append(f"<div class=fig>{fig.to_html(full_html=False, include_plotlyjs=False, config={'displaylogo': False})}</div>")
+    for b in budgets:
+        summary = closed[b]["summary"]
+        base = summary["baseline"]
+        rows = []
+        for name, m in summary["methods"].items():
+            vs = m.get("vs_baseline")
+            vs_all = m.get("vs_baseline_finished_by_all")
+            vs_text = "–" if not vs else f"{vs['percent']:+.1f}% [{vs['low']:+.1f}, {vs['high']:+.1f}]"
+            vs_all_text = "–" if not vs_all else f"{vs_all['percent']:+.1f}% [{vs_all['low']:+.1f}, {vs_all['high']:+.1f}]"
+            finished = m.get("mean_cost_finished_by_all")
+            rows.append(f"<tr><td>{_esc(name)}</td><td>{m['mean_cost']:.1f}</td><td class=ci>"
+                        f"[{m['low']:.1f}, {m['high']:.1f}]</td><td>{m['success_rate']:.1%}</td>"
+                        f"<td>{vs_text}</td><td>{_fmt(finished, '{:.1f}')}</td><td>{vs_all_text}</td></tr>")
+        parts.append(f"<h3>N = {b}: {summary['runs']} runs, {summary['finished_by_all']} finished by every "
+                     f"method</h3><table><tr><th>method</th><th>mean cost (all runs)</th><th>95% CI</th>"
+                     f"<th>success</th><th>vs {_esc(base)}</th><th>mean cost (runs all finished)</th>"
+                     f"<th>vs {_esc(base)} (runs all finished)</th></tr>{''.join(rows)}</table>")
+    return "".join(parts)
+
+
 def _fmt(value, pattern: str) -> str:
     return "–" if value is None else pattern.format(value)
 
@@ -289,6 +337,7 @@ builds the greedy list on each test environment's true outcomes: no learner can 
 <p class=note>Each point is a budget k: the list's first k actions are tried in order until one
 succeeds. The dashed grey lines try the whole library in a fixed order; hover for the measured
 compute seconds per query.</p>
+{_closed_loop(results, colors)}
 <h2>Tables</h2>{tables}
 <h2>Library</h2>{_library_table(results)}
 <h2>Timings</h2>{_timing_table(results)}
