@@ -36,6 +36,9 @@ from toolbox.store import EnvironmentRecord, Store
 
 log = logging.getLogger("toolbox")
 
+MAX_DERIVED_FEATURES = 50_000_000
+"""Largest per-action feature array derived from context features (see Dataset.per_action)."""
+
 EVALUATION_VERSION = 1
 """Part of every evaluation key: bump when evaluation code changes what it computes."""
 
@@ -137,9 +140,15 @@ class Dataset:
         return self.F.reshape(self.n, -1)
 
     def per_action(self) -> np.ndarray:
-        """Per-action features F (built from X when the domain has no F)."""
+        """Per-action features F (built from X when the domain has no F and the library is small)."""
         if self.F is not None:
             return self.F
+        size = self.n * self.n_library * self.n_library * (self.X.shape[1] + 1)
+        if size > MAX_DERIVED_FEATURES:
+            raise ValueError(
+                f"this domain gives no per-action features, and deriving them from the "
+                f"{self.X.shape[1]} context features for {self.n_library} actions would take "
+                f"{size:.2g} numbers")
         return co.context_action_features(self.X, self.n_library)
 
 
@@ -473,7 +482,15 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
         specs.append(sc.OracleMethod(kind="oracle", name="oracle"))
     fitted: list[FittedMethod] = []
     for i, spec in enumerate(tqdm(specs, desc="fitting methods", unit="method", disable=_quiet(None))):
-        fitted.append(fit_method(build_method(spec, i, scenario, train), train))
+        method = build_method(spec, i, scenario, train)
+        if method.features == "F" and train.F is None:
+            try:
+                train.per_action()
+            except ValueError as exc:
+                raise sc.scenario_error(scenario, ("methods", i, "kind"),
+                                        f"{spec.kind} needs per-action features: {exc}; use "
+                                        "conseqopt_classifier (context features)") from None
+        fitted.append(fit_method(method, train))
     lists = {m.name: m.predict(test) for m in fitted}
     curves = {name: co.slot_curves(l, outcomes_test, objective, test.success) for name, l in lists.items()}
     oracle_name = next(m.name for m in fitted if m.kind == "oracle")
