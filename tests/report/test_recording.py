@@ -1,0 +1,44 @@
+"""A meshcat recording is one self-contained HTML file that opens offline."""
+
+from html.parser import HTMLParser
+
+import numpy as np
+
+from toolbox.manipulation.boxes import Box
+from toolbox.manipulation.robot import boxes_to_sdf
+from toolbox.report.recording import Episode, _timed, record_episode
+
+
+class _Tags(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.external = []
+
+    def handle_starttag(self, tag, attrs):
+        for key, value in attrs:
+            if key in ("src", "href") and value and value.startswith(("http:", "https:", "//")):
+                self.external.append((tag, value))
+
+
+def test_recording_opens_offline(tmp_path):
+    sdf = boxes_to_sdf([Box("table", (0.7, 0.0, -0.025), (0.8, 1.2, 0.05)),
+                        Box("block", (0.6, 0.2, 0.1), (0.1, 0.1, 0.2))])
+    q0, q1 = np.zeros(7), np.array([0.5, 0.3, 0.0, -1.0, 0.0, 0.8, 0.0])
+    trajectory = np.linspace(q0, q1, 20)
+    path = np.column_stack([np.linspace(0.3, 0.6, 20), np.zeros(20), np.linspace(0.8, 0.3, 20)])
+    episode = Episode(scene_sdf=sdf, library_paths=[path, path + 0.05], straight_path=path,
+                      chosen_paths=[path + 0.05], trajectory=trajectory, failed_path=path - 0.05)
+    out = record_episode(episode, tmp_path / "rec.html")
+    html = out.read_text()
+    assert len(html) > 100_000 and "<script" in html
+    parser = _Tags()
+    parser.feed(html)
+    assert not parser.external, parser.external[:3]
+    assert "<link" not in html.split("<script", 1)[0]
+
+
+def test_animation_is_timed_at_the_speed_limit():
+    trajectory = np.array([[0.0] * 7, [1.0] + [0.0] * 6, [1.0, 0.5] + [0.0] * 5])
+    times, q = _timed(trajectory, max_speed_rad_s=1.0, fps=10)
+    assert np.isclose(times[-1], 1.5)
+    np.testing.assert_allclose(q[-1], trajectory[-1])
