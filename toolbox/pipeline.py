@@ -613,7 +613,7 @@ def _domain_assets(scenario: sc.Scenario, domain: Domain, out_dir: Path, key: st
         arrays=arrays,
     )
     t0 = time.perf_counter()
-    assets = domain_assets(scenario.domain.kind, domain, context)
+    assets = domain_assets(scenario.domain.kind, domain, context, results)
     log.info("domain report assets: %d in %.1f s", len(assets), time.perf_counter() - t0)
     return assets
 

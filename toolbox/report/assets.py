@@ -14,13 +14,17 @@ import numpy as np
 from toolbox.domain import ReportContext
 
 
-def domain_assets(kind: str, domain, context: ReportContext) -> list[dict]:
+def domain_assets(kind: str, domain, context: ReportContext, results) -> list[dict]:
     assets: list[dict] = []
     hook = getattr(domain, "report_assets", None)
     if callable(hook):
         assets.extend(hook(context))
     if kind == "manipulation" and context.n_recordings > 0:
         assets.extend(manipulation_recordings(domain, context))
+    if kind == "navigation":
+        from toolbox.report.navigation_pictures import navigation_pictures
+
+        assets.extend(navigation_pictures(domain, context, results.get("closed_loop")))
     return assets
 
 
