@@ -40,7 +40,8 @@ report: {{recordings: 0, bootstrap_resamples: 200}}
 """
 
 TIMING_KEYS = {"fit_s", "predict_ms_per_query", "wall_s", "compute_s_per_action", "total_wall_s",
-               "code_version", "closed_loop_wall_s", "evaluated", "reused", "path"}
+               "code_version", "closed_loop_wall_s", "evaluated", "reused", "path",
+               "compute_s_per_query"}
 
 
 def write(tmp_path, name="pipe.yaml", train=40, test=30, penalty=40.0, delay=0.0, alpha=1.0):
@@ -85,7 +86,8 @@ def test_rerun_reuses_everything_and_learner_change_reevaluates_nothing(tmp_path
 def test_results_content(tmp_path):
     results = pipeline.run(load_scenario(write(tmp_path)), tmp_path / "out", workers=1)
     saved = json.loads((tmp_path / "out" / "results.json").read_text())
-    assert saved["sizes"] == {"train": 40, "test": 30, "n_actions": 12, "n_references": 1, "slots": 3}
+    assert saved["sizes"] == {"train": 40, "test": 30, "n_actions": 12, "new_actions": 0,
+                              "n_references": 1, "slots": 3}
     methods = saved["methods"]
     assert set(methods) >= {"ConSeqOpt", "classifier", "SCP", "sort_first_slot", "static_greedy",
                             "random_order", "reference", "oracle"}
@@ -206,3 +208,20 @@ def test_cli_bad_input_exit_2_one_line_and_nothing_lost(tmp_path):
     assert (tmp_path / "r" / "results.json").read_bytes() == before
     missing = _cli([tmp_path / "absent.yaml"], tmp_path)
     assert missing.returncode == 2 and "scenario file not found" in missing.stderr
+
+
+def test_new_actions_are_listed_without_retraining(tmp_path):
+    path = write(tmp_path)
+    text = path.read_text().replace("slots: 3\n", "slots: 3\nnew_actions: 3\n").replace(
+        "  - {kind: scp, name: SCP, n_rounds: 1}\n",
+        "  - {kind: conseqopt_regressor, name: with new, predict_with_new_actions: true}\n")
+    path.write_text(text)
+    results = pipeline.run(load_scenario(path), tmp_path / "out", workers=1)
+    assert results["sizes"]["n_actions"] == 9 and results["sizes"]["new_actions"] == 3
+    for name, m in results["methods"].items():
+        lists = np.asarray(m["test_lists"])
+        if name == "with new":
+            assert (lists[lists < 12] >= 9).any(), "new actions get listed"
+            assert set(m["new_actions"]["picked"]) == {results["action_ids"][j] for j in (9, 10, 11)}
+        elif m["kind"] != "reference":
+            assert lists.max() < 9, f"{name} lists an action it never saw"

@@ -139,17 +139,19 @@ class Dataset:
             return self.X
         return self.F.reshape(self.n, -1)
 
-    def per_action(self) -> np.ndarray:
-        """Per-action features F (built from X when the domain has no F and the library is small)."""
+    def per_action(self, n_actions: int | None = None) -> np.ndarray:
+        """Per-action features F of the first ``n_actions`` library actions (default all);
+        built from X when the domain has no F and the library is small."""
+        n_actions = self.n_library if n_actions is None else n_actions
         if self.F is not None:
-            return self.F
-        size = self.n * self.n_library * self.n_library * (self.X.shape[1] + 1)
+            return self.F[:, :n_actions]
+        size = self.n * n_actions * n_actions * (self.X.shape[1] + 1)
         if size > MAX_DERIVED_FEATURES:
             raise ValueError(
                 f"this domain gives no per-action features, and deriving them from the "
-                f"{self.X.shape[1]} context features for {self.n_library} actions would take "
+                f"{self.X.shape[1]} context features for {n_actions} actions would take "
                 f"{size:.2g} numbers")
-        return co.context_action_features(self.X, self.n_library)
+        return co.context_action_features(self.X, n_actions)
 
 
 def _dataset(split: str, records: list[EnvironmentRecord], action_ids: tuple[str, ...],
@@ -293,10 +295,13 @@ class FittedMethod:
     features: str  # "X" | "F" | "none"
     success_outcomes: bool = False  # learn from success flags (ProbabilityOfSuccess), else costs
     reference: int | None = None  # column of a reference action
+    n_fit: int = 0  # library actions seen in training (the first n_fit)
+    n_predict: int = 0  # library actions it may list at test time (more: new actions, no retraining)
     fit_s: float = 0.0
 
     def outcomes(self, data: Dataset) -> np.ndarray:
-        return data.library_success() if self.success_outcomes else data.library_cost()
+        matrix = data.library_success() if self.success_outcomes else data.library_cost()
+        return matrix[:, : self.n_fit]
 
     def predict(self, data: Dataset, rows: slice | np.ndarray | None = None) -> np.ndarray:
         rows = slice(None) if rows is None else rows
@@ -306,10 +311,12 @@ class FittedMethod:
         if self.kind == "oracle":
             outcomes = self.outcomes(data)[rows]
             return self.estimator.predict(outcomes, outcomes)
-        return self.estimator.predict(self._features(data)[rows])
+        return self.estimator.predict(self._features(data, predicting=True)[rows])
 
-    def _features(self, data: Dataset) -> np.ndarray:
-        return data.context() if self.features == "X" else data.per_action()
+    def _features(self, data: Dataset, predicting: bool = False) -> np.ndarray:
+        if self.features == "X":
+            return data.context()
+        return data.per_action(self.n_predict if predicting else self.n_fit)
 
     def policy(self, n_slots: int) -> Callable[[Features], np.ndarray]:
         """Closed-loop view for a domain: features of one state -> ordered action indices."""
@@ -320,9 +327,9 @@ class FittedMethod:
             if self.features == "X":
                 x = features.X if features.X is not None else np.ravel(features.F)
                 return self.estimator.predict(np.asarray(x, dtype=float)[None])[0]
-            F = features.F
+            F = None if features.F is None else np.asarray(features.F)[: self.n_predict]
             if F is None:
-                F = co.context_action_features(np.asarray(features.X)[None], self.estimator.n_actions_)[0]
+                F = co.context_action_features(np.asarray(features.X)[None], self.n_predict)[0]
             return self.estimator.predict(np.asarray(F, dtype=float)[None])[0]
 
         return act
@@ -365,8 +372,11 @@ def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> Fitt
                             reference=data.action_ids.index(spec.action))
     else:  # the scenario schema admits no other kind
         raise ValueError(f"unknown method kind {kind!r}")
+    n_fit = data.n_library - scenario.new_actions
+    n_predict = data.n_library if getattr(spec, "predict_with_new_actions", False) else n_fit
     return FittedMethod(spec.display_name, kind, est, feats,
-                        success_outcomes=scenario.objective.kind == "probability_of_success")
+                        success_outcomes=scenario.objective.kind == "probability_of_success",
+                        n_fit=n_fit, n_predict=n_predict)
 
 
 def fit_method(method: FittedMethod, data: Dataset) -> FittedMethod:
@@ -443,9 +453,11 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
     t_start = time.perf_counter()
     domain = build_domain(scenario)
     n_library = len(domain.action_ids())
-    if scenario.slots > n_library:
+    if scenario.slots > n_library - scenario.new_actions:
         raise sc.scenario_error(scenario, ("slots",),
-                                f"must be <= the library size ({n_library} actions); found {scenario.slots}")
+                                f"must be <= the library size ({n_library} actions"
+                                + (f", {scenario.new_actions} of them new" if scenario.new_actions else "")
+                                + f"); found {scenario.slots}")
     key = evaluation_key(scenario, domain)
     with Store(out_dir / "store.sqlite") as store:
         if executor is not None:
@@ -477,6 +489,7 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
     outcomes_test = test.success if scenario.objective.kind == "probability_of_success" else test.cost
     confidence = scenario.report.confidence
     resamples = scenario.report.bootstrap_resamples
+    n_known = train.n_library - scenario.new_actions
     specs = list(scenario.methods)
     if not any(s.kind == "oracle" for s in specs):
         specs.append(sc.OracleMethod(kind="oracle", name="oracle"))
@@ -514,6 +527,16 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
                               "high": np.atleast_1d(high).tolist()},
             "test_lists": lists[m.name].tolist(),
         }
+        if m.n_predict > m.n_fit:
+            new = lists[m.name][:, :] >= m.n_fit
+            new &= lists[m.name] < test.n_library
+            picks = lists[m.name][new]
+            methods[m.name]["new_actions"] = {
+                "share_of_slots": float(new.mean()), "lists_with_one": float(new.any(axis=1).mean()),
+                "per_slot_share": new.mean(axis=0).tolist(),
+                "picked": {test.action_ids[j]: int((picks == j).sum()) for j in range(m.n_fit, m.n_predict)},
+                "success_when_picked": float(test.success[np.nonzero(new)[0], picks].mean()) if picks.size else None,
+            }
     results = {
         "schema": 1,
         "scenario": {
@@ -523,7 +546,8 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
             "settings": scenario.model_dump(mode="json"),
         },
         "code_version": code_version(),
-        "sizes": {"train": train.n, "test": test.n, "n_actions": train.n_library,
+        "sizes": {"train": train.n, "test": test.n, "n_actions": train.n_library - scenario.new_actions,
+                  "new_actions": scenario.new_actions,
                   "n_references": len(train.action_ids) - train.n_library, "slots": scenario.slots},
         "action_ids": list(train.action_ids),
         "objective": {"kind": scenario.objective.kind, "normalizer": getattr(objective, "normalizer", None)},
@@ -531,8 +555,9 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
         "methods": methods,
     }
     order = {
-        "library order (all actions)": np.arange(test.n_library),
-        "success-rate order (all actions)": np.argsort(-train.library_success().mean(axis=0), kind="stable"),
+        "library order (all actions)": np.arange(n_known),
+        "success-rate order (all actions)": np.argsort(-train.library_success()[:, :n_known].mean(axis=0),
+                                                       kind="stable"),
     }
     results["anytime"] = {
         **{name: anytime(np.asarray(m["test_lists"]), test) for name, m in methods.items()

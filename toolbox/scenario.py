@@ -114,6 +114,9 @@ class ConSeqOptRegressorMethod(_Method):
 
     kind: Literal["conseqopt_regressor"]
     estimator: RegressorSpec = RidgeSpec()
+    predict_with_new_actions: bool = Field(
+        False, description="list from the whole library, including the scenario's `new_actions` "
+        "it was not trained on (Algorithm 2's claim)")
     difference: Literal["abs", "signed"] = "abs"
 
 
@@ -122,6 +125,9 @@ class SCPMethod(_Method):
 
     kind: Literal["scp"]
     estimator: RegressorSpec = RidgeSpec()
+    predict_with_new_actions: bool = Field(
+        False, description="list from the whole library, including the scenario's `new_actions` "
+        "it was not trained on (Algorithm 2's claim)")
     n_rounds: int = Field(3, ge=0, le=50)
 
 
@@ -130,6 +136,9 @@ class SortFirstSlotMethod(_Method):
 
     kind: Literal["sort_first_slot"]
     estimator: RegressorSpec = RidgeSpec()
+    predict_with_new_actions: bool = Field(
+        False, description="list from the whole library, including the scenario's `new_actions` "
+        "it was not trained on (Algorithm 2's claim)")
 
 
 class StaticGreedyMethod(_Method):
@@ -220,6 +229,8 @@ class Scenario(StrictModel):
     train: int = Field(ge=1, le=1_000_000, description="training environments")
     test: int = Field(ge=1, le=1_000_000, description="test environments")
     slots: int = Field(ge=1, le=1000, description="the largest N; curves for k = 1..N")
+    new_actions: int = Field(0, ge=0, le=10_000, description="the library's last K actions are hidden "
+                             "from training; methods with `predict_with_new_actions` may list them")
     objective: ObjectiveSpec = Field(BestCostObjective(), description="what a list is worth")
     domain: DomainConfig = Field(description="the robot domain and its environments")
     methods: list[Method] = Field(min_length=1, description="methods to compare (the oracle is "

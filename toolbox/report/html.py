@@ -182,6 +182,29 @@ def _closed_loop(results: Mapping, colors: Mapping[str, str]) -> str:
     return "".join(parts)
 
 
+def _new_actions(results: Mapping) -> str:
+    rows = []
+    for name, m in results["methods"].items():
+        info = m.get("new_actions")
+        if not info:
+            continue
+        picked = ", ".join(f"{_esc(a)}: {n}" for a, n in info["picked"].items())
+        ok = info["success_when_picked"]
+        rows.append(f"<tr><td>{_esc(name)}</td><td>{info['share_of_slots']:.1%}</td>"
+                    f"<td>{info['lists_with_one']:.1%}</td><td>{_fmt(ok, '{:.1%}')}</td>"
+                    f"<td style='text-align:left;white-space:normal'>{picked}</td></tr>")
+    if not rows:
+        return ""
+    k = results["sizes"]["new_actions"]
+    return (f"<h2>New actions without retraining</h2><p class=note>The library's last {k} actions "
+            "were hidden from training. The methods below were trained on the others and then "
+            "listed from the whole library, new actions included (Algorithm 2 scores actions by "
+            "their features, so it needs no retraining); compare their curves with the same "
+            "method trained without them.</p><table><tr><th>method</th><th>slots filled by new "
+            "actions</th><th>lists with a new action</th><th>success of the new actions picked</th>"
+            f"<th>picks per new action</th></tr>{''.join(rows)}</table>")
+
+
 def _fmt(value, pattern: str) -> str:
     return "–" if value is None else pattern.format(value)
 
@@ -337,6 +360,7 @@ builds the greedy list on each test environment's true outcomes: no learner can 
 <p class=note>Each point is a budget k: the list's first k actions are tried in order until one
 succeeds. The dashed grey lines try the whole library in a fixed order; hover for the measured
 compute seconds per query.</p>
+{_new_actions(results)}
 {_closed_loop(results, colors)}
 <h2>Tables</h2>{tables}
 <h2>Library</h2>{_library_table(results)}

@@ -1,0 +1,177 @@
+"""CHOMP in numpy (Ratliff et al. 2009): covariant gradient descent on a discretized trajectory.
+
+The trajectory is ``n`` waypoints with fixed ends. The objective is a smoothness term
+``½‖Kξ + e‖²`` (K the finite-difference velocity matrix, e the fixed ends, metric A = KᵀK) plus
+an obstacle cost on the arm's collision spheres against the scene's boxes (analytic signed
+distances, :mod:`toolbox.manipulation.boxes`), with CHOMP's ε-smoothed hinge
+``c(d) = −d + ε/2`` (d < 0), ``(d − ε)²/(2ε)`` (0 ≤ d < ε), 0 beyond. Each step moves the
+trajectory along ``−A⁻¹∇``, which spreads a local push smoothly over the whole trajectory.
+
+Kinematics are the batched numpy forward kinematics of
+:class:`~toolbox.manipulation.kinematics.ArmKinematics` (checked against the Drake plant in
+tests). Obstacle gradients use ``Jᵀv`` without forming J: for a revolute joint with axis z at
+o, ``(z × (p − o))·v = z·(p × v) − z·(o × v)``, summed over the spheres the joint moves.
+
+The result is a trajectory; whether it succeeded is for the dense check to say.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolbox.manipulation.boxes import BoxSet, signed_distance, signed_distance_gradient
+from toolbox.manipulation.config import ChompConfig
+from toolbox.manipulation.kinematics import N_JOINTS, ArmKinematics
+
+
+@dataclass(frozen=True)
+class ChompResult:
+    trajectory: np.ndarray  # (n_waypoints, 7)
+    iterations: int
+    time_s: float
+    status: str
+    min_clearance_m: float  # CHOMP's own sphere model, at the waypoints
+
+
+@dataclass(frozen=True)
+class SmoothnessMetric:
+    """K, A = KᵀK and A⁻¹ for ``n`` interior waypoints (cached per size)."""
+
+    K: np.ndarray
+    A_inv: np.ndarray
+
+    @staticmethod
+    def for_size(n: int) -> SmoothnessMetric:
+        K = np.zeros((n + 1, n))
+        K[np.arange(n), np.arange(n)] = 1.0
+        K[np.arange(1, n + 1), np.arange(n)] = -1.0
+        A = K.T @ K
+        return SmoothnessMetric(K, np.linalg.inv(A))
+
+
+_METRICS: dict[int, SmoothnessMetric] = {}
+
+
+def _metric(n: int) -> SmoothnessMetric:
+    if n not in _METRICS:
+        _METRICS[n] = SmoothnessMetric.for_size(n)
+    return _METRICS[n]
+
+
+def _hinge(d: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """CHOMP's ε-smoothed obstacle cost and its derivative."""
+    cost = np.where(d < 0.0, -d + 0.5 * eps, np.where(d < eps, (d - eps) ** 2 / (2 * eps), 0.0))
+    grad = np.where(d < 0.0, -1.0, np.where(d < eps, (d - eps) / eps, 0.0))
+    return cost, grad
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product (np.cross spends most of its time normalizing axes)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+_ONEHOT: dict[int, np.ndarray] = {}
+
+
+def _link_onehot(kin: ArmKinematics) -> np.ndarray:
+    key = id(kin)
+    if key not in _ONEHOT:
+        _ONEHOT[key] = (np.arange(N_JOINTS + 1)[:, None] == kin.sphere_link[None, :]).astype(float)
+    return _ONEHOT[key]
+
+
+def obstacle_gradient(
+    kin: ArmKinematics, q: np.ndarray, boxes: BoxSet, eps: float
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Obstacle cost gradient in joint space for each configuration.
+
+    Returns (gradient (B, 7), cost (B,), smallest sphere clearance).
+    """
+    poses = kin.link_poses(q)
+    centers = kin.sphere_centers(q, poses)  # (B, S, 3)
+    n_b, n_s = centers.shape[:2]
+    d, _ = signed_distance(centers, boxes)  # (B, S, K)
+    d = d - kin.sphere_radius[None, :, None]
+    active = d < eps
+    cost, dc = _hinge(d[active], eps)
+    b_idx, s_idx, k_idx = np.nonzero(active)
+    g = signed_distance_gradient(centers[b_idx, s_idx], boxes, k_idx) * dc[:, None]
+    flat = b_idx * n_s + s_idx
+    v = np.stack([np.bincount(flat, g[:, i], minlength=n_b * n_s) for i in range(3)], axis=1)
+    v = v.reshape(n_b, n_s, 3)  # workspace gradient at each sphere
+    costs = np.bincount(b_idx, cost, minlength=n_b)
+    pxv = _cross(centers, v)  # (B, S, 3)
+    # sums over spheres by link, then suffix sums: joint j moves links j..7
+    onehot = _link_onehot(kin)  # (8, S)
+    by_link_pxv = onehot @ pxv  # (B, 8, 3)
+    by_link_v = onehot @ v
+    suffix_pxv = np.cumsum(by_link_pxv[:, ::-1], axis=1)[:, ::-1][:, 1:]  # (B, 7, 3)
+    suffix_v = np.cumsum(by_link_v[:, ::-1], axis=1)[:, ::-1][:, 1:]
+    axes = poses[:, 1:, :3, 2]
+    origins = poses[:, 1:, :3, 3]
+    grad = np.sum(axes * (suffix_pxv - _cross(origins, suffix_v)), axis=-1)
+    clearance = float(d.min()) if d.size else np.inf
+    return grad, costs, clearance
+
+
+def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: BoxSet) -> float:
+    centers = kin.sphere_centers(q)
+    d, _ = signed_distance(centers, boxes)
+    return float((d - kin.sphere_radius[None, :, None]).min()) if d.size else np.inf
+
+
+def optimize(
+    seed_waypoints: np.ndarray,
+    kin: ArmKinematics,
+    boxes: BoxSet,
+    config: ChompConfig,
+    limit_margin_rad: float = 0.01,
+) -> ChompResult:
+    """Run CHOMP from the seed's waypoints; the ends stay fixed."""
+    t0 = time.perf_counter()
+    traj = np.array(seed_waypoints, dtype=float)
+    q_start, q_goal = traj[0], traj[-1]
+    xi = traj[1:-1].copy()
+    n = len(xi)
+    if n == 0:
+        return ChompResult(traj, 0, time.perf_counter() - t0, "no interior waypoints",
+                           min_clearance(kin, traj, boxes))
+    metric = _metric(n)
+    e = np.zeros((n + 1, N_JOINTS))
+    e[0], e[-1] = -q_start, q_goal
+    smooth_offset = metric.K.T @ e
+    lo, hi = kin.q_lower + limit_margin_rad, kin.q_upper - limit_margin_rad
+    status = "iteration limit"
+    iterations = 0
+    clearance = np.inf
+    for iterations in range(1, config.max_iterations + 1):
+        g_obs, _, clearance = obstacle_gradient(kin, xi, boxes, config.epsilon_m)
+        if config.early_stop and clearance >= config.early_stop_clearance_m and iterations > 1:
+            # clear at the waypoints; check the midpoints too before stopping
+            full = np.vstack([q_start, xi, q_goal])
+            mids = 0.5 * (full[1:] + full[:-1])
+            if min_clearance(kin, mids, boxes) >= config.early_stop_clearance_m:
+                status = "clear"
+                iterations -= 1
+                break
+        g_smooth = metric.K.T @ (metric.K @ xi) + smooth_offset
+        grad = config.smoothness_weight * g_smooth + config.obstacle_weight * g_obs
+        step = config.step_size * (metric.A_inv @ grad)
+        norms = np.linalg.norm(step, axis=1)
+        biggest = norms.max()
+        if biggest > config.max_step_rad:
+            step *= config.max_step_rad / biggest
+        xi = np.clip(xi - step, lo, hi)
+        if time.perf_counter() - t0 > config.time_limit_s:
+            status = "time limit"
+            break
+    full = np.vstack([q_start, xi, q_goal])
+    return ChompResult(full, iterations, time.perf_counter() - t0, status,
+                       min_clearance(kin, full, boxes))

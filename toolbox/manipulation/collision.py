@@ -1,0 +1,73 @@
+"""Success as the paper's planner sees it: an independent dense check, and execution time.
+
+Success is decided here and only here: every edge of the final trajectory is checked at
+``dense_check_step_rad`` with Drake's ``SceneGraphCollisionChecker`` (environment and self
+collision), and every waypoint must lie within the joint limits. The optimizer's own opinion
+of its result is never consulted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolbox.manipulation.robot import SceneModel
+
+
+@dataclass(frozen=True)
+class DenseCheck:
+    """Outcome of the dense check of one trajectory."""
+
+    collision_free: bool
+    within_limits: bool
+    first_bad_edge: int | None  # index of the first colliding edge, if any
+    time_s: float
+
+    @property
+    def success(self) -> bool:
+        return self.collision_free and self.within_limits
+
+    @property
+    def status(self) -> str:
+        if not self.within_limits:
+            return "joint limits violated"
+        if not self.collision_free:
+            return f"collision on edge {self.first_bad_edge}"
+        return "collision-free"
+
+
+def dense_check(
+    model: SceneModel,
+    trajectory: np.ndarray,
+    q_lower: np.ndarray,
+    q_upper: np.ndarray,
+    limit_tolerance_rad: float = 1e-6,
+) -> DenseCheck:
+    """Check a (n_waypoints, 7) trajectory edge by edge with the scene's collision checker."""
+    import time
+
+    t0 = time.perf_counter()
+    traj = np.asarray(trajectory, dtype=float)
+    within = bool(
+        np.all(traj >= q_lower - limit_tolerance_rad) and np.all(traj <= q_upper + limit_tolerance_rad)
+    )
+    checker = model.checker
+    first_bad = None
+    if len(traj) == 1:
+        if not checker.CheckConfigCollisionFree(traj[0]):
+            first_bad = 0
+    for i in range(len(traj) - 1):
+        if not checker.CheckEdgeCollisionFree(traj[i], traj[i + 1]):
+            first_bad = i
+            break
+    return DenseCheck(first_bad is None, within, first_bad, time.perf_counter() - t0)
+
+
+def execution_time_s(trajectory: np.ndarray, max_speed_rad_s: float = 1.0) -> float:
+    """The paper's execution time: each joint moves at most ``max_speed_rad_s``, so a segment
+    takes its largest joint change divided by that speed; the trajectory takes their sum."""
+    traj = np.asarray(trajectory, dtype=float)
+    if len(traj) < 2:
+        return 0.0
+    return float(np.abs(np.diff(traj, axis=0)).max(axis=1).sum() / max_speed_rad_s)

@@ -1,0 +1,277 @@
+"""Scenario section of the manipulation domain: the scene distribution, the seed library, the
+local optimizer and how a result is judged.
+
+Everything here is plain pydantic data (no Drake): a worker process receives it, builds its
+own plant and reproduces every evaluation from it. Lengths are in metres, angles in radians,
+times in seconds; the unit is part of each field name.
+
+Scene structure families are mixed with weights (``obstacles.families``), each a variant chosen
+by its ``kind``. Only structures that block the route over the top of the target make the
+straight-line seed fail under a decent local optimizer (see ``FACTS.md``, "What makes seeds
+matter"), and the route that works should change from scene to scene: a tall wall with a door
+at a random lateral offset, a tall wall whose open end lies on a random side, a cabinet whose
+roof closes the space above the target and whose opening faces a random side, and plain
+clutter near the target (the easy scenes).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BeforeValidator, Field, model_validator
+
+from toolbox.schema import StrictModel
+
+
+def _list_to_tuple(value: object) -> object:
+    """YAML gives lists; the fields are tuples (hashable, frozen). Elements stay strict."""
+    return tuple(value) if isinstance(value, list) else value
+
+
+_Tuple = BeforeValidator(_list_to_tuple)
+Range = Annotated[tuple[float, float], _Tuple]
+IntRange = Annotated[tuple[int, int], _Tuple]
+Vec2 = Annotated[tuple[float, float], _Tuple]
+Vec3 = Annotated[tuple[float, float, float], _Tuple]
+Joints7 = Annotated[tuple[float, float, float, float, float, float, float], _Tuple]
+Opening = Literal["front", "left", "right"]
+
+#: Start posture of the arm: hand retracted above the near edge of the table, gripper down.
+DEFAULT_START_Q = (0.0, -0.3, 0.0, -1.9, 0.0, 1.2, 0.0)
+
+
+def _check_range(name: str, value: tuple[float, float]) -> None:
+    if value[0] > value[1]:
+        raise ValueError(f"{name} must be (low, high) with low <= high; got {value}")
+
+
+class RangeModel(StrictModel):
+    """Base of sections holding ``(low, high)`` pairs: checks every such pair is ordered."""
+
+    @model_validator(mode="after")
+    def _ranges_ordered(self) -> RangeModel:
+        for name, value in self:
+            if isinstance(value, tuple) and len(value) == 2 and all(
+                isinstance(v, (int, float)) for v in value
+            ):
+                _check_range(name, value)
+        return self
+
+
+class TableConfig(StrictModel):
+    """The table in front of the robot; its top surface is at ``top_z_m``."""
+
+    size_m: Vec3 = (0.9, 1.4, 0.05)
+    center_xy_m: Vec2 = (0.72, 0.0)
+    top_z_m: float = 0.0
+
+
+class TargetConfig(RangeModel):
+    """The object to grasp: a box placed uniformly in a region of the table top."""
+
+    size_m: Vec3 = (0.05, 0.05, 0.12)
+    x_range_m: Range = (0.58, 0.75)
+    y_range_m: Range = (-0.3, 0.3)
+
+
+class DoorWallFamily(RangeModel):
+    """A tall wall between the robot and the target with a door at a random lateral offset.
+
+    The wall is perpendicular to the base→target direction, ``distance_m`` in front of the
+    target (towards the robot). When the door is lower than the wall a lintel closes the wall
+    above it, so the way to the target is through the door (or around a wall end, if reachable).
+    """
+
+    kind: Literal["door_wall"] = "door_wall"
+    weight: float = Field(default=1.0, ge=0.0)
+    distance_m: Range = (0.12, 0.20)
+    height_m: Range = (1.3, 1.5)
+    width_m: Range = (1.0, 1.3)
+    thickness_m: float = Field(default=0.05, gt=0.0)
+    door_width_m: Range = (0.30, 0.40)
+    door_height_m: Range = (0.8, 1.5)
+    door_offset_m: Range = (-0.3, 0.3)
+    n_clutter: IntRange = (0, 2)
+
+
+class WallEndFamily(RangeModel):
+    """A tall wall between the robot and the target on one (random) side of the base→target
+    line; its end stays ``end_offset_m`` clear of that line, where the goal posture crosses."""
+
+    kind: Literal["wall_end"] = "wall_end"
+    weight: float = Field(default=1.0, ge=0.0)
+    distance_m: Range = (0.12, 0.20)
+    height_m: Range = (1.3, 1.5)
+    width_m: Range = (0.7, 1.0)
+    thickness_m: float = Field(default=0.05, gt=0.0)
+    end_offset_m: Range = (0.10, 0.20)
+    n_clutter: IntRange = (0, 2)
+
+
+class RadialWallFamily(RangeModel):
+    """A tall wall running away from the robot base between the start hand and the target.
+
+    The arm has to swing joint 1 across it: over the top is closed (``height_m``), the far end
+    lies beyond reach, so the ways across are a door at a random radius (if drawn), the gap
+    near the base (``inner_radius_m``) or, for low walls, over the top. Needs a start yaw that
+    differs from the target's azimuth (``start_yaw_range_rad``); scenes whose start hand and
+    target are closer than ``min_separation_rad`` in azimuth are redrawn.
+    """
+
+    kind: Literal["radial_wall"] = "radial_wall"
+    weight: float = Field(default=1.0, ge=0.0)
+    height_m: Range = (1.3, 1.5)
+    inner_radius_m: Range = (0.25, 0.45)
+    outer_radius_m: Range = (1.0, 1.15)
+    thickness_m: float = Field(default=0.05, gt=0.0)
+    door_probability: float = Field(default=0.6, ge=0.0, le=1.0)
+    door_radius_m: Range = (0.45, 0.75)
+    door_width_m: Range = (0.28, 0.40)
+    door_height_m: Range = (0.6, 1.5)
+    min_separation_rad: float = Field(default=0.45, ge=0.0)
+    n_clutter: IntRange = (0, 2)
+
+
+class CabinetFamily(RangeModel):
+    """A cabinet around the target: a roof that closes the space above it, walls on three
+    sides and an opening on a random side (towards the robot, left or right)."""
+
+    kind: Literal["cabinet"] = "cabinet"
+    weight: float = Field(default=1.0, ge=0.0)
+    inner_width_m: Range = (0.40, 0.55)
+    inner_depth_m: Range = (0.40, 0.55)
+    inner_height_m: Range = (0.60, 0.75)
+    thickness_m: float = Field(default=0.04, gt=0.0)
+    openings: Annotated[tuple[Opening, ...], _Tuple] = ("front", "left", "right")
+    n_clutter: IntRange = (0, 1)
+
+
+class ClutterFamily(RangeModel):
+    """Random boxes on the table near the target (the easy scenes)."""
+
+    kind: Literal["clutter"] = "clutter"
+    weight: float = Field(default=1.0, ge=0.0)
+    n_boxes: IntRange = (3, 8)
+    size_m: Range = (0.05, 0.30)
+    height_m: Range = (0.05, 0.45)
+    radius_m: Range = (0.12, 0.40)
+
+
+Family = Annotated[
+    DoorWallFamily | WallEndFamily | RadialWallFamily | CabinetFamily | ClutterFamily,
+    Field(discriminator="kind"),
+]
+
+
+class ClutterBoxes(RangeModel):
+    """Size of the extra clutter boxes that a structure family may add near the target."""
+
+    size_m: Range = (0.05, 0.15)
+    height_m: Range = (0.05, 0.25)
+    radius_m: Range = (0.12, 0.30)
+
+
+class ObstacleConfig(StrictModel):
+    """Obstacle structure families, mixed with their weights."""
+
+    families: Annotated[tuple[Family, ...], _Tuple] = (
+        RadialWallFamily(weight=0.35),
+        DoorWallFamily(weight=0.15),
+        WallEndFamily(weight=0.15),
+        CabinetFamily(weight=0.25),
+        ClutterFamily(weight=0.10),
+    )
+    clutter: ClutterBoxes = ClutterBoxes()
+
+    @model_validator(mode="after")
+    def _some_weight(self) -> ObstacleConfig:
+        if not self.families or sum(f.weight for f in self.families) <= 0.0:
+            raise ValueError("obstacles.families needs at least one family with weight > 0")
+        return self
+
+
+class RejectionConfig(StrictModel):
+    """Rules a sampled scene must pass; a scene that fails is resampled from the next draw of
+    its own random stream."""
+
+    max_attempts: int = Field(default=60, ge=1)
+    ik_restarts: int = Field(default=3, ge=1)
+    ik_max_iterations: int = Field(default=300, ge=1)
+    ik_time_limit_s: float = Field(default=0.2, gt=0.0)
+    ik_position_tolerance_m: float = Field(default=0.002, gt=0.0)
+    ik_angle_tolerance_rad: float = Field(default=0.05, ge=0.0)
+    ik_min_distance_m: float = Field(default=0.01, ge=0.0)
+    start_clearance_m: float = Field(default=0.02, ge=0.0)
+
+
+class SeedLibraryConfig(StrictModel):
+    """The library: ``n_left + n_right`` seeds start → left/right posture → exploration point →
+    goal. The exploration offsets are drawn once from ``library_seed`` and fixed per seed index."""
+
+    n_left: int = Field(default=15, ge=0)
+    n_right: int = Field(default=15, ge=0)
+    perturbation_scale_rad: float = Field(default=0.6, ge=0.0)
+    library_seed: int = Field(default=20120613, ge=0)
+    n_waypoints: int = Field(default=32, ge=4)
+
+    @model_validator(mode="after")
+    def _some_seed(self) -> SeedLibraryConfig:
+        if self.n_left + self.n_right < 1:
+            raise ValueError("seeds: n_left + n_right must be >= 1")
+        return self
+
+
+class ChompConfig(StrictModel):
+    """Numpy CHOMP: covariant gradient descent, finite-difference smoothness metric, obstacle
+    cost on link spheres against analytic box distances."""
+
+    kind: Literal["chomp"] = "chomp"
+    max_iterations: int = Field(default=30, ge=1)
+    time_limit_s: float = Field(default=0.5, gt=0.0)
+    step_size: float = Field(default=0.05, gt=0.0)
+    smoothness_weight: float = Field(default=0.05, ge=0.0)
+    obstacle_weight: float = Field(default=1.0, ge=0.0)
+    epsilon_m: float = Field(default=0.06, gt=0.0)
+    max_step_rad: float = Field(default=0.12, gt=0.0)
+    early_stop: bool = True
+    early_stop_clearance_m: float = Field(default=0.015, ge=0.0)
+
+
+class KinematicTrajoptConfig(StrictModel):
+    """Drake ``KinematicTrajectoryOptimization`` solved by SNOPT, always with limits."""
+
+    kind: Literal["kinematic_trajopt"] = "kinematic_trajopt"
+    max_iterations: int = Field(default=200, ge=1)
+    """SNOPT major iterations."""
+    max_minor_iterations: int = Field(default=2000, ge=1)
+    time_limit_s: float = Field(default=0.5, gt=0.0)
+    num_control_points: int = Field(default=10, ge=4)
+    spline_order: int = Field(default=4, ge=2)
+    num_collision_samples: int = Field(default=25, ge=2)
+    min_distance_m: float = Field(default=0.03, ge=0.0)
+    influence_distance_m: float = Field(default=0.08, gt=0.0)
+    max_velocity_rad_s: float = Field(default=1.0, gt=0.0)
+    duration_range_s: Range = (0.5, 30.0)
+
+
+Optimizer = Annotated[ChompConfig | KinematicTrajoptConfig, Field(discriminator="kind")]
+
+
+class ManipulationConfig(RangeModel):
+    """The manipulation domain: 7-DOF arm reaching a pre-grasp pose over a target on a table."""
+
+    kind: Literal["manipulation"] = "manipulation"
+    table: TableConfig = TableConfig()
+    target: TargetConfig = TargetConfig()
+    obstacles: ObstacleConfig = ObstacleConfig()
+    start_q_rad: Joints7 = DEFAULT_START_Q
+    start_yaw_range_rad: Range = (-1.0, 1.0)
+    """Joint 1 of the start is drawn from this range (added to ``start_q_rad[0]``)."""
+    start_noise_rad: float = Field(default=0.0, ge=0.0)
+    pregrasp_offset_m: float = Field(default=0.10, ge=0.0)
+    rejection: RejectionConfig = RejectionConfig()
+    seeds: SeedLibraryConfig = SeedLibraryConfig()
+    optimizer: Optimizer = ChompConfig()
+    dense_check_step_rad: float = Field(default=0.02, gt=0.0)
+    failure_penalty_s: float = Field(default=40.0, ge=0.0)
+    max_speed_rad_s: float = Field(default=1.0, gt=0.0)

@@ -1,0 +1,143 @@
+"""The manipulation domain as the pipeline sees it (:class:`toolbox.domain.Domain`).
+
+An environment is a :class:`~toolbox.manipulation.scenes.Scene` (plain data, it pickles).
+Evaluating an action optimizes its seed with the configured local optimizer (numpy CHOMP or
+Drake's KinematicTrajectoryOptimization) and judges the result with the dense check only.
+The Drake objects of a scene (plant, checker) are built inside the process that needs them
+and cached there for the few scenes it is working on.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import OrderedDict
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from toolbox.domain import Evaluation, Features
+from toolbox.manipulation import chomp, trajopt
+from toolbox.manipulation.collision import dense_check, execution_time_s
+from toolbox.manipulation.config import ChompConfig, ManipulationConfig
+from toolbox.manipulation.features import context_features, seed_features
+from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_model
+from toolbox.manipulation.scenes import Scene, sample_scene
+from toolbox.manipulation.seeds import STRAIGHT_LINE, Seed, build_library, seed_ids, straight_line
+
+#: bump when a change in this folder changes evaluations or features
+DOMAIN_VERSION = 1
+_MODEL_CACHE_SIZE = 4
+
+
+class ManipulationDomain:
+    """7-DOF arm reaching a pre-grasp pose over a target on a cluttered table."""
+
+    def __init__(self, config: ManipulationConfig, random_seed: int) -> None:
+        self.config = config
+        self.random_seed = random_seed
+        self._kin = arm_kinematics()
+        self._models: OrderedDict[str, SceneModel] = OrderedDict()
+
+    # -- Domain protocol -------------------------------------------------------------------
+
+    def action_ids(self) -> list[str]:
+        return seed_ids(self.config.seeds)
+
+    def reference_ids(self) -> list[str]:
+        return [STRAIGHT_LINE]
+
+    def evaluation_key(self) -> Mapping[str, Any]:
+        return {
+            "domain": "manipulation",
+            "version": DOMAIN_VERSION,
+            "random_seed": self.random_seed,
+            "config": self.config.model_dump(mode="json"),
+        }
+
+    def environment(self, split: str, index: int, seed: np.random.SeedSequence) -> Scene:
+        scene, model = sample_scene(self.config, split, index, seed)
+        self._remember(scene, model)
+        return scene
+
+    def evaluate(self, environment: Scene, action_ids: Sequence[str]) -> list[Evaluation]:
+        by_id = {s.action_id: s for s in self.seeds(environment)}
+        unknown = [a for a in action_ids if a not in by_id]
+        if unknown:
+            raise ValueError(
+                f"unknown action ids {unknown}; choose from {sorted(by_id)}"
+            )
+        return [self.evaluate_seed(environment, by_id[a]) for a in action_ids]
+
+    def features(self, environment: Scene) -> Features:
+        seeds = self.seeds(environment)
+        boxes = environment.box_set()
+        F = seed_features(self._kin, seeds[1:], environment.q_goal, boxes)
+        X = context_features(self._kin, np.array(environment.target.center_m),
+                             environment.q_start, environment.q_goal, seeds[0], boxes)
+        return Features(X=X, F=F)
+
+    # -- helpers the report and the benchmark use ------------------------------------------
+
+    def seeds(self, environment: Scene) -> list[Seed]:
+        """The straight line followed by the library's seeds, in ``action_ids`` order."""
+        n = self.config.seeds.n_waypoints
+        sl = straight_line(environment.q_start, environment.q_goal, n)
+        return [sl] + build_library(self.config.seeds, environment.q_start, environment.q_goal,
+                                    self._kin.q_lower, self._kin.q_upper)
+
+    def tool_path(self, trajectory: np.ndarray) -> np.ndarray:
+        """Tool centre point positions along a (n, 7) joint trajectory, (n, 3)."""
+        return self._kin.tool_positions(np.asarray(trajectory, dtype=float))
+
+    def scene_model(self, environment: Scene) -> SceneModel:
+        """The scene's Drake objects, built in this process on first use and cached."""
+        key = self._model_key(environment)
+        model = self._models.get(key)
+        if model is None:
+            model = build_scene_model(environment.to_sdf(), self.config.dense_check_step_rad)
+            self._remember(environment, model)
+        else:
+            self._models.move_to_end(key)
+        return model
+
+    def evaluate_seed(self, environment: Scene, seed: Seed) -> Evaluation:
+        """Optimize one seed and judge the result by the dense check only."""
+        t0 = time.perf_counter()
+        model = self.scene_model(environment)
+        opt = self.config.optimizer
+        try:
+            if isinstance(opt, ChompConfig):
+                result = chomp.optimize(seed.waypoints, self._kin, environment.box_set(), opt)
+                trajectory, opt_status = result.trajectory, f"chomp {result.status} ({result.iterations} it)"
+            else:
+                result = trajopt.optimize(seed.waypoints, model, opt, self.config.seeds.n_waypoints)
+                trajectory, opt_status = result.trajectory, result.status
+        except RuntimeError as error:  # a solver that throws is a failed optimization
+            elapsed = time.perf_counter() - t0
+            return Evaluation(self.config.failure_penalty_s, False, elapsed,
+                              f"optimizer error: {error}",
+                              {"trajectory": seed.waypoints.astype(np.float32)})
+        check = dense_check(model, trajectory, self._kin.q_lower, self._kin.q_upper)
+        elapsed = time.perf_counter() - t0
+        cost = (execution_time_s(trajectory, self.config.max_speed_rad_s) if check.success
+                else self.config.failure_penalty_s)
+        return Evaluation(
+            cost=float(cost),
+            success=check.success,
+            time_s=elapsed,
+            status=f"{opt_status}; {check.status}",
+            arrays={"trajectory": np.asarray(trajectory, dtype=np.float32)},
+        )
+
+    # -- internals -------------------------------------------------------------------------
+
+    @staticmethod
+    def _model_key(scene: Scene) -> str:
+        return f"{scene.key}:{hash(scene.boxes)}"
+
+    def _remember(self, scene: Scene, model: SceneModel) -> None:
+        self._models[self._model_key(scene)] = model
+        self._models.move_to_end(self._model_key(scene))
+        while len(self._models) > _MODEL_CACHE_SIZE:
+            self._models.popitem(last=False)

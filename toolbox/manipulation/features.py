@@ -1,0 +1,117 @@
+"""The paper's 17 features per seed, and a context vector per scene (numpy only).
+
+Per seed (one row of F, in this order):
+
+ 0      joint-space length of the seed
+ 1      task-space length of the tool centre point's path
+ 2–4    tool centre point xyz at the exploration point
+ 5–7    the distance field (CHOMP's: smallest sphere-to-obstacle clearance of the arm) at the
+        quarter points (25%, 50%, 75% of joint-space arc length) of the seed
+ 8–11   joints 1–4 at the exploration point
+ 12–15  joints 1–4 at the goal
+ 16     whether the seed's left/right arm posture matches the goal's elbow side
+        (1 match, 0 mismatch, 0.5 when the goal's elbow is within ``NEUTRAL_ELBOW_M`` of the
+        shoulder–wrist plane)
+
+The context vector X (for Algorithm 1) holds what the scene looks like from the robot: target
+position, start and goal configurations, the goal's elbow side, the straight-line seed's 17
+features, and the distance field probed at fixed points in the target's frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toolbox.manipulation.boxes import BoxSet, signed_distance
+from toolbox.manipulation.kinematics import ArmKinematics
+from toolbox.manipulation.seeds import Seed
+
+N_SEED_FEATURES = 17
+SEED_FEATURE_NAMES = (
+    "joint_length_rad", "task_length_m", "explore_x_m", "explore_y_m", "explore_z_m",
+    "clearance_q1_m", "clearance_q2_m", "clearance_q3_m",
+    "explore_q1", "explore_q2", "explore_q3", "explore_q4",
+    "goal_q1", "goal_q2", "goal_q3", "goal_q4", "same_side_as_goal",
+)
+NEUTRAL_ELBOW_M = 0.03
+#: probe points of the context vector, in the target's frame (u away from base, v left, z up)
+PROBE_U_M = (-0.3, -0.15, 0.0)
+PROBE_V_M = (-0.25, 0.0, 0.25)
+PROBE_Z_M = (0.3, 0.6)
+
+
+def elbow_offset_m(kin: ArmKinematics, q: np.ndarray) -> float:
+    """Signed distance of the elbow from the vertical shoulder–wrist plane (+ = left)."""
+    poses = kin.link_poses(np.atleast_2d(q))[0]
+    shoulder, elbow, wrist = poses[2, :3, 3], poses[4, :3, 3], poses[6, :3, 3]
+    normal = np.cross([0.0, 0.0, 1.0], wrist - shoulder)
+    norm = np.linalg.norm(normal)
+    return float(normal @ (elbow - shoulder) / norm) if norm > 1e-9 else 0.0
+
+
+def clearance(kin: ArmKinematics, q: np.ndarray, boxes: BoxSet) -> np.ndarray:
+    """Smallest sphere-to-box clearance at each configuration, (B,)."""
+    centers = kin.sphere_centers(np.atleast_2d(q))
+    d, _ = signed_distance(centers, boxes)
+    if d.shape[-1] == 0:
+        return np.full(len(centers), np.inf)
+    return (d - kin.sphere_radius[None, :, None]).min(axis=(1, 2))
+
+
+def _at_fractions(path: np.ndarray, fractions: np.ndarray) -> np.ndarray:
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = fractions * cum[-1]
+    return np.stack([np.interp(s, cum, path[:, j]) for j in range(path.shape[1])], axis=1)
+
+
+def seed_features(
+    kin: ArmKinematics, seeds: list[Seed], q_goal: np.ndarray, boxes: BoxSet
+) -> np.ndarray:
+    """The 17 features of each seed, (n_seeds, 17)."""
+    goal_offset = elbow_offset_m(kin, q_goal)
+    goal_side = 0.0 if abs(goal_offset) < NEUTRAL_ELBOW_M else float(np.sign(goal_offset))
+    quarters = np.array([0.25, 0.5, 0.75])
+    rows = []
+    for seed in seeds:
+        path = seed.waypoints
+        joint_length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+        tool = kin.tool_positions(path)
+        task_length = float(np.linalg.norm(np.diff(tool, axis=0), axis=1).sum())
+        explore_xyz = kin.tool_positions(seed.explore[None])[0]
+        field = clearance(kin, _at_fractions(path, quarters), boxes)
+        if goal_side == 0.0 or seed.side == 0.0:
+            same = 0.5
+        else:
+            same = 1.0 if seed.side == goal_side else 0.0
+        rows.append(np.concatenate([
+            [joint_length, task_length], explore_xyz, field, seed.explore[:4], q_goal[:4], [same],
+        ]))
+    return np.array(rows, dtype=float)
+
+
+def context_features(
+    kin: ArmKinematics,
+    target_center: np.ndarray,
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+    straight_line: Seed,
+    boxes: BoxSet,
+) -> np.ndarray:
+    """Context vector of a scene (see the module docstring)."""
+    xy = np.asarray(target_center[:2], dtype=float)
+    u = xy / max(np.linalg.norm(xy), 1e-9)
+    v = np.array([-u[1], u[0]])
+    probes = []
+    for du in PROBE_U_M:
+        for dv in PROBE_V_M:
+            for z in PROBE_Z_M:
+                p = xy + du * u + dv * v
+                probes.append([p[0], p[1], z])
+    d, _ = signed_distance(np.array(probes), boxes)
+    probe = d.min(axis=1) if d.shape[-1] else np.full(len(probes), 1.0)
+    sl = seed_features(kin, [straight_line], q_goal, boxes)[0]
+    return np.concatenate([
+        np.asarray(target_center, dtype=float), q_start, q_goal,
+        [elbow_offset_m(kin, q_goal)], sl, np.minimum(probe, 1.0),
+    ])

@@ -1,0 +1,107 @@
+"""The seed library: 30 initial trajectories (the paper's control library) and the straight line.
+
+Seed ``i`` goes start → a left- or right-arm posture (the prefix) → an exploration point →
+goal, piecewise straight in joint space. The exploration point is the midpoint of the scene's
+own start→goal straight line plus an offset that is drawn once from ``library_seed`` and fixed
+per seed index, so seed ``i`` means the same thing in every scene (Algorithm 1's classes are
+the seed indices). The first ``n_left`` seeds take the left posture, the others the right one.
+
+The postures are real arm configurations in front of the robot, hand above the near table
+edge, elbow swung to the left (right) of the shoulder–wrist plane; the right posture is the
+left one mirrored through the robot's xz plane (joints 1, 3, 5, 7 change sign). Both turn
+with the start's joint 1, so the prefix stays short whatever the start's yaw.
+
+``straight_line`` is the paper's "No Seed" baseline: straight from start to goal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolbox.manipulation.config import SeedLibraryConfig
+
+STRAIGHT_LINE = "straight_line"
+
+#: Left-arm posture for a start yaw of 0 (elbow 0.2 m left of the shoulder–wrist plane,
+#: tool at about (0.42, 0.15, 0.48) m pointing down); found once by constrained least squares
+#: near the default start posture.
+LEFT_POSTURE = np.array([-1.299, -0.502, 1.254, -1.781, 0.497, 1.218, 0.0])
+MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+RIGHT_POSTURE = LEFT_POSTURE * MIRROR
+#: Joint 1 of the start posture the two postures were found for.
+POSTURE_REFERENCE_YAW = 0.0
+
+
+@dataclass(frozen=True)
+class Seed:
+    """One seed trajectory in one scene: waypoints and what the features need."""
+
+    action_id: str
+    waypoints: np.ndarray  # (n_waypoints, 7), first = start, last = goal
+    explore: np.ndarray  # (7,) the exploration point (the goal for the straight line)
+    side: float  # +1 left posture, -1 right posture, 0 straight line
+    vertices: np.ndarray  # (n_vertices, 7) corners of the piecewise-straight path
+
+
+def seed_ids(config: SeedLibraryConfig) -> list[str]:
+    left = [f"left_{i:02d}" for i in range(config.n_left)]
+    right = [f"right_{i:02d}" for i in range(config.n_right)]
+    return left + right
+
+
+def exploration_offsets(config: SeedLibraryConfig) -> np.ndarray:
+    """The fixed per-index offsets, (n_seeds, 7), from ``library_seed`` alone."""
+    rng = np.random.default_rng(np.random.SeedSequence(config.library_seed))
+    n = config.n_left + config.n_right
+    return rng.normal(0.0, config.perturbation_scale_rad, size=(n, 7))
+
+
+def resample_path(vertices: np.ndarray, n_waypoints: int) -> np.ndarray:
+    """Points equally spaced in joint-space arc length along a polyline (ends kept)."""
+    vertices = np.asarray(vertices, dtype=float)
+    seg = np.linalg.norm(np.diff(vertices, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    if cum[-1] <= 1e-12:
+        return np.repeat(vertices[:1], n_waypoints, axis=0)
+    s = np.linspace(0.0, cum[-1], n_waypoints)
+    out = np.stack([np.interp(s, cum, vertices[:, j]) for j in range(vertices.shape[1])], axis=1)
+    out[0], out[-1] = vertices[0], vertices[-1]
+    return out
+
+
+def postures_for_start(q_start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Left and right postures turned with the start's joint 1."""
+    turn = np.zeros(7)
+    turn[0] = q_start[0] - POSTURE_REFERENCE_YAW
+    return LEFT_POSTURE + turn, RIGHT_POSTURE + turn
+
+
+def straight_line(q_start: np.ndarray, q_goal: np.ndarray, n_waypoints: int) -> Seed:
+    vertices = np.stack([q_start, q_goal])
+    return Seed(STRAIGHT_LINE, resample_path(vertices, n_waypoints), q_goal.copy(), 0.0,
+                vertices)
+
+
+def build_library(
+    config: SeedLibraryConfig,
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+    q_lower: np.ndarray,
+    q_upper: np.ndarray,
+) -> list[Seed]:
+    """The library's seeds for one scene, in :func:`seed_ids` order."""
+    offsets = exploration_offsets(config)
+    left, right = postures_for_start(q_start)
+    midpoint = 0.5 * (q_start + q_goal)
+    margin = 0.02
+    seeds = []
+    for i, action_id in enumerate(seed_ids(config)):
+        is_left = i < config.n_left
+        posture = np.clip(left if is_left else right, q_lower + margin, q_upper - margin)
+        explore = np.clip(midpoint + offsets[i], q_lower + margin, q_upper - margin)
+        vertices = np.stack([q_start, posture, explore, q_goal])
+        seeds.append(Seed(action_id, resample_path(vertices, config.n_waypoints), explore,
+                          1.0 if is_left else -1.0, vertices))
+    return seeds

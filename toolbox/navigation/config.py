@@ -1,0 +1,334 @@
+"""Scenario section of the navigation domain: terrain, map source, rover, library, features.
+
+Every model derives from :class:`toolbox.schema.StrictModel` (closed, strict, frozen). Units
+are in the field names; variants are chosen by a ``kind:`` field. The defaults are the
+cluttered paper-size terrain tuned in ``benchmarks/rover.py`` (35% woods, ~10% water,
+buildings), on which the oracle leaves headroom over Green–Kelly at N = 30.
+
+Paths to map files are plain strings: the scenario loader checks that they exist and
+:mod:`toolbox.navigation.terrain` raises :class:`~toolbox.navigation.terrain.MapFileError`
+naming the file when one cannot be read.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from toolbox.schema import StrictModel
+
+Channel = Annotated[int, Field(ge=0, le=255)]
+RGB = tuple[Channel, Channel, Channel]
+"""An 8-bit colour; YAML lists are accepted (the field is lax only about list vs. tuple)."""
+
+
+def _rgb(default: tuple[int, int, int]) -> RGB:
+    return Field(default, strict=False)  # type: ignore[return-value]
+
+
+class TerrainClass(StrictModel):
+    """One terrain class: how it looks from above and what it costs to cross."""
+
+    name: str = Field(min_length=1)
+    colour_rgb: RGB = _rgb((128, 128, 128))
+    texture: Literal["noise", "stripes", "speckle"] = "noise"
+    texture_amplitude: float = Field(25.0, ge=0.0, le=255.0)
+    """Peak deviation of the texture from ``colour_rgb``, in 8-bit units."""
+    texture_period_m: float = Field(2.0, gt=0.0)
+    """Correlation length (noise), stripe period (stripes) or dot spacing (speckle)."""
+    cost_per_m: float = Field(1.0, gt=0.0)
+    """Mobility cost per metre travelled; ignored when ``lethal``."""
+    lethal: bool = False
+
+
+def default_terrain_classes() -> list[TerrainClass]:
+    return [
+        TerrainClass(name="road", colour_rgb=(150, 140, 120), texture="stripes",
+                     texture_amplitude=12.0, texture_period_m=1.5, cost_per_m=1.0),
+        TerrainClass(name="grass", colour_rgb=(110, 160, 70), texture="noise",
+                     texture_amplitude=18.0, texture_period_m=1.0, cost_per_m=3.0),
+        TerrainClass(name="brush", colour_rgb=(130, 120, 60), texture="speckle",
+                     texture_amplitude=40.0, texture_period_m=1.5, cost_per_m=10.0),
+        TerrainClass(name="woods", colour_rgb=(40, 80, 35), texture="noise",
+                     texture_amplitude=30.0, texture_period_m=3.0, cost_per_m=30.0),
+        TerrainClass(name="water", colour_rgb=(50, 80, 150), texture="stripes",
+                     texture_amplitude=15.0, texture_period_m=4.0, lethal=True),
+        TerrainClass(name="building", colour_rgb=(190, 185, 180), texture="speckle",
+                     texture_amplitude=20.0, texture_period_m=1.0, lethal=True),
+    ]
+
+
+# --------------------------------------------------------------------------------------
+# Map sources
+
+
+class VegetationConfig(StrictModel):
+    """Vegetation regions: one smooth noise field cut at quantiles into classes."""
+
+    classes: list[str] = Field(default_factory=lambda: ["grass", "brush", "woods"], min_length=1)
+    fractions: list[Annotated[float, Field(ge=0.0)]] = Field(
+        default_factory=lambda: [0.40, 0.25, 0.35], min_length=1
+    )
+    """Area fraction of each class (normalized to sum 1); low noise values get the first."""
+    feature_size_m: float = Field(6.0, gt=0.0)
+    """Correlation length of the noise field (standard deviation of its Gaussian)."""
+
+    @model_validator(mode="after")
+    def _same_length(self) -> VegetationConfig:
+        if len(self.classes) != len(self.fractions):
+            raise ValueError(
+                f"vegetation.classes has {len(self.classes)} entries but vegetation.fractions "
+                f"has {len(self.fractions)}: give one fraction per class"
+            )
+        if sum(self.fractions) <= 0.0:
+            raise ValueError("vegetation.fractions must not all be 0")
+        return self
+
+
+class RoadConfig(StrictModel):
+    """Roads as smooth polylines between two map edges."""
+
+    terrain: str = "road"
+    count: int = Field(5, ge=0)
+    width_m: float = Field(2.0, gt=0.0)
+    n_control_points: int = Field(5, ge=2)
+    wiggle_fraction: float = Field(0.25, ge=0.0, le=1.0)
+    """Sideways scatter of the control points, as a fraction of the map size."""
+
+
+class BlobObstacles(StrictModel):
+    """Blobs (ponds, rock fields): the top ``area_fraction`` of a smooth noise field."""
+
+    kind: Literal["blobs"] = "blobs"
+    terrain: str = "water"
+    area_fraction: float = Field(0.10, ge=0.0, le=0.9)
+    feature_size_m: float = Field(3.0, gt=0.0)
+
+
+class RectangleObstacles(StrictModel):
+    """Rotated rectangles (buildings) placed off the roads."""
+
+    kind: Literal["rectangles"] = "rectangles"
+    terrain: str = "building"
+    count: int = Field(25, ge=0)
+    side_min_m: float = Field(3.0, gt=0.0)
+    side_max_m: float = Field(10.0, gt=0.0)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> RectangleObstacles:
+        if self.side_max_m < self.side_min_m:
+            raise ValueError("side_max_m must be >= side_min_m")
+        return self
+
+
+Obstacles = Annotated[BlobObstacles | RectangleObstacles, Field(discriminator="kind")]
+
+
+class ProceduralMap(StrictModel):
+    """Maps generated from a seed: vegetation, then blobs, then roads, then rectangles."""
+
+    kind: Literal["procedural"] = "procedural"
+    size_cells: int = Field(256, ge=16, le=4096)
+    cell_size_m: float = Field(0.5, gt=0.0)
+    vegetation: VegetationConfig = Field(default_factory=VegetationConfig)
+    roads: RoadConfig = Field(default_factory=RoadConfig)
+    obstacles: list[Obstacles] = Field(
+        default_factory=lambda: [BlobObstacles(), RectangleObstacles()]
+    )
+    n_train_maps: int = Field(8, ge=1)
+    """Training maps (environments of split ``train`` come from runs on these)."""
+    n_test_maps: int = Field(8, ge=1)
+    """Held-out maps for split ``test`` and the closed loop."""
+
+
+class LegendEntry(StrictModel):
+    """A class-map colour and the terrain class it stands for."""
+
+    colour_rgb: RGB = _rgb((0, 0, 0))
+    terrain: str
+
+
+class ClassMapFiles(StrictModel):
+    """A real site: overhead colour PNG plus a class-map PNG whose colours are in ``legend``."""
+
+    kind: Literal["class_map_files"] = "class_map_files"
+    overhead_png: str
+    class_map_png: str
+    legend: list[LegendEntry] = Field(min_length=1)
+    cell_size_m: float = Field(0.5, gt=0.0)
+    test_fraction: float = Field(0.5, gt=0.0, lt=1.0)
+    """The rightmost ``test_fraction`` of the columns holds test starts and goals."""
+
+
+class CostMapFiles(StrictModel):
+    """A real site: overhead colour PNG plus a grey cost-map PNG.
+
+    A grey value ``v`` costs ``cost_per_m_at_0 + v / 255 * (cost_per_m_at_255 - cost_per_m_at_0)``
+    per metre; values ``>= lethal_at_or_above`` are lethal.
+    """
+
+    kind: Literal["cost_map_files"] = "cost_map_files"
+    overhead_png: str
+    cost_map_png: str
+    cost_per_m_at_0: float = Field(1.0, gt=0.0)
+    cost_per_m_at_255: float = Field(20.0, gt=0.0)
+    lethal_at_or_above: int = Field(255, ge=1, le=256)
+    cell_size_m: float = Field(0.5, gt=0.0)
+    test_fraction: float = Field(0.5, gt=0.0, lt=1.0)
+
+
+MapSource = Annotated[ProceduralMap | ClassMapFiles | CostMapFiles, Field(discriminator="kind")]
+
+
+# --------------------------------------------------------------------------------------
+# Rover, library, features, training states, penalties
+
+
+class RoverConfig(StrictModel):
+    min_start_goal_distance_m: float = Field(40.0, ge=0.0)
+    max_start_goal_distance_m: float = Field(80.0, gt=0.0)
+    goal_radius_m: float = Field(2.0, gt=0.0)
+    max_steps: int = Field(150, ge=1)
+    execute_fraction: float = Field(0.25, gt=0.0, le=1.0)
+    """Fraction of the chosen path's length driven before replanning."""
+    heading_penalty_m: float = Field(8.0, ge=0.0)
+    """Heading term of a path's cost: ending at angle d from the direction in which the
+    cost-to-go falls fastest costs ``heading_penalty_m * cost_per_m(end) * (1 - cos d) / 2``
+    more (the 8-connected cost-to-go is that of a point that turns on the spot). The default
+    is about a U-turn at the library's tightest radius (pi / 0.4 per m = 7.9 m). 0 = off."""
+    margin_m: float = Field(5.0, ge=0.0)
+    """Starts and goals keep this distance from the map border."""
+    start_min_free_paths_fraction: float = Field(0.1, ge=0.0, le=1.0)
+    """A start pose is accepted only if at least this fraction of the library paths from it
+    is free of lethal cells (at least one path always), so runs start in the open."""
+
+    @model_validator(mode="after")
+    def _ordered(self) -> RoverConfig:
+        if self.max_start_goal_distance_m < self.min_start_goal_distance_m:
+            raise ValueError("max_start_goal_distance_m must be >= min_start_goal_distance_m")
+        return self
+
+
+class LibraryConfig(StrictModel):
+    """Mother set: curvature ramps kappa(s) = k0 + (k1 - k0) s / L on a levels x levels grid.
+
+    The diagonal k0 = k1 are the constant-curvature arcs; the rest vary linearly (clothoid
+    segments). ``n_curvature_levels ** 2`` paths, at least 529 (>= 500).
+    """
+
+    length_m: float = Field(10.0, gt=0.0)
+    max_curvature_per_m: float = Field(0.4, gt=0.0)
+    n_curvature_levels: int = Field(31, ge=23, le=101)
+
+    @property
+    def n_paths(self) -> int:
+        return self.n_curvature_levels**2
+
+
+class TextonConfig(StrictModel):
+    n_textons: int = Field(25, ge=2, le=256)
+    filter_scales_px: list[Annotated[float, Field(gt=0.0)]] = Field(
+        default_factory=lambda: [1.0, 2.0, 4.0], min_length=1
+    )
+    n_fit_pixels: int = Field(20000, ge=100)
+    """Pixels sampled from the training maps to fit k-means (once, shared by all maps)."""
+    kmeans_n_init: int = Field(2, ge=1)
+
+
+class PaperFeatures(StrictModel):
+    """The paper's features: world-frame texton histogram of the patch around the rover."""
+
+    kind: Literal["paper"] = "paper"
+    patch_radius_m: float = Field(10.0, gt=0.0)
+    per_action: bool = False
+    """Also give per-path features F (see :class:`RoverFrameFeatures`)."""
+
+
+class RoverFrameFeatures(StrictModel):
+    """Texton histograms in rover-frame sectors (ahead, left, right; per range band), plus the
+    goal's bearing (cos, sin) and distance relative to the heading."""
+
+    kind: Literal["rover_frame"] = "rover_frame"
+    range_bands_m: list[Annotated[float, Field(gt=0.0)]] = Field(
+        default_factory=lambda: [10.0], min_length=1
+    )
+    """Outer radii of the range bands, increasing."""
+    goal_distance_scale_m: float = Field(50.0, gt=0.0)
+    per_action: bool = False
+    """Also give per-path features F (n_paths x (n_textons + 2)): the texton histogram of the
+    cells under each path, its progress towards the goal (distance gained / length) and the
+    cosine between its end heading and the goal's direction from its end. Appearance and
+    geometry only, never the cost map. F is n_paths times larger than X: opt in."""
+
+    @model_validator(mode="after")
+    def _increasing(self) -> RoverFrameFeatures:
+        if any(b <= a for a, b in zip(self.range_bands_m, self.range_bands_m[1:])):
+            raise ValueError("range_bands_m must increase")
+        return self
+
+
+FeatureConfig = Annotated[PaperFeatures | RoverFrameFeatures, Field(discriminator="kind")]
+
+
+class TrainingStatesConfig(StrictModel):
+    """Rover states for learning: runs on the maps of a split, visited by these policies."""
+
+    visit_policies: list[Literal["oracle", "green_kelly", "random"]] = Field(
+        default_factory=lambda: ["oracle", "green_kelly", "random"], min_length=1
+    )
+    visit_n_paths: int = Field(30, ge=1)
+    """Budget N of the visiting Green–Kelly and random policies."""
+    states_per_run: int = Field(8, ge=1)
+    """Environment index i is state i % states_per_run of run i // states_per_run."""
+
+
+class FailurePenaltyConfig(StrictModel):
+    """How failures are charged, so no cost is infinite and no run is dropped.
+
+    * A lethal library path (crosses a lethal cell, leaves the map or ends where the goal
+      cannot be reached) costs ``path_factor * max(worst finite path cost from the state,
+      cost-to-go from the state + length * highest mobility cost)``.
+    * A run that does not reach the goal costs what it drove plus
+      ``run_cost_to_go_factor * cost-to-go`` from where it stopped.
+    """
+
+    path_factor: float = Field(1.5, ge=1.0)
+    run_cost_to_go_factor: float = Field(2.0, ge=1.0)
+
+
+class NavigationConfig(StrictModel):
+    """The navigation domain section of a scenario."""
+
+    kind: Literal["navigation"] = "navigation"
+    terrain_classes: list[TerrainClass] = Field(
+        default_factory=default_terrain_classes, min_length=1
+    )
+    map: MapSource = Field(default_factory=ProceduralMap)
+    rover: RoverConfig = Field(default_factory=RoverConfig)
+    library: LibraryConfig = Field(default_factory=LibraryConfig)
+    textons: TextonConfig = Field(default_factory=TextonConfig)
+    features: FeatureConfig = Field(default_factory=RoverFrameFeatures)
+    training_states: TrainingStatesConfig = Field(default_factory=TrainingStatesConfig)
+    failure_penalty: FailurePenaltyConfig = Field(default_factory=FailurePenaltyConfig)
+
+    @model_validator(mode="after")
+    def _names_resolve(self) -> NavigationConfig:
+        names = [c.name for c in self.terrain_classes]
+        if len(set(names)) != len(names):
+            raise ValueError(f"terrain_classes names must be unique, got {names}")
+        if not any(not c.lethal for c in self.terrain_classes):
+            raise ValueError("at least one terrain class must be non-lethal")
+        used: list[tuple[str, str]] = []
+        if isinstance(self.map, ProceduralMap):
+            used += [("map.vegetation.classes", n) for n in self.map.vegetation.classes]
+            if self.map.roads.count > 0:
+                used.append(("map.roads.terrain", self.map.roads.terrain))
+            used += [(f"map.obstacles.{i}.terrain", o.terrain)
+                     for i, o in enumerate(self.map.obstacles)]
+        elif isinstance(self.map, ClassMapFiles):
+            used += [(f"map.legend.{i}.terrain", e.terrain) for i, e in enumerate(self.map.legend)]
+        for where, name in used:
+            if name not in names:
+                raise ValueError(f"{where}: unknown terrain class {name!r}; choose from {names}")
+        return self
