@@ -7,12 +7,12 @@ import sqlite3
 import subprocess
 import sys
 import time
-from html.parser import HTMLParser
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from tests.conftest import external_references
 from toolbox import pipeline
 from toolbox.scenario import load_scenario
 
@@ -158,17 +158,6 @@ def test_kill_9_mid_evaluation_then_resume_is_identical(tmp_path):
     assert comparable(results) == comparable(json.loads((tmp_path / "clean" / "results.json").read_text()))
 
 
-class _Refs(HTMLParser):
-    def __init__(self):
-        super().__init__()
-        self.refs = []
-
-    def handle_starttag(self, tag, attrs):
-        for key, value in attrs:
-            if key in ("src", "href") and value:
-                self.refs.append((tag, value))
-
-
 def test_cli_writes_offline_report_and_regenerates_it(tmp_path):
     scenario = write(tmp_path)
     done = _cli([scenario, "--out", tmp_path / "r", "--workers", "1"], tmp_path)
@@ -176,10 +165,7 @@ def test_cli_writes_offline_report_and_regenerates_it(tmp_path):
     assert "ConSeqOpt" in done.stdout and "report:" in done.stdout
     assert (tmp_path / "r" / "run.log").read_text().strip()
     html = (tmp_path / "r" / "index.html").read_text()
-    parser = _Refs()
-    parser.feed(html)
-    external = [r for r in parser.refs if r[1].startswith(("http:", "https:", "//"))]
-    assert not external, f"external references: {external[:5]}"
+    assert not external_references(html)
     assert "<link" not in html and "@import" not in html
     assert "Failures vs. slots" in html and "Plotly.newPlot" in html
     (tmp_path / "r" / "index.html").unlink()

@@ -109,36 +109,33 @@ class ConSeqOptClassifierMethod(_Method):
     estimator: CostSensitiveSpec = RegressionReductionSpec()
 
 
-class ConSeqOptRegressorMethod(_Method):
+class _RegressionMethod(_Method):
+    """A method that scores actions by per-action features (F) with a regressor."""
+
+    estimator: RegressorSpec = RidgeSpec()
+    predict_with_new_actions: bool = Field(
+        False, description="list from the whole library, including the scenario's `new_actions` "
+        "it was not trained on (Algorithm 2's claim)")
+
+
+class ConSeqOptRegressorMethod(_RegressionMethod):
     """Algorithm 2: a regressor per slot on per-action features F."""
 
     kind: Literal["conseqopt_regressor"]
-    estimator: RegressorSpec = RidgeSpec()
-    predict_with_new_actions: bool = Field(
-        False, description="list from the whole library, including the scenario's `new_actions` "
-        "it was not trained on (Algorithm 2's claim)")
     difference: Literal["abs", "signed"] = "abs"
 
 
-class SCPMethod(_Method):
+class SCPMethod(_RegressionMethod):
     """SCP (Ross et al. 2013): one regressor shared by every slot."""
 
     kind: Literal["scp"]
-    estimator: RegressorSpec = RidgeSpec()
-    predict_with_new_actions: bool = Field(
-        False, description="list from the whole library, including the scenario's `new_actions` "
-        "it was not trained on (Algorithm 2's claim)")
     n_rounds: int = Field(3, ge=0, le=50)
 
 
-class SortFirstSlotMethod(_Method):
+class SortFirstSlotMethod(_RegressionMethod):
     """The first slot's regressor scores, sorted (the paper's absolute-benefit baseline)."""
 
     kind: Literal["sort_first_slot"]
-    estimator: RegressorSpec = RidgeSpec()
-    predict_with_new_actions: bool = Field(
-        False, description="list from the whole library, including the scenario's `new_actions` "
-        "it was not trained on (Algorithm 2's claim)")
 
 
 class StaticGreedyMethod(_Method):

@@ -1,23 +1,11 @@
 """A meshcat recording is one self-contained HTML file that opens offline."""
 
-from html.parser import HTMLParser
-
 import numpy as np
 
+from tests.conftest import external_references
 from toolbox.manipulation.boxes import Box
 from toolbox.manipulation.robot import boxes_to_sdf
 from toolbox.report.recording import Episode, _timed, record_episode
-
-
-class _Tags(HTMLParser):
-    def __init__(self):
-        super().__init__()
-        self.external = []
-
-    def handle_starttag(self, tag, attrs):
-        for key, value in attrs:
-            if key in ("src", "href") and value and value.startswith(("http:", "https:", "//")):
-                self.external.append((tag, value))
 
 
 def test_recording_opens_offline(tmp_path):
@@ -31,9 +19,7 @@ def test_recording_opens_offline(tmp_path):
     out = record_episode(episode, tmp_path / "rec.html")
     html = out.read_text()
     assert len(html) > 100_000 and "<script" in html
-    parser = _Tags()
-    parser.feed(html)
-    assert not parser.external, parser.external[:3]
+    assert not external_references(html)
     assert "<link" not in html.split("<script", 1)[0]
 
 

@@ -1,0 +1,76 @@
+"""ManipulationDomain against the pipeline's contract (toolbox.domain)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from toolbox.domain import Domain, Evaluation, Features
+from toolbox.manipulation.config import ManipulationConfig, SeedLibraryConfig
+from toolbox.manipulation.domain import ManipulationDomain
+
+
+@pytest.fixture(scope="module")
+def domain():
+    config = ManipulationConfig.model_validate_json(
+        '{"seeds": {"n_left": 2, "n_right": 2, "n_waypoints": 24},'
+        ' "obstacles": {"families": [{"kind": "clutter"}]}}')
+    return ManipulationDomain(config, random_seed=3)
+
+
+@pytest.fixture(scope="module")
+def scene(domain):
+    return domain.environment("train", 0, np.random.SeedSequence(4))
+
+
+def test_domain_protocol(domain):
+    assert isinstance(domain, Domain)
+    assert domain.action_ids() == ["left_00", "left_01", "right_00", "right_01"]
+    assert domain.reference_ids() == ["straight_line"]
+    key = domain.evaluation_key()
+    assert json.loads(json.dumps(key)) == key
+
+
+def test_evaluate_returns_dense_checked_trajectories(domain, scene):
+    ids = domain.reference_ids() + domain.action_ids()
+    evaluations = domain.evaluate(scene, ids)
+    assert len(evaluations) == len(ids)
+    for ev in evaluations:
+        assert isinstance(ev, Evaluation)
+        traj = ev.arrays["trajectory"]
+        assert traj.dtype == np.float32 and traj.shape == (24, 7)
+        np.testing.assert_allclose(traj[0], scene.q_start, atol=1e-6)
+        np.testing.assert_allclose(traj[-1], scene.q_goal, atol=1e-6)
+        assert ev.time_s > 0 and np.isfinite(ev.cost)
+        if ev.success:
+            assert ev.status.endswith("collision-free")
+            assert ev.cost < domain.config.failure_penalty_s
+        else:
+            assert ev.cost == domain.config.failure_penalty_s
+    # the same scene rebuilt from plain data in a fresh domain gives the same outcome
+    fresh = ManipulationDomain(domain.config, random_seed=3)
+    again = fresh.evaluate(scene, ids[:1])[0]
+    assert again.success == evaluations[0].success
+    assert again.cost == pytest.approx(evaluations[0].cost)
+
+
+def test_features_shapes(domain, scene):
+    features = domain.features(scene)
+    assert isinstance(features, Features)
+    assert features.F.shape == (4, 17)
+    assert features.X.ndim == 1 and np.all(np.isfinite(features.X))
+
+
+def test_unknown_action_is_an_error(domain, scene):
+    with pytest.raises(ValueError, match="unknown action ids"):
+        domain.evaluate(scene, ["left_99"])
+
+
+def test_trajopt_failure_is_data_not_an_exception(scene):
+    config = ManipulationConfig.model_validate_json(
+        '{"seeds": {"n_left": 1, "n_right": 0, "n_waypoints": 16},'
+        ' "optimizer": {"kind": "kinematic_trajopt", "max_iterations": 1, "time_limit_s": 0.05}}')
+    domain = ManipulationDomain(config, random_seed=3)
+    (ev,) = domain.evaluate(scene, ["left_00"])
+    assert ev.status.startswith("snopt ")
+    assert ev.arrays["trajectory"].shape == (16, 7)

@@ -1,0 +1,81 @@
+"""Both optimizers on the known scene, the dense check, execution time.
+
+Known answer (Drake style): the straight line hits the box; a constrained solve from the same
+seed avoids it, and the independent dense check confirms it.
+"""
+
+import numpy as np
+import pytest
+
+from toolbox.manipulation import chomp, trajopt
+from toolbox.manipulation.collision import dense_check, execution_time_s
+from toolbox.manipulation.config import ChompConfig, KinematicTrajoptConfig
+from toolbox.manipulation.seeds import straight_line
+
+
+@pytest.fixture(scope="module")
+def line(known_scene, small_config):
+    scene, _ = known_scene
+    return straight_line(scene.q_start, scene.q_goal, small_config.seeds.n_waypoints)
+
+
+def _assert_physical(trajectory, scene, kin, model):
+    np.testing.assert_allclose(trajectory[0], scene.q_start, atol=1e-6)
+    np.testing.assert_allclose(trajectory[-1], scene.q_goal, atol=1e-6)
+    assert np.all(trajectory >= kin.q_lower) and np.all(trajectory <= kin.q_upper)
+    check = dense_check(model, trajectory, kin.q_lower, kin.q_upper)
+    assert check.success, check.status
+
+
+def test_dense_check_catches_the_straight_line(known_scene, line, kin):
+    scene, model = known_scene
+    check = dense_check(model, line.waypoints, kin.q_lower, kin.q_upper)
+    assert not check.collision_free and not check.success
+    assert check.first_bad_edge is not None and check.status.startswith("collision on edge")
+
+
+def test_dense_check_catches_joint_limits_and_passes_a_free_path(known_scene, kin):
+    scene, model = known_scene
+    still = np.repeat(scene.q_start[None], 3, axis=0)
+    assert dense_check(model, still, kin.q_lower, kin.q_upper).success
+    beyond = still.copy()
+    beyond[1, 6] = kin.q_upper[6] + 0.1
+    result = dense_check(model, beyond, kin.q_lower, kin.q_upper)
+    assert not result.success and result.status == "joint limits violated"
+
+
+def test_dense_check_sees_a_collision_between_waypoints(known_scene, line, kin):
+    """Two waypoints on either side of the box: both free, the edge between them is not."""
+    scene, model = known_scene
+    free = [model.checker.CheckConfigCollisionFree(q) for q in line.waypoints]
+    first_bad = free.index(False)
+    last_bad = len(free) - 1 - free[::-1].index(False)
+    hop = np.stack([line.waypoints[first_bad - 1], line.waypoints[last_bad + 1]])
+    assert all(model.checker.CheckConfigCollisionFree(q) for q in hop)
+    assert not dense_check(model, hop, kin.q_lower, kin.q_upper).success
+
+
+def test_chomp_avoids_the_box_the_straight_line_hits(known_scene, line, kin):
+    scene, model = known_scene
+    result = chomp.optimize(line.waypoints, kin, scene.box_set(),
+                            ChompConfig(max_iterations=60, time_limit_s=5.0))
+    assert result.trajectory.shape == line.waypoints.shape
+    _assert_physical(result.trajectory, scene, kin, model)
+
+
+def test_kinematic_trajopt_avoids_the_box_the_straight_line_hits(known_scene, line, kin):
+    scene, model = known_scene
+    config = KinematicTrajoptConfig(max_iterations=300, time_limit_s=5.0)
+    result = trajopt.optimize(line.waypoints, model, config, n_waypoints=40)
+    assert result.trajectory.shape == (40, 7)
+    assert result.status.startswith("snopt ")
+    _assert_physical(result.trajectory, scene, kin, model)
+
+
+def test_execution_time_is_the_sum_of_largest_joint_changes():
+    traj = np.zeros((3, 7))
+    traj[1, 0], traj[1, 3] = 0.5, -0.2  # segment 1: largest change 0.5
+    traj[2, 0], traj[2, 6] = 0.4, 1.5  # segment 2: largest change 1.5
+    assert execution_time_s(traj) == pytest.approx(2.0)
+    assert execution_time_s(traj, max_speed_rad_s=2.0) == pytest.approx(1.0)
+    assert execution_time_s(traj[:1]) == 0.0
