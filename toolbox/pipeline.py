@@ -347,10 +347,13 @@ def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> Fitt
                                             objective=objective, random_state=random_state), "X"
     elif kind == "conseqopt_regressor":
         est, feats = co.ConSeqOptRegressor(_regressor(spec.estimator), n_slots=n, objective=objective,
-                                           difference=spec.difference, random_state=random_state), "F"
+                                           difference=spec.difference, aggregate=spec.aggregate,
+                                           max_train_actions=spec.max_train_actions,
+                                           random_state=random_state), "F"
     elif kind == "scp":
         est, feats = co.SCP(_regressor(spec.estimator), n_slots=n, objective=objective,
-                            n_rounds=spec.n_rounds, random_state=random_state), "F"
+                            n_rounds=spec.n_rounds, max_train_actions=spec.max_train_actions,
+                            random_state=random_state), "F"
     elif kind == "sort_first_slot":
         est, feats = co.SortFirstSlot(_regressor(spec.estimator), n_slots=n, objective=objective,
                                       random_state=random_state), "F"

@@ -116,6 +116,9 @@ class _RegressionMethod(_Method):
     predict_with_new_actions: bool = Field(
         False, description="list from the whole library, including the scenario's `new_actions` "
         "it was not trained on (Algorithm 2's claim)")
+    max_train_actions: int | None = Field(
+        None, ge=1, description="train on this many actions per environment (at random, the best "
+        "always included); for large libraries")
 
 
 class ConSeqOptRegressorMethod(_RegressionMethod):
@@ -123,6 +126,9 @@ class ConSeqOptRegressorMethod(_RegressionMethod):
 
     kind: Literal["conseqopt_regressor"]
     difference: Literal["abs", "signed"] = "abs"
+    aggregate: Literal["concat", "min"] = Field(
+        "concat", description="later slots see the differences to every earlier pick (concat, "
+        "the paper's) or the distance to the nearest (min, fixed size for long lists)")
 
 
 class SCPMethod(_RegressionMethod):

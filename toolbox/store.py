@@ -97,7 +97,9 @@ class Store:
     def put(self, key: str, record: EnvironmentRecord) -> None:
         """Write one complete environment in its own transaction."""
         outcomes = _pack({"cost": record.cost, "success": record.success, "time_s": record.time_s})
-        features = {k: v for k, v in (("X", record.X), ("F", record.F)) if v is not None}
+        # per-action features can be large (the rover: 961 paths x 27): float32 halves them
+        features = {k: np.asarray(v, dtype=np.float32) for k, v in (("X", record.X), ("F", record.F))
+                    if v is not None}
         flat = {f"{a}\x1f{name}": np.asarray(v, dtype=np.float32)
                 for a, arrays in record.arrays.items() for name, v in arrays.items()}
         with self._db:
@@ -136,7 +138,8 @@ class Store:
             split=split, index=index, action_ids=tuple(json.loads(row[0])),
             cost=outcomes["cost"], success=outcomes["success"].astype(bool),
             time_s=outcomes["time_s"], status=tuple(json.loads(row[1])),
-            X=features.get("X"), F=features.get("F"), arrays=arrays,
+            X=None if "X" not in features else features["X"].astype(float),
+            F=None if "F" not in features else features["F"].astype(float), arrays=arrays,
             info=json.loads(row[2]), wall_s=row[5],
         )
 

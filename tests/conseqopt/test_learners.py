@@ -241,3 +241,19 @@ def test_compiled_classifier_scores_equal_decision_function(grouped, estimator):
     model = ConSeqOptClassifier(estimator, n_slots=3).fit(train.X, train.costs)
     for est, scorer in zip(model.estimators_, model._scorers):
         np.testing.assert_allclose(scorer(test.X), est.decision_function(test.X), rtol=1e-9, atol=1e-9)
+
+
+def test_regressor_min_aggregate_and_subsampled_training(grouped):
+    train, test = grouped
+    model = ConSeqOptRegressor(n_slots=5, aggregate="min", max_train_actions=8, random_state=0)
+    model.fit(train.F, train.costs)
+    assert [e.n_features_in_ for e in model.estimators_] == [17, 34, 34, 34, 34]
+    lists = model.predict(test.F)
+    assert lists.shape == (600, 5) and all(len(set(r)) == 5 for r in lists.tolist())
+    objective = BestCost().prepare(train.costs)
+    ours = slot_curves(lists, test.costs, objective, test.success).value[:, 2]
+    static = slot_curves(StaticGreedy(n_slots=3).fit(train.F, train.costs).predict(test.F),
+                         test.costs, objective, test.success).value[:, 2]
+    assert paired_difference_ci(ours, static)[1] > 0
+    with pytest.raises(ValueError, match="'aggregate' parameter of ConSeqOptRegressor"):
+        ConSeqOptRegressor(aggregate="max").fit(train.F, train.costs)

@@ -1,6 +1,7 @@
 """ManipulationDomain against the pipeline's contract (toolbox.domain)."""
 
 import json
+import pickle
 
 import numpy as np
 import pytest
@@ -26,7 +27,7 @@ def scene(domain):
 def test_domain_protocol(domain):
     assert isinstance(domain, Domain)
     assert domain.action_ids() == ["left_00", "left_01", "right_00", "right_01"]
-    assert domain.reference_ids() == ["straight_line"]
+    assert domain.reference_ids() == ["straight_line", "rrt_connect"]
     key = domain.evaluation_key()
     assert json.loads(json.dumps(key)) == key
 
@@ -38,7 +39,9 @@ def test_evaluate_returns_dense_checked_trajectories(domain, scene):
     for ev in evaluations:
         assert isinstance(ev, Evaluation)
         traj = ev.arrays["trajectory"]
-        assert traj.dtype == np.float32 and traj.shape == (24, 7)
+        assert traj.dtype == np.float32 and traj.shape[1] == 7
+        if not ev.status.startswith(("rrtconnect", "direct edge")):
+            assert traj.shape == (24, 7)
         np.testing.assert_allclose(traj[0], scene.q_start, atol=1e-6)
         np.testing.assert_allclose(traj[-1], scene.q_goal, atol=1e-6)
         assert ev.time_s > 0 and np.isfinite(ev.cost)
@@ -52,6 +55,13 @@ def test_evaluate_returns_dense_checked_trajectories(domain, scene):
     again = fresh.evaluate(scene, ids[:1])[0]
     assert again.success == evaluations[0].success
     assert again.cost == pytest.approx(evaluations[0].cost)
+
+
+def test_scene_is_plain_data(domain, scene):
+    copy = pickle.loads(pickle.dumps(scene))
+    assert copy.boxes == scene.boxes and copy.key == scene.key
+    np.testing.assert_array_equal(copy.q_goal, scene.q_goal)
+    assert json.loads(json.dumps(scene.as_dict()))["family"] == "clutter"
 
 
 def test_features_shapes(domain, scene):

@@ -148,3 +148,12 @@ def test_per_action_features_and_policy_states():
     assert len(states) == 2 * per_run and seen and seen[0] == features.F.shape
     assert [s.run_index for s in states] == [0] * per_run + [1] * per_run
     assert states[0].pose == domain.run_states("train", 0)[0].pose  # same start/goal pairs
+
+
+def test_closed_loop_can_skip_builtins(domain):
+    result = domain.closed_loop("test", [0], {}, n_slots=4, record_paths=False,
+                                builtins=["green_kelly"])
+    assert result["methods"] == ["green_kelly"]
+    assert "path_m" not in result["runs"][0]["results"]["green_kelly"]
+    with pytest.raises(ValueError, match="unknown built-in"):
+        domain.closed_loop("test", [0], {}, n_slots=4, builtins=["greedy"])

@@ -206,6 +206,25 @@ class ConSeqOptClassifier(BaseEstimator):
         return lists
 
 
+def _chosen(F: np.ndarray, lists: np.ndarray) -> np.ndarray:
+    """Features of the actions already listed: shape ``(n_env, k, n_features)``."""
+    return F[np.arange(F.shape[0])[:, None], lists]
+
+
+def _training_rows(benefit: np.ndarray, max_actions: int | None, rng: np.random.RandomState) -> np.ndarray:
+    """Action columns per environment to train a slot on: all, or ``max_actions`` of them at
+    random, always including the best (so every environment shows the regressor its target)."""
+    n, n_actions = benefit.shape
+    if max_actions is None or max_actions >= n_actions:
+        return np.tile(np.arange(n_actions), (n, 1))
+    keys = rng.random_sample((n, n_actions))
+    keys[np.arange(n), benefit.argmax(axis=1)] = -1.0
+    return np.argsort(keys, axis=1)[:, :max_actions]
+
+
+_CHUNK = 256  # environments per block when scoring every action of a large library
+
+
 class ConSeqOptRegressor(BaseEstimator):
     """Algorithm 2: one squared-loss regressor per slot predicts each action's marginal benefit.
 
@@ -218,6 +237,12 @@ class ConSeqOptRegressor(BaseEstimator):
     ``w·F_s`` and cannot change which action wins; the absolute difference measures how far
     an action is from those already chosen, which is what diversity needs.
 
+    For long lists (the rover's N = 30) the concatenation grows with the slot; with
+    ``aggregate="min"`` slot ``i`` instead sees ``[F_a, min_j |F_a - F_{s_j}|]`` (element-wise
+    distance to the nearest chosen action), a fixed ``2 n_features``. With a large library,
+    ``max_train_actions`` trains each slot on that many actions per environment, drawn at random
+    (the best one always among them); prediction still scores every action.
+
     Because features are per action, :meth:`predict` accepts an ``F`` with more (or other)
     actions than seen in training: actions added to the library need no retraining.
 
@@ -228,52 +253,75 @@ class ConSeqOptRegressor(BaseEstimator):
     objective : Objective, default :class:`BestCost` (``ProbabilityOfSuccess`` for boolean
         outcomes)
     difference : {"abs", "signed"}, default "abs"
+    aggregate : {"concat", "min"}, default "concat" (the paper's)
+    max_train_actions : int or None, default None (all)
     random_state : int, RandomState or None
     """
 
     def __init__(self, estimator=None, *, n_slots: int = 3, objective=None,
-                 difference: str = "abs", random_state=None):
+                 difference: str = "abs", aggregate: str = "concat", max_train_actions=None,
+                 random_state=None):
         self.estimator = estimator
         self.n_slots = n_slots
         self.objective = objective
         self.difference = difference
+        self.aggregate = aggregate
+        self.max_train_actions = max_train_actions
         self.random_state = random_state
 
-    def _slot_features(self, F: np.ndarray, lists: np.ndarray) -> np.ndarray:
-        rows = np.arange(F.shape[0])
-        parts = [F]
-        for j in range(lists.shape[1]):
-            diff = F - F[rows, lists[:, j]][:, None, :]
-            parts.append(np.abs(diff) if self.difference == "abs" else diff)
+    def _slot_features(self, candidates: np.ndarray, chosen: np.ndarray) -> np.ndarray:
+        """Rows for candidate actions ``(n, m, d)`` given chosen ones ``(n, k, d)``: ``(n*m, D)``."""
+        parts = [candidates]
+        nearest = None
+        for j in range(chosen.shape[1]):
+            diff = candidates - chosen[:, j][:, None, :]
+            if self.aggregate == "min":
+                nearest = np.abs(diff) if nearest is None else np.minimum(nearest, np.abs(diff), out=nearest)
+            else:
+                parts.append(np.abs(diff) if self.difference == "abs" else diff)
+        if nearest is not None:
+            parts.append(nearest)
         Z = np.concatenate(parts, axis=2)
-        return Z.reshape(F.shape[0] * F.shape[1], Z.shape[2])
+        return Z.reshape(-1, Z.shape[2])
+
+    def _validate_params(self) -> None:
+        name = type(self).__name__
+        if self.difference not in ("abs", "signed"):
+            raise ValueError(f"The 'difference' parameter of {name} must be 'abs' or 'signed'. "
+                             f"Got {self.difference!r} instead.")
+        if self.aggregate not in ("concat", "min"):
+            raise ValueError(f"The 'aggregate' parameter of {name} must be 'concat' or 'min'. "
+                             f"Got {self.aggregate!r} instead.")
+        m = self.max_train_actions
+        if m is not None and (isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 1):
+            raise ValueError(f"The 'max_train_actions' parameter of {name} must be None or an "
+                             f"int >= 1. Got {m!r} instead.")
 
     def fit(self, F, outcomes):
         outcomes = check_outcomes(outcomes)
         F = check_action_features(F, n_env=outcomes.shape[0], n_actions=outcomes.shape[1])
         n_slots = check_n_slots(self.n_slots, outcomes.shape[1], type(self).__name__)
-        if self.difference not in ("abs", "signed"):
-            raise ValueError(
-                f"The 'difference' parameter of {type(self).__name__} must be 'abs' or "
-                f"'signed'. Got {self.difference!r} instead."
-            )
+        self._validate_params()
         self.objective_ = (self.objective or default_objective(outcomes)).prepare(outcomes)
         base = default_regressor() if self.estimator is None else self.estimator
         rng = check_random_state(self.random_state)
-        n, n_actions, _ = F.shape
+        n = F.shape[0]
+        rows = np.arange(n)[:, None]
         lists = _empty_lists(n)
-        self.estimators_ = []
-        for _ in range(n_slots):
+        self.estimators_, self._predictors = [], []
+        for slot in range(n_slots):
             benefit = self.objective_.benefit_matrix(outcomes, lists)
-            Z = self._slot_features(F, lists)
-            if np.all(benefit == benefit.flat[0]):
-                est = ConstantScores(float(benefit.flat[0])).fit(Z)
+            columns = _training_rows(benefit, self.max_train_actions, rng)
+            Z = self._slot_features(F[rows, columns], _chosen(F, lists))
+            target = benefit[rows, columns].ravel()
+            if np.all(target == target[0]):
+                est = ConstantScores(float(target[0])).fit(Z)
             else:
-                est = _seeded_clone(base, rng).fit(Z, benefit.ravel())
+                est = _seeded_clone(base, rng).fit(Z, target)
             self.estimators_.append(est)
-            lists = _append(lists, _pick(est.predict(Z).reshape(n, n_actions), lists))
-        self._predictors = [_compiled_predict(e) for e in self.estimators_]
-        self.n_actions_ = n_actions
+            self._predictors.append(_compiled_predict(est))
+            lists = _append(lists, _pick(self.slot_scores(F, lists, slot), lists))
+        self.n_actions_ = F.shape[1]
         self.n_features_in_ = F.shape[2]
         self.train_lists_ = lists
         return self
@@ -281,8 +329,13 @@ class ConSeqOptRegressor(BaseEstimator):
     def slot_scores(self, F, lists: np.ndarray, slot: int) -> np.ndarray:
         """Predicted marginal benefit of every action for ``slot`` (0-based) given ``lists``."""
         check_is_fitted(self, "estimators_")
-        pred = self._predictors[slot](self._slot_features(F, lists[:, :slot]))
-        return np.asarray(pred, dtype=float).reshape(F.shape[0], F.shape[1])
+        out = np.empty(F.shape[:2])
+        for start in range(0, F.shape[0], _CHUNK):
+            block = slice(start, start + _CHUNK)
+            Fb = F[block]
+            Z = self._slot_features(Fb, _chosen(Fb, lists[block, :slot]))
+            out[block] = np.asarray(self._predictors[slot](Z), dtype=float).reshape(Fb.shape[:2])
+        return out
 
     def predict(self, F) -> np.ndarray:
         check_is_fitted(self, "estimators_")
@@ -333,30 +386,32 @@ class SCP(BaseEstimator):
     objective : Objective
     n_rounds : int, default 3
         Aggregation rounds after round 0.
+    max_train_actions : int or None, default None
+        Examples per environment and slot: that many actions at random (the best one always
+        among them), for large libraries.
     random_state : int, RandomState or None
     """
 
     def __init__(self, estimator=None, *, n_slots: int = 3, objective=None, n_rounds: int = 3,
-                 random_state=None):
+                 max_train_actions=None, random_state=None):
         self.estimator = estimator
         self.n_slots = n_slots
         self.objective = objective
         self.n_rounds = n_rounds
+        self.max_train_actions = max_train_actions
         self.random_state = random_state
 
-    def _list_features(self, F: np.ndarray, lists: np.ndarray, n_slots: int) -> np.ndarray:
-        n, n_actions, d = F.shape
-        rows = np.arange(n)
-        nearest = np.zeros_like(F)
-        if lists.shape[1]:
-            nearest = np.min(
-                [np.abs(F - F[rows, lists[:, j]][:, None, :]) for j in range(lists.shape[1])],
-                axis=0,
-            )
-        flags = np.empty((n, n_actions, 2))
-        flags[..., 0] = float(lists.shape[1] == 0)
-        flags[..., 1] = lists.shape[1] / n_slots
-        return np.concatenate([F, nearest, flags], axis=2).reshape(n * n_actions, 2 * d + 2)
+    def _list_features(self, candidates: np.ndarray, chosen: np.ndarray, n_slots: int) -> np.ndarray:
+        """Rows for candidates ``(n, m, d)`` after the chosen ``(n, k, d)``: ``(n*m, 2d + 2)``."""
+        n, m, d = candidates.shape
+        nearest = np.zeros_like(candidates)
+        for j in range(chosen.shape[1]):
+            diff = np.abs(candidates - chosen[:, j][:, None, :])
+            nearest = diff if j == 0 else np.minimum(nearest, diff, out=nearest)
+        flags = np.empty((n, m, 2))
+        flags[..., 0] = float(chosen.shape[1] == 0)
+        flags[..., 1] = chosen.shape[1] / n_slots
+        return np.concatenate([candidates, nearest, flags], axis=2).reshape(n * m, 2 * d + 2)
 
     def fit(self, F, outcomes):
         outcomes = check_outcomes(outcomes)
@@ -367,18 +422,22 @@ class SCP(BaseEstimator):
                 f"The 'n_rounds' parameter of SCP must be an int >= 0. Got {self.n_rounds!r} "
                 "instead."
             )
+        ConSeqOptRegressor(max_train_actions=self.max_train_actions)._validate_params()
         self.objective_ = (self.objective or default_objective(outcomes)).prepare(outcomes)
         base = default_regressor() if self.estimator is None else self.estimator
         rng = check_random_state(self.random_state)
         self.n_slots_ = n_slots
         self.n_features_in_ = F.shape[2]
         self.n_actions_ = F.shape[1]
+        rows = np.arange(F.shape[0])[:, None]
         inputs, targets = [], []
         rollout = self.objective_.greedy(outcomes, n_slots)  # round 0: the oracle's prefixes
         for _ in range(self.n_rounds + 1):
             for k in range(n_slots):
-                inputs.append(self._list_features(F, rollout[:, :k], n_slots))
-                targets.append(self.objective_.benefit_matrix(outcomes, rollout[:, :k]).ravel())
+                benefit = self.objective_.benefit_matrix(outcomes, rollout[:, :k])
+                columns = _training_rows(benefit, self.max_train_actions, rng)
+                inputs.append(self._list_features(F[rows, columns], _chosen(F, rollout[:, :k]), n_slots))
+                targets.append(benefit[rows, columns].ravel())
             Z, y = np.concatenate(inputs), np.concatenate(targets)
             if np.all(y == y[0]):
                 self.estimator_ = ConstantScores(float(y[0])).fit(Z)
@@ -391,15 +450,19 @@ class SCP(BaseEstimator):
 
     def _rollout(self, F: np.ndarray, n_slots: int) -> np.ndarray:
         lists = _empty_lists(F.shape[0])
-        for _ in range(n_slots):
-            scores = self._predictor(self._list_features(F, lists, n_slots))
-            lists = _append(lists, _pick(np.reshape(scores, F.shape[:2]), lists))
+        for slot in range(n_slots):
+            lists = _append(lists, _pick(self.slot_scores(F, lists, slot), lists))
         return lists
 
     def slot_scores(self, F, lists: np.ndarray, slot: int) -> np.ndarray:
         check_is_fitted(self, "estimator_")
-        pred = self._predictor(self._list_features(F, lists[:, :slot], self.n_slots_))
-        return np.asarray(pred, dtype=float).reshape(F.shape[0], F.shape[1])
+        out = np.empty(F.shape[:2])
+        for start in range(0, F.shape[0], _CHUNK):
+            block = slice(start, start + _CHUNK)
+            Fb = F[block]
+            Z = self._list_features(Fb, _chosen(Fb, lists[block, :slot]), self.n_slots_)
+            out[block] = np.asarray(self._predictor(Z), dtype=float).reshape(Fb.shape[:2])
+        return out
 
     def predict(self, F) -> np.ndarray:
         check_is_fitted(self, "estimator_")

@@ -21,7 +21,7 @@ class DenseCheck:
 
     collision_free: bool
     within_limits: bool
-    first_bad_edge: int | None  # index of the first colliding edge, if any
+    first_bad_edge: int | None  # index of the first colliding edge found (in check order)
     time_s: float
 
     @property
@@ -43,8 +43,14 @@ def dense_check(
     q_lower: np.ndarray,
     q_upper: np.ndarray,
     limit_tolerance_rad: float = 1e-6,
+    edge_order: np.ndarray | None = None,
 ) -> DenseCheck:
-    """Check a (n_waypoints, 7) trajectory edge by edge with the scene's collision checker."""
+    """Check a (n_waypoints, 7) trajectory edge by edge with the scene's collision checker.
+
+    ``edge_order`` only changes which edges are checked first (e.g. the least clear ones, so
+    that a colliding trajectory is rejected after one or two edges); every edge is checked
+    before a trajectory is called collision-free.
+    """
     import time
 
     t0 = time.perf_counter()
@@ -57,7 +63,10 @@ def dense_check(
     if len(traj) == 1:
         if not checker.CheckConfigCollisionFree(traj[0]):
             first_bad = 0
-    for i in range(len(traj) - 1):
+    order = range(len(traj) - 1) if edge_order is None else [int(i) for i in edge_order]
+    if edge_order is not None and sorted(order) != list(range(len(traj) - 1)):
+        raise ValueError("edge_order must be a permutation of the trajectory's edges")
+    for i in order:
         if not checker.CheckEdgeCollisionFree(traj[i], traj[i + 1]):
             first_bad = i
             break

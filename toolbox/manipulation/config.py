@@ -112,8 +112,8 @@ class RadialWallFamily(RangeModel):
     """A tall wall running away from the robot base between the start hand and the target.
 
     The arm has to swing joint 1 across it: over the top is closed (``height_m``), the far end
-    lies beyond reach, so the ways across are a door at a random radius (if drawn), the gap
-    near the base (``inner_radius_m``) or, for low walls, over the top. Needs a start yaw that
+    lies beyond reach, so the ways across are a door (drawn with ``door_probability``) near
+    the base or far out, and the gap near the base (``inner_radius_m``). Needs a start yaw that
     differs from the target's azimuth (``start_yaw_range_rad``); scenes whose start hand and
     target are closer than ``min_separation_rad`` in azimuth are redrawn.
     """
@@ -121,20 +121,23 @@ class RadialWallFamily(RangeModel):
     kind: Literal["radial_wall"] = "radial_wall"
     weight: float = Field(default=1.0, ge=0.0)
     height_m: Range = (1.3, 1.5)
-    inner_radius_m: Range = (0.25, 0.45)
     outer_radius_m: Range = (1.0, 1.15)
     thickness_m: float = Field(default=0.05, gt=0.0)
-    door_probability: float = Field(default=0.6, ge=0.0, le=1.0)
-    door_radius_m: Range = (0.45, 0.75)
+    inner_radius_m: Range = (0.15, 0.30)
+    door_probability: float = Field(default=1.0, ge=0.0, le=1.0)
+    door_radius_bands_m: Annotated[tuple[Range, ...], _Tuple] = ((0.45, 0.75),)
+    """The door's radius is drawn from one of these bands, chosen uniformly."""
     door_width_m: Range = (0.28, 0.40)
     door_height_m: Range = (0.6, 1.5)
+    azimuth_fraction: Range = (0.45, 0.55)
+    """Where the wall stands between the start hand's azimuth (0) and the target's (1)."""
     min_separation_rad: float = Field(default=0.45, ge=0.0)
     n_clutter: IntRange = (0, 2)
 
 
 class CabinetFamily(RangeModel):
     """A cabinet around the target: a roof that closes the space above it, walls on three
-    sides and an opening on a random side (towards the robot, left or right)."""
+    sides and an opening on a side drawn from ``openings``."""
 
     kind: Literal["cabinet"] = "cabinet"
     weight: float = Field(default=1.0, ge=0.0)
@@ -142,7 +145,10 @@ class CabinetFamily(RangeModel):
     inner_depth_m: Range = (0.40, 0.55)
     inner_height_m: Range = (0.60, 0.75)
     thickness_m: float = Field(default=0.04, gt=0.0)
-    openings: Annotated[tuple[Opening, ...], _Tuple] = ("front", "left", "right")
+    openings: Annotated[tuple[Opening, ...], _Tuple] = ("front",)
+    """Side or sides the opening may face (drawn uniformly). With a front wall the goal posture
+    has to enter from the side, which the pre-grasp IK rarely finds: such draws are mostly
+    rejected and cost sampling time."""
     n_clutter: IntRange = (0, 1)
 
 
@@ -175,11 +181,11 @@ class ObstacleConfig(StrictModel):
     """Obstacle structure families, mixed with their weights."""
 
     families: Annotated[tuple[Family, ...], _Tuple] = (
-        RadialWallFamily(weight=0.35),
-        DoorWallFamily(weight=0.15),
-        WallEndFamily(weight=0.15),
-        CabinetFamily(weight=0.25),
-        ClutterFamily(weight=0.10),
+        RadialWallFamily(weight=0.65),
+        CabinetFamily(weight=0.15),
+        DoorWallFamily(weight=0.10),
+        WallEndFamily(weight=0.05),
+        ClutterFamily(weight=0.05),
     )
     clutter: ClutterBoxes = ClutterBoxes()
 
@@ -257,6 +263,19 @@ class KinematicTrajoptConfig(StrictModel):
 Optimizer = Annotated[ChompConfig | KinematicTrajoptConfig, Field(discriminator="kind")]
 
 
+class FallbackConfig(StrictModel):
+    """The complete planner behind the list: OMPL RRTConnect + simplification (reference
+    action ``rrt_connect``), evaluated on every scene when ``enabled``."""
+
+    enabled: bool = True
+    time_limit_s: float = Field(default=2.0, gt=0.0)
+    simplify_time_s: float = Field(default=0.5, ge=0.0)
+    range_rad: float | None = Field(default=None, gt=0.0)
+    """RRTConnect's extension step; None keeps OMPL's (a fifth of the space's extent, ~2.7 rad),
+    which solved more cabinet scenes here than 0.2–1.0 rad."""
+    planner_seed: int = Field(default=1, ge=1)
+
+
 class ManipulationConfig(RangeModel):
     """The manipulation domain: 7-DOF arm reaching a pre-grasp pose over a target on a table."""
 
@@ -274,4 +293,5 @@ class ManipulationConfig(RangeModel):
     optimizer: Optimizer = ChompConfig()
     dense_check_step_rad: float = Field(default=0.02, gt=0.0)
     failure_penalty_s: float = Field(default=40.0, ge=0.0)
+    fallback: FallbackConfig = FallbackConfig()
     max_speed_rad_s: float = Field(default=1.0, gt=0.0)

@@ -20,11 +20,13 @@ from toolbox.domain import Evaluation, Features
 from toolbox.manipulation import chomp, trajopt
 from toolbox.manipulation.collision import dense_check, execution_time_s
 from toolbox.manipulation.config import ChompConfig, ManipulationConfig
-from toolbox.manipulation.features import context_features, seed_features
+from toolbox.manipulation.features import clearance, context_features, seed_features
 from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_model
 from toolbox.manipulation.scenes import Scene, sample_scene
 from toolbox.manipulation.seeds import STRAIGHT_LINE, Seed, build_library, seed_ids, straight_line
 
+#: reference action id of the complete planner (OMPL RRTConnect), see fallback.py
+FALLBACK = "rrt_connect"
 #: bump when a change in this folder changes evaluations or features
 DOMAIN_VERSION = 1
 _MODEL_CACHE_SIZE = 4
@@ -45,7 +47,7 @@ class ManipulationDomain:
         return seed_ids(self.config.seeds)
 
     def reference_ids(self) -> list[str]:
-        return [STRAIGHT_LINE]
+        return [STRAIGHT_LINE] + ([FALLBACK] if self.config.fallback.enabled else [])
 
     def evaluation_key(self) -> Mapping[str, Any]:
         return {
@@ -62,12 +64,12 @@ class ManipulationDomain:
 
     def evaluate(self, environment: Scene, action_ids: Sequence[str]) -> list[Evaluation]:
         by_id = {s.action_id: s for s in self.seeds(environment)}
-        unknown = [a for a in action_ids if a not in by_id]
+        known = set(by_id) | set(self.reference_ids())
+        unknown = [a for a in action_ids if a not in known]
         if unknown:
-            raise ValueError(
-                f"unknown action ids {unknown}; choose from {sorted(by_id)}"
-            )
-        return [self.evaluate_seed(environment, by_id[a]) for a in action_ids]
+            raise ValueError(f"unknown action ids {unknown}; choose from {sorted(known)}")
+        return [self.evaluate_fallback(environment) if a == FALLBACK
+                else self.evaluate_seed(environment, by_id[a]) for a in action_ids]
 
     def features(self, environment: Scene) -> Features:
         seeds = self.seeds(environment)
@@ -118,7 +120,11 @@ class ManipulationDomain:
             return Evaluation(self.config.failure_penalty_s, False, elapsed,
                               f"optimizer error: {error}",
                               {"trajectory": seed.waypoints.astype(np.float32)})
-        check = dense_check(model, trajectory, self._kin.q_lower, self._kin.q_upper)
+        # check the least clear edges first: a colliding result is then rejected at once
+        mids = 0.5 * (trajectory[1:] + trajectory[:-1])
+        order = np.argsort(clearance(self._kin, mids, environment.box_set()))
+        check = dense_check(model, trajectory, self._kin.q_lower, self._kin.q_upper,
+                            edge_order=order)
         elapsed = time.perf_counter() - t0
         cost = (execution_time_s(trajectory, self.config.max_speed_rad_s) if check.success
                 else self.config.failure_penalty_s)
@@ -129,6 +135,22 @@ class ManipulationDomain:
             status=f"{opt_status}; {check.status}",
             arrays={"trajectory": np.asarray(trajectory, dtype=np.float32)},
         )
+
+    def evaluate_fallback(self, environment: Scene) -> Evaluation:
+        """OMPL RRTConnect + simplification from start to goal, dense-checked.
+
+        ``cost`` is the execution time of its path (the penalty if it fails); ``time_s`` the
+        planning time: their sum is the measured cost of falling back.
+        """
+        from toolbox.manipulation import fallback  # the one file that imports ompl
+
+        model = self.scene_model(environment)
+        result = fallback.plan(model, environment.q_start, environment.q_goal,
+                               self._kin.q_lower, self._kin.q_upper, self.config.fallback,
+                               self.config.dense_check_step_rad, self.config.max_speed_rad_s)
+        cost = result.execution_time_s if result.success else self.config.failure_penalty_s
+        return Evaluation(float(cost), result.success, result.plan_time_s, result.status,
+                          {"trajectory": result.trajectory.astype(np.float32)})
 
     # -- internals -------------------------------------------------------------------------
 

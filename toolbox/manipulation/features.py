@@ -68,24 +68,32 @@ def _at_fractions(path: np.ndarray, fractions: np.ndarray) -> np.ndarray:
 def seed_features(
     kin: ArmKinematics, seeds: list[Seed], q_goal: np.ndarray, boxes: BoxSet
 ) -> np.ndarray:
-    """The 17 features of each seed, (n_seeds, 17)."""
+    """The 17 features of each seed, (n_seeds, 17); one batched kinematics call for all."""
+    if not seeds:
+        return np.zeros((0, N_SEED_FEATURES))
     goal_offset = elbow_offset_m(kin, q_goal)
     goal_side = 0.0 if abs(goal_offset) < NEUTRAL_ELBOW_M else float(np.sign(goal_offset))
     quarters = np.array([0.25, 0.5, 0.75])
+    paths = [np.asarray(s.waypoints, dtype=float) for s in seeds]
+    lengths = [len(p) for p in paths]
+    explore = np.array([s.explore for s in seeds])
+    quarter_q = np.concatenate([_at_fractions(p, quarters) for p in paths])
+    tool = kin.tool_positions(np.concatenate(paths + [explore]))
+    field = clearance(kin, quarter_q, boxes).reshape(len(seeds), 3)
     rows = []
-    for seed in seeds:
-        path = seed.waypoints
+    offset = 0
+    for i, (seed, path, n) in enumerate(zip(seeds, paths, lengths)):
         joint_length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
-        tool = kin.tool_positions(path)
-        task_length = float(np.linalg.norm(np.diff(tool, axis=0), axis=1).sum())
-        explore_xyz = kin.tool_positions(seed.explore[None])[0]
-        field = clearance(kin, _at_fractions(path, quarters), boxes)
+        tool_path = tool[offset:offset + n]
+        offset += n
+        task_length = float(np.linalg.norm(np.diff(tool_path, axis=0), axis=1).sum())
         if goal_side == 0.0 or seed.side == 0.0:
             same = 0.5
         else:
             same = 1.0 if seed.side == goal_side else 0.0
         rows.append(np.concatenate([
-            [joint_length, task_length], explore_xyz, field, seed.explore[:4], q_goal[:4], [same],
+            [joint_length, task_length], tool[-len(seeds) + i], field[i], seed.explore[:4],
+            q_goal[:4], [same],
         ]))
     return np.array(rows, dtype=float)
 

@@ -81,21 +81,6 @@ class ArmKinematics:
         cols = cols * mask[None, :, :, None]
         return np.swapaxes(cols, 2, 3)
 
-    def elbow_side(self, q: np.ndarray) -> np.ndarray:
-        """+1 when the elbow is left of the vertical plane through shoulder and wrist, else −1.
-
-        Left/right is seen from the shoulder looking towards the wrist (world z up). This is
-        the arm's left/right kinematic configuration used by the seeds and the features.
-        """
-        poses = self.link_poses(q)
-        shoulder = poses[:, 2, :3, 3]
-        elbow = poses[:, 4, :3, 3]
-        wrist = poses[:, 6, :3, 3]
-        reach = wrist - shoulder
-        normal = np.cross(np.array([0.0, 0.0, 1.0]), reach)
-        side = np.einsum("bi,bi->b", normal, elbow - shoulder)
-        return np.where(side >= 0.0, 1.0, -1.0)
-
     def within_limits(self, q: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
         q = np.atleast_2d(q)
         return np.all((q >= self.q_lower - tolerance) & (q <= self.q_upper + tolerance), axis=-1)

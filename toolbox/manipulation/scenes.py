@@ -2,9 +2,10 @@
 
 A scene is plain data (:class:`Scene`, it pickles): boxes, the start configuration and the goal
 configuration (the IK solution for the pre-grasp pose over the target). Each scene derives from
-its own ``numpy.random.SeedSequence``; a draw that breaks a rejection rule (start in collision,
-no collision-free IK solution for the pre-grasp pose) is replaced by the next draw of the same
-stream, so scene ``i`` is the same whatever else was generated.
+its own ``numpy.random.SeedSequence``: the structure family first (once, so that rejections do
+not tilt the mixture), then the layout; a layout that breaks a rejection rule (start in
+collision, no collision-free IK solution for the pre-grasp pose) is replaced by the next draw
+of the same stream, so scene ``i`` is the same whatever else was generated.
 
 Structures are laid out in the target's frame: ``u`` points from the robot base to the target
 (in the table plane), ``v`` is ``u`` turned +90° (the robot's left when it faces the target).
@@ -38,9 +39,9 @@ from toolbox.manipulation.robot import (
 )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Scene:
-    """One environment of the manipulation domain (plain data)."""
+    """One environment of the manipulation domain (plain data; it pickles)."""
 
     split: str
     index: int
@@ -161,7 +162,7 @@ def _radial_wall(rng, fam: RadialWallFamily, target_azimuth: float, start_azimut
                      math.cos(target_azimuth - start_azimuth))
     if abs(gap) < fam.min_separation_rad:
         raise SceneRejected("start and target too close in azimuth for a radial wall")
-    phi = start_azimuth + 0.5 * gap
+    phi = start_azimuth + _uniform(rng, fam.azimuth_fraction) * gap
     frame = _Frame(np.zeros(2), np.array([math.cos(phi), math.sin(phi)]),
                    np.array([-math.sin(phi), math.cos(phi)]), phi)
     height = _uniform(rng, fam.height_m)
@@ -172,7 +173,8 @@ def _radial_wall(rng, fam: RadialWallFamily, target_azimuth: float, start_azimut
     segments = [(r_in, r_out)]
     boxes: list[Box] = []
     if rng.random() < fam.door_probability:
-        r_door = _uniform(rng, fam.door_radius_m)
+        band = fam.door_radius_bands_m[int(rng.integers(len(fam.door_radius_bands_m)))]
+        r_door = _uniform(rng, band)
         w = _uniform(rng, fam.door_width_m)
         h = _uniform(rng, fam.door_height_m)
         lo, hi = max(r_door - w / 2, r_in), min(r_door + w / 2, r_out)
@@ -332,9 +334,10 @@ def sample_scene(
     kin = arm_kinematics()
     rules = config.rejection
     last = "no attempt"
+    # the family is drawn once, so that rejections do not tilt the mixture to easy families
+    family = _choose_family(rng, config)
     for attempt in range(1, rules.max_attempts + 1):
         table, target, z0 = _table_and_target(rng, config)
-        family = _choose_family(rng, config)
         xy = np.array(target.center_m[:2])
         u = xy / np.linalg.norm(xy)
         frame = _Frame(xy, u, np.array([-u[1], u[0]]), math.atan2(u[1], u[0]))

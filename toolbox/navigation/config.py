@@ -2,8 +2,10 @@
 
 Every model derives from :class:`toolbox.schema.StrictModel` (closed, strict, frozen). Units
 are in the field names; variants are chosen by a ``kind:`` field. The defaults are the
-cluttered paper-size terrain tuned in ``benchmarks/rover.py`` (35% woods, ~10% water,
-buildings), on which the oracle leaves headroom over Green–Kelly at N = 30.
+cluttered paper-size terrain tuned with ``benchmarks/rover.py``: vegetation drawn 40/25/35%
+grass/brush/woods, then 10% water, five 2 m roads and 25 buildings painted over it (test map 0
+ends up 14% road, 29% grass, 17% brush, 26% woods, 8% water, 5% buildings), costs 1/3/10/30
+per metre; there the oracle was 34% cheaper than Green–Kelly at N = 30 over 580 runs.
 
 Paths to map files are plain strings: the scenario loader checks that they exist and
 :mod:`toolbox.navigation.terrain` raises :class:`~toolbox.navigation.terrain.MapFileError`

@@ -172,14 +172,17 @@ class NavigationDomain:
     # ---------------------------------------------------------------- closed loop
 
     def closed_loop(self, split: str, indices: list[int], policies: Mapping[str, Policy],
-                    n_slots: int, *, record_paths: bool = True) -> dict:
+                    n_slots: int, *, record_paths: bool = True,
+                    builtins: Sequence[str] = BUILTIN_POLICIES) -> dict:
         """Drive the rover from the start/goal pairs ``indices`` of ``split`` with each policy.
 
         ``policies`` maps a method name to a fitted policy (Features of the current state ->
         ordered library indices; the first ``n_slots`` are costed each step). The built-in
         ``green_kelly`` (first n_slots of the Green–Kelly order), ``random_order`` (n_slots
         random paths each step) and ``oracle`` (the whole library every step) run beside
-        them on the same pairs. Returns JSON-able data (see the report of issue 5)::
+        them on the same pairs (``builtins`` picks which: the oracle does not depend on
+        ``n_slots``, so a study over several N needs it once). Indices are independent: split
+        them over worker processes freely. Returns JSON-able data::
 
             {"split", "n_slots", "library_size", "methods": [...],
              "runs": [{"index", "map_index", "start_pose": [x, y, heading], "goal_m": [x, y],
@@ -195,7 +198,11 @@ class NavigationDomain:
         if clash:
             raise ValueError(f"policy names {clash} are reserved for the built-in policies "
                              f"{list(BUILTIN_POLICIES)}: rename them")
-        methods = list(policies) + list(BUILTIN_POLICIES)
+        unknown = sorted(set(builtins) - set(BUILTIN_POLICIES))
+        if unknown:
+            raise ValueError(f"unknown built-in policies {unknown}; choose from "
+                             f"{list(BUILTIN_POLICIES)}")
+        methods = list(policies) + [b for b in BUILTIN_POLICIES if b in builtins]
         runs = []
         for index in indices:
             map_index, start, goal = self.closed_loop_pair(split, int(index))

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from scipy import ndimage
+from threadpoolctl import threadpool_limits
 
 FILTERS_PER_SCALE = 6
 
@@ -66,8 +67,11 @@ class TextonModel:
         self.mean_ = data.mean(axis=0)
         self.scale_ = np.where(data.std(axis=0) > 0, data.std(axis=0), 1.0)
         n_clusters = min(self.n_textons, data.shape[0])
-        self.kmeans_ = KMeans(n_clusters=n_clusters, n_init=self.n_init,
-                              random_state=self.random_state).fit((data - self.mean_) / self.scale_)
+        # one thread: the centres then do not depend on the machine's core count, so every
+        # worker process that refits from the same scenario gets the same codebook
+        with threadpool_limits(limits=1):
+            self.kmeans_ = KMeans(n_clusters=n_clusters, n_init=self.n_init,
+                                  random_state=self.random_state).fit((data - self.mean_) / self.scale_)
         self.centres_ = self.kmeans_.cluster_centers_
         return self
 
@@ -77,7 +81,8 @@ class TextonModel:
             raise RuntimeError("This TextonModel instance is not fitted yet. Call 'fit' first.")
         responses = filter_bank(image_rgb, self.scales_px)
         flat = (responses.reshape(-1, responses.shape[-1]) - self.mean_) / self.scale_
-        labels = self.kmeans_.predict(flat.astype(self.centres_.dtype))
+        with threadpool_limits(limits=1):
+            labels = self.kmeans_.predict(flat.astype(self.centres_.dtype))
         return labels.reshape(responses.shape[:2]).astype(np.int16)
 
 
