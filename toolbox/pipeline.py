@@ -10,6 +10,7 @@ arrays. The domain protocol itself is in :mod:`toolbox.domain`.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import subprocess
@@ -318,21 +319,42 @@ class FittedMethod:
             return data.context()
         return data.per_action(self.n_predict if predicting else self.n_fit)
 
-    def policy(self, n_slots: int) -> Callable[[Features], np.ndarray]:
+    def policy(self) -> "MethodPolicy":
         """Closed-loop view for a domain: features of one state -> ordered action indices."""
         if self.kind == "oracle" or self.reference is not None:
             raise ValueError(f"method {self.name!r} cannot run closed loop from features alone")
+        return MethodPolicy(self.estimator, self.features, self.n_predict)
 
-        def act(features: Features) -> np.ndarray:
-            if self.features == "X":
-                x = features.X if features.X is not None else np.ravel(features.F)
-                return self.estimator.predict(np.asarray(x, dtype=float)[None])[0]
-            F = None if features.F is None else np.asarray(features.F)[: self.n_predict]
-            if F is None:
-                F = co.context_action_features(np.asarray(features.X)[None], self.n_predict)[0]
-            return self.estimator.predict(np.asarray(F, dtype=float)[None])[0]
 
-        return act
+@dataclass(frozen=True)
+class MethodPolicy:
+    """A fitted method as a :data:`toolbox.domain.Policy` (picklable: it travels to workers)."""
+
+    estimator: object
+    features: str
+    n_predict: int
+
+    def __call__(self, features: Features) -> np.ndarray:
+        if self.features == "X":
+            x = features.X if features.X is not None else np.ravel(features.F)
+            return self.estimator.predict(np.asarray(x, dtype=float)[None])[0]
+        F = None if features.F is None else np.asarray(features.F)[: self.n_predict]
+        if F is None:
+            F = co.context_action_features(np.asarray(features.X)[None], self.n_predict)[0]
+        return self.estimator.predict(np.asarray(F, dtype=float)[None])[0]
+
+
+def closed_loop_task(scenario_json: str, split: str, indices: list[int],
+                     policies: Mapping[str, MethodPolicy], budgets: list[int],
+                     record_paths: bool) -> dict[int, dict]:
+    """The unit of parallel closed-loop work: some runs, every budget, in one worker."""
+    domain = domain_for(scenario_json)
+    return {n: domain.closed_loop(split, indices, policies, n, record_paths=record_paths)
+            for n in budgets}
+
+
+RECORDED_RUNS = 16
+"""Closed-loop runs whose driven paths are kept in results.json (for pictures and replays)."""
 
 
 def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> FittedMethod:
@@ -462,14 +484,13 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
                                 + (f", {scenario.new_actions} of them new" if scenario.new_actions else "")
                                 + f"); found {scenario.slots}")
     key = evaluation_key(scenario, domain)
-    with Store(out_dir / "store.sqlite") as store:
-        if executor is not None:
+    with contextlib.ExitStack() as stack:
+        if executor is None:
+            executor = stack.enter_context(make_executor(workers or scenario.evaluation.workers, scheduler))
+        with Store(out_dir / "store.sqlite") as store:
             datasets, stats = collect(scenario, domain, store, key, executor, fresh, progress)
-        else:
-            with make_executor(workers or scenario.evaluation.workers, scheduler) as pool:
-                datasets, stats = collect(scenario, domain, store, key, pool, fresh, progress)
-    train, test = datasets["train"], datasets["test"]
-    results = evaluate_methods(scenario, domain, train, test)
+        train, test = datasets["train"], datasets["test"]
+        results = evaluate_methods(scenario, domain, train, test, executor)
     results["assets"] = _domain_assets(scenario, domain, out_dir, key, datasets, results)
     results["evaluation"] = {
         "key": key, "evaluated": stats.evaluated, "reused": stats.reused,
@@ -485,7 +506,8 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
     return results
 
 
-def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test: Dataset) -> dict:
+def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test: Dataset,
+                     executor: Executor | None = None) -> dict:
     """Fit every method on train, predict on test, and compute the per-slot metrics."""
     objective = objective_of(scenario).prepare(
         train.success if scenario.objective.kind == "probability_of_success" else train.cost)
@@ -567,19 +589,42 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
            if m["kind"] not in ("oracle", "reference")},
         **{name: anytime(np.tile(o, (test.n, 1)), test) for name, o in order.items()},
     }
-    closed_loop = getattr(domain, "closed_loop", None)
-    if callable(closed_loop):
-        policies = {m.name: m.policy(scenario.slots) for m in fitted
-                    if m.kind not in ("oracle", "random_order") and m.reference is None}
+    if callable(getattr(domain, "closed_loop", None)):
         t0 = time.perf_counter()
-        budgets = sorted(set(scenario.evaluation.closed_loop_slots) or {scenario.slots})
-        results["closed_loop"] = {}
-        for n_slots in tqdm(budgets, desc="closed-loop runs", unit="budget", disable=_quiet(None)):
-            runs = closed_loop("test", list(range(test.n)), policies, n_slots)
-            runs["summary"] = summarize_closed_loop(runs, confidence, resamples)
-            results["closed_loop"][str(n_slots)] = runs
+        from toolbox.parallel import InProcessExecutor
+
+        results["closed_loop"] = run_closed_loop(scenario, fitted, test.n, executor or InProcessExecutor())
         results["closed_loop_wall_s"] = time.perf_counter() - t0
     return results
+
+
+def run_closed_loop(scenario: sc.Scenario, fitted: list[FittedMethod], n_runs: int,
+                    executor: Executor) -> dict[str, dict]:
+    """Every closed-loop run of the test split with every method and budget, in parallel chunks."""
+    policies = {m.name: m.policy() for m in fitted
+                if m.kind not in ("oracle", "random_order") and m.reference is None}
+    budgets = sorted(set(scenario.evaluation.closed_loop_slots) or {scenario.slots})
+    window = _window(executor)
+    chunk = max(1, min(RECORDED_RUNS, -(-n_runs // max(1, 2 * window))))
+    chunks = [list(range(i, min(i + chunk, n_runs))) for i in range(0, n_runs, chunk)]
+    scenario_json = scenario.model_dump_json()
+    tasks = ((closed_loop_task, scenario_json, "test", c, policies, budgets, c[0] < RECORDED_RUNS)
+             for c in chunks)
+    merged: dict[int, dict] = {}
+    with tqdm(total=n_runs, desc="closed-loop runs", unit="run", disable=_quiet(None)) as bar:
+        for part in _completed(executor, tasks, window):
+            for n, runs in part.items():
+                if n not in merged:
+                    merged[n] = {k: v for k, v in runs.items() if k != "runs"} | {"runs": []}
+                merged[n]["runs"].extend(runs["runs"])
+            bar.update(len(next(iter(part.values()))["runs"]))
+    confidence, resamples = scenario.report.confidence, scenario.report.bootstrap_resamples
+    out = {}
+    for n in budgets:
+        merged[n]["runs"].sort(key=lambda r: r["index"])
+        merged[n]["summary"] = summarize_closed_loop(merged[n], confidence, resamples)
+        out[str(n)] = merged[n]
+    return out
 
 
 def _ratio_ci(a: np.ndarray, b: np.ndarray, confidence: float, resamples: int) -> dict:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -99,9 +100,7 @@ def test_bad_map_file_error_names_the_file(tmp_path, case):
     coded = np.zeros((8, 8, 3), dtype=np.uint8)
     coded[..., 1] = 255
     class_png = write_png(tmp_path / "classes.png", coded)
-    if case == "missing":
-        class_png = str(tmp_path / "nowhere.png")
-    elif case == "not_an_image":
+    if case == "not_an_image":
         (tmp_path / "classes.png").write_bytes(b"this is not a png")
     elif case == "size_mismatch":
         class_png = write_png(tmp_path / "classes.png", np.zeros((9, 8, 3)))
@@ -110,10 +109,19 @@ def test_bad_map_file_error_names_the_file(tmp_path, case):
         class_png = write_png(tmp_path / "classes.png", coded)
     source = ClassMapFiles.model_validate(
         {"overhead_png": overhead, "class_map_png": class_png, "legend": _legend()})
+    if case == "missing":  # gone after the scenario was loaded
+        Path(class_png).unlink()
     with pytest.raises(MapFileError, match=re.escape(class_png)) as error:
         load_class_map_files(source, NavigationConfig().terrain_classes)
     if case == "unknown_colour":
         assert "(1, 2, 3) at column 3, row 2" in str(error.value)
+
+
+def test_scenario_rejects_a_map_file_that_does_not_exist(tmp_path):
+    overhead = write_png(tmp_path / "overhead.png", np.zeros((8, 8, 3)))
+    with pytest.raises(ValidationError, match=re.escape(f"file not found: {tmp_path / 'nowhere.png'}")):
+        ClassMapFiles.model_validate({"overhead_png": overhead, "class_map_png": str(tmp_path / "nowhere.png"),
+                                      "legend": _legend()})
 
 
 @pytest.mark.parametrize(

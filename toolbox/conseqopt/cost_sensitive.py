@@ -84,15 +84,21 @@ class OnlineSlackRescalingSVM(ClassifierMixin, BaseEstimator):
     n_epochs : int, default 5
     eta0 : float, default 0.5
         First step size (fixes ``t0 = 1 / (alpha eta0)``).
+    normalize_costs : bool, default False
+        Rescale each example's costs so that its worst class costs 1 (an example whose
+        classes all cost the same carries no information and is skipped). Off by default: on
+        the rover's states it made the lists worse (mean best cost at N = 30: 161 against 113
+        unscaled, quickstart scenario).
     random_state : int, RandomState or None
         Shuffling order.
     """
 
     def __init__(self, alpha: float = 1e-3, n_epochs: int = 5, eta0: float = 0.5,
-                 random_state=None):
+                 normalize_costs: bool = False, random_state=None):
         self.alpha = alpha
         self.n_epochs = n_epochs
         self.eta0 = eta0
+        self.normalize_costs = normalize_costs
         self.random_state = random_state
 
     def fit(self, X, costs):
@@ -109,6 +115,10 @@ class OnlineSlackRescalingSVM(ClassifierMixin, BaseEstimator):
                 f"Got {self.n_epochs!r} instead."
             )
         rng = check_random_state(self.random_state)
+        if self.normalize_costs:
+            spread = costs.max(axis=1, keepdims=True) - costs.min(axis=1, keepdims=True)
+            costs = np.divide(costs - costs.min(axis=1, keepdims=True), spread,
+                              out=np.zeros_like(costs), where=spread > 0)
         n, d = X.shape
         n_classes = costs.shape[1]
         self.mean_ = X.mean(axis=0)

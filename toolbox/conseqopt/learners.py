@@ -269,20 +269,8 @@ class ConSeqOptRegressor(BaseEstimator):
         self.max_train_actions = max_train_actions
         self.random_state = random_state
 
-    def _slot_features(self, candidates: np.ndarray, chosen: np.ndarray) -> np.ndarray:
-        """Rows for candidate actions ``(n, m, d)`` given chosen ones ``(n, k, d)``: ``(n*m, D)``."""
-        parts = [candidates]
-        nearest = None
-        for j in range(chosen.shape[1]):
-            diff = candidates - chosen[:, j][:, None, :]
-            if self.aggregate == "min":
-                nearest = np.abs(diff) if nearest is None else np.minimum(nearest, np.abs(diff), out=nearest)
-            else:
-                parts.append(np.abs(diff) if self.difference == "abs" else diff)
-        if nearest is not None:
-            parts.append(nearest)
-        Z = np.concatenate(parts, axis=2)
-        return Z.reshape(-1, Z.shape[2])
+    def _differences(self, F: np.ndarray) -> "_Differences":
+        return _Differences(F, self.difference, self.aggregate)
 
     def _validate_params(self) -> None:
         name = type(self).__name__
@@ -308,11 +296,12 @@ class ConSeqOptRegressor(BaseEstimator):
         n = F.shape[0]
         rows = np.arange(n)[:, None]
         lists = _empty_lists(n)
+        state = self._differences(F)
         self.estimators_, self._predictors = [], []
         for slot in range(n_slots):
             benefit = self.objective_.benefit_matrix(outcomes, lists)
             columns = _training_rows(benefit, self.max_train_actions, rng)
-            Z = self._slot_features(F[rows, columns], _chosen(F, lists))
+            Z = state.rows(columns)
             target = benefit[rows, columns].ravel()
             if np.all(target == target[0]):
                 est = ConstantScores(float(target[0])).fit(Z)
@@ -320,7 +309,9 @@ class ConSeqOptRegressor(BaseEstimator):
                 est = _seeded_clone(base, rng).fit(Z, target)
             self.estimators_.append(est)
             self._predictors.append(_compiled_predict(est))
-            lists = _append(lists, _pick(self.slot_scores(F, lists, slot), lists))
+            picks = _pick(state.scores(self._predictors[slot]), lists)
+            lists = _append(lists, picks)
+            state.add(picks)
         self.n_actions_ = F.shape[1]
         self.n_features_in_ = F.shape[2]
         self.train_lists_ = lists
@@ -329,21 +320,68 @@ class ConSeqOptRegressor(BaseEstimator):
     def slot_scores(self, F, lists: np.ndarray, slot: int) -> np.ndarray:
         """Predicted marginal benefit of every action for ``slot`` (0-based) given ``lists``."""
         check_is_fitted(self, "estimators_")
-        out = np.empty(F.shape[:2])
-        for start in range(0, F.shape[0], _CHUNK):
-            block = slice(start, start + _CHUNK)
-            Fb = F[block]
-            Z = self._slot_features(Fb, _chosen(Fb, lists[block, :slot]))
-            out[block] = np.asarray(self._predictors[slot](Z), dtype=float).reshape(Fb.shape[:2])
-        return out
+        state = self._differences(np.asarray(F, dtype=float))
+        for j in range(slot):
+            state.add(lists[:, j])
+        return state.scores(self._predictors[slot])
 
     def predict(self, F) -> np.ndarray:
         check_is_fitted(self, "estimators_")
         F = _check_predict_features(self, F, len(self.estimators_))
         lists = _empty_lists(F.shape[0])
-        for slot in range(len(self.estimators_)):
-            lists = _append(lists, _pick(self.slot_scores(F, lists, slot), lists))
+        state = self._differences(F)
+        for predictor in self._predictors:
+            picks = _pick(state.scores(predictor), lists)
+            lists = _append(lists, picks)
+            state.add(picks)
         return lists
+
+
+class _Differences:
+    """Per-action features of a slot, kept up to date as actions are chosen.
+
+    ``[F_a, d(F_a, F_s1), ..., d(F_a, F_sk)]`` (``concat``) or ``[F_a, min_j |F_a - F_sj|]``
+    (``min``); each pick adds one difference (or updates the minimum) instead of recomputing
+    the whole prefix, so a list of N costs O(N) passes over the library, not O(N^2).
+    """
+
+    def __init__(self, F: np.ndarray, difference: str, aggregate: str):
+        self.F, self.difference, self.aggregate = F, difference, aggregate
+        self.parts: list[np.ndarray] = []
+        self._rows = np.arange(F.shape[0])
+
+    def add(self, picks: np.ndarray) -> None:
+        diff = self.F - self.F[self._rows, picks][:, None, :]
+        if self.aggregate == "min":
+            diff = np.abs(diff)
+            if self.parts:
+                np.minimum(self.parts[0], diff, out=self.parts[0])
+            else:
+                self.parts.append(diff)
+        else:
+            self.parts.append(np.abs(diff) if self.difference == "abs" else diff)
+
+    def _block(self, rows, columns=None) -> np.ndarray:
+        arrays = [self.F[rows]] + [p[rows] for p in self.parts]
+        if columns is not None:
+            local = np.arange(len(columns))[:, None]
+            arrays = [a[local, columns] for a in arrays]
+        Z = np.concatenate(arrays, axis=2)
+        return Z.reshape(-1, Z.shape[2])
+
+    def rows(self, columns: np.ndarray) -> np.ndarray:
+        """Training rows: the given action columns of every environment."""
+        return self._block(slice(None), columns)
+
+    def scores(self, predictor) -> np.ndarray:
+        """``predictor`` on every action of every environment, in blocks of environments."""
+        n, n_actions = self.F.shape[:2]
+        out = np.empty((n, n_actions))
+        for start in range(0, n, _CHUNK):
+            block = slice(start, start + _CHUNK)
+            Z = self._block(block)
+            out[block] = np.asarray(predictor(Z), dtype=float).reshape(-1, n_actions)
+        return out
 
 
 def _check_predict_features(estimator, F, n_slots: int) -> np.ndarray:

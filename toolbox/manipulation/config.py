@@ -181,11 +181,11 @@ class ObstacleConfig(StrictModel):
     """Obstacle structure families, mixed with their weights."""
 
     families: Annotated[tuple[Family, ...], _Tuple] = (
-        RadialWallFamily(weight=0.65),
-        CabinetFamily(weight=0.15),
-        DoorWallFamily(weight=0.10),
-        WallEndFamily(weight=0.05),
-        ClutterFamily(weight=0.05),
+        RadialWallFamily(weight=0.75),
+        CabinetFamily(weight=0.12),
+        DoorWallFamily(weight=0.05),
+        WallEndFamily(weight=0.04),
+        ClutterFamily(weight=0.04),
     )
     clutter: ClutterBoxes = ClutterBoxes()
 
@@ -229,17 +229,28 @@ class SeedLibraryConfig(StrictModel):
 
 class ChompConfig(StrictModel):
     """Numpy CHOMP: covariant gradient descent, finite-difference smoothness metric, obstacle
-    cost on link spheres against analytic box distances."""
+    cost on link spheres against analytic box distances. The default optimizer: measured in
+    ``benchmarks/seed_evaluation.py`` at ~30-50x the seeds/s of ``kinematic_trajopt``.
+
+    Measured here: 91% of the runs that end collision-free are clear of obstacles within 10
+    iterations and 96% within 20 (60 allowed); more iterations barely change which seeds
+    succeed, they only make failing runs slower.
+    """
 
     kind: Literal["chomp"] = "chomp"
-    max_iterations: int = Field(default=30, ge=1)
+    max_iterations: int = Field(default=20, ge=1)
     time_limit_s: float = Field(default=0.5, gt=0.0)
     step_size: float = Field(default=0.05, gt=0.0)
+    """Scale of the covariant step A⁻¹∇ (A⁻¹ unnormalized)."""
     smoothness_weight: float = Field(default=0.05, ge=0.0)
     obstacle_weight: float = Field(default=1.0, ge=0.0)
     epsilon_m: float = Field(default=0.06, gt=0.0)
+    """Clearance below which a sphere pays obstacle cost (CHOMP's ε)."""
     max_step_rad: float = Field(default=0.12, gt=0.0)
+    """Largest change of any waypoint in one iteration."""
     early_stop: bool = True
+    """Stop once every sphere clears every box by ``early_stop_clearance_m`` at the waypoints
+    and at the edge midpoints (CHOMP's own model; the dense check still decides success)."""
     early_stop_clearance_m: float = Field(default=0.015, ge=0.0)
 
 
@@ -247,8 +258,9 @@ class KinematicTrajoptConfig(StrictModel):
     """Drake ``KinematicTrajectoryOptimization`` solved by SNOPT, always with limits."""
 
     kind: Literal["kinematic_trajopt"] = "kinematic_trajopt"
-    max_iterations: int = Field(default=200, ge=1)
-    """SNOPT major iterations."""
+    max_iterations: int = Field(default=100, ge=1)
+    """SNOPT major iterations: the limit that really bounds the time (SNOPT checks its time
+    limit only between major iterations; 200 let single solves run to ~6 s here)."""
     max_minor_iterations: int = Field(default=2000, ge=1)
     time_limit_s: float = Field(default=0.5, gt=0.0)
     num_control_points: int = Field(default=10, ge=4)

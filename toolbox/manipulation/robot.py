@@ -15,11 +15,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.common import Parallelism
 from pydrake.geometry import Capsule, Cylinder, Sphere
 from pydrake.multibody.parsing import PackageMap, Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
-from pydrake.common import Parallelism
 from pydrake.planning import (
     CollisionCheckerContext,
     RobotDiagram,
@@ -87,16 +87,23 @@ class SceneModel:
         return self.plant.GetFrameByName(TOOL_FRAME, self.arm)
 
 
-def build_robot_diagram(scene_sdf: str | None = None) -> tuple[RobotDiagram, ModelInstanceIndex]:
-    """The arm welded at the world origin plus, if given, the scene's static SDFormat model."""
-    builder = RobotDiagramBuilder(time_step=0.0)
-    plant = builder.plant()
+def add_arm_and_scene(plant: MultibodyPlant, scene_sdf: str | None = None) -> ModelInstanceIndex:
+    """Add the arm (welded at the world origin) and, if given, a scene's static SDFormat model
+    to an unfinalized ``plant``; for builders of one's own (e.g. with a MeshcatVisualizer)."""
     parser = make_parser(plant)
     (arm,) = parser.AddModelsFromUrl(ARM_URL)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_LINK, arm))
     if scene_sdf is not None:
         parser.SetAutoRenaming(True)
         parser.AddModelsFromString(scene_sdf, "sdf")
+    return arm
+
+
+def build_robot_diagram(scene_sdf: str | None = None) -> tuple[RobotDiagram, ModelInstanceIndex]:
+    """RobotDiagram (plant + scene graph) of the arm and, if given, a scene."""
+    builder = RobotDiagramBuilder(time_step=0.0)
+    plant = builder.plant()
+    arm = add_arm_and_scene(plant, scene_sdf)
     plant.Finalize()
     return builder.Build(), arm
 
@@ -233,6 +240,7 @@ __all__ = [
     "ARM_URL",
     "ROBOTS_DIR",
     "SceneModel",
+    "add_arm_and_scene",
     "add_toolbox_packages",
     "arm_kinematics",
     "boxes_to_sdf",

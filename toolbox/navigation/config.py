@@ -18,7 +18,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from toolbox.schema import StrictModel
+from toolbox.schema import ExistingFile, StrictModel
 
 Channel = Annotated[int, Field(ge=0, le=255)]
 RGB = tuple[Channel, Channel, Channel]
@@ -155,8 +155,8 @@ class ClassMapFiles(StrictModel):
     """A real site: overhead colour PNG plus a class-map PNG whose colours are in ``legend``."""
 
     kind: Literal["class_map_files"] = "class_map_files"
-    overhead_png: str
-    class_map_png: str
+    overhead_png: ExistingFile
+    class_map_png: ExistingFile
     legend: list[LegendEntry] = Field(min_length=1)
     cell_size_m: float = Field(0.5, gt=0.0)
     test_fraction: float = Field(0.5, gt=0.0, lt=1.0)
@@ -171,8 +171,8 @@ class CostMapFiles(StrictModel):
     """
 
     kind: Literal["cost_map_files"] = "cost_map_files"
-    overhead_png: str
-    cost_map_png: str
+    overhead_png: ExistingFile
+    cost_map_png: ExistingFile
     cost_per_m_at_0: float = Field(1.0, gt=0.0)
     cost_per_m_at_255: float = Field(20.0, gt=0.0)
     lethal_at_or_above: int = Field(255, ge=1, le=256)

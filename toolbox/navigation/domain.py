@@ -17,10 +17,12 @@ that and is ignored (the states of one run share the run's seed).
 
 from __future__ import annotations
 
+import hashlib
 import time
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -93,6 +95,7 @@ class NavigationDomain:
         self._maps: dict[tuple[str, int], _MapData] = {}
         self._goals: OrderedDict[tuple, GoalField] = OrderedDict()
         self._runs: OrderedDict[tuple[str, int], list[RoverState]] = OrderedDict()
+        self._oracle_runs: dict[tuple[str, int, bool], dict] = {}
         self._textons: TextonModel | None = None
         n_textons = config.textons.n_textons
         if isinstance(config.features, PaperFeatures):
@@ -111,8 +114,15 @@ class NavigationDomain:
         return []
 
     def evaluation_key(self) -> Mapping[str, Any]:
+        config = self.config.model_dump(mode="json")
+        files = {}
+        for key in ("overhead_png", "class_map_png", "cost_map_png"):
+            if key in config["map"]:  # a map file counts by its content, not where it lies
+                path = Path(config["map"][key])
+                files[key] = hashlib.sha256(path.read_bytes()).hexdigest()
+                config["map"][key] = path.name
         return {"domain": "navigation", "version": _EVALUATION_VERSION,
-                "random_seed": self.random_seed, "config": self.config.model_dump(mode="json")}
+                "random_seed": self.random_seed, "config": config, "files": files}
 
     def environment(self, split: str, index: int, seed: np.random.SeedSequence | None = None
                     ) -> RoverState:
@@ -215,6 +225,15 @@ class NavigationDomain:
                 "results": {},
             }
             for name in methods:
+                if name == "oracle":  # it costs the whole library: its run does not depend on N
+                    key = (split, int(index), record_paths)
+                    if key not in self._oracle_runs:
+                        chooser = self._chooser(name, None, n_slots, split, map_index, goal, None)
+                        result = run_rover(data.coster, goal, start, chooser, self.config.rover,
+                                           self.config.failure_penalty)
+                        self._oracle_runs[key] = _result_json(result, record_paths)
+                    record["results"][name] = self._oracle_runs[key]
+                    continue
                 random_rng = np.random.default_rng(
                     self._seed(_CLOSED_RANDOM, _SPLIT_CODE[split], int(index)))
                 chooser = self._chooser(name, policies.get(name), n_slots, split, map_index,
