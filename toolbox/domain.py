@@ -105,3 +105,5 @@ class ReportContext:
     n_recordings: int
     environment: Callable[[str, int], Any]
     arrays: Callable[[str, int], Mapping[str, Mapping[str, np.ndarray]]]
+    policies: Mapping[str, Policy] = field(default_factory=dict)
+    """Fitted methods that can act from features alone (for replaying closed-loop runs)."""

@@ -490,8 +490,9 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
         with Store(out_dir / "store.sqlite") as store:
             datasets, stats = collect(scenario, domain, store, key, executor, fresh, progress)
         train, test = datasets["train"], datasets["test"]
-        results = evaluate_methods(scenario, domain, train, test, executor)
-    results["assets"] = _domain_assets(scenario, domain, out_dir, key, datasets, results)
+        fitted: list[FittedMethod] = []
+        results = evaluate_methods(scenario, domain, train, test, executor, fitted)
+    results["assets"] = _domain_assets(scenario, domain, out_dir, key, datasets, results, fitted)
     results["evaluation"] = {
         "key": key, "evaluated": stats.evaluated, "reused": stats.reused,
         "wall_s": stats.wall_s,
@@ -507,8 +508,11 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
 
 
 def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test: Dataset,
-                     executor: Executor | None = None) -> dict:
-    """Fit every method on train, predict on test, and compute the per-slot metrics."""
+                     executor: Executor | None = None, fitted: list | None = None) -> dict:
+    """Fit every method on train, predict on test, and compute the per-slot metrics.
+
+    The fitted methods are appended to ``fitted`` when given.
+    """
     objective = objective_of(scenario).prepare(
         train.success if scenario.objective.kind == "probability_of_success" else train.cost)
     outcomes_test = test.success if scenario.objective.kind == "probability_of_success" else test.cost
@@ -518,7 +522,7 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
     specs = list(scenario.methods)
     if not any(s.kind == "oracle" for s in specs):
         specs.append(sc.OracleMethod(kind="oracle", name="oracle"))
-    fitted: list[FittedMethod] = []
+    fitted = [] if fitted is None else fitted
     for i, spec in enumerate(tqdm(specs, desc="fitting methods", unit="method", disable=_quiet(None))):
         method = build_method(spec, i, scenario, train)
         if method.features == "F" and train.F is None:
@@ -664,7 +668,8 @@ def summarize_closed_loop(runs: Mapping, confidence: float = 0.95, resamples: in
 
 
 def _domain_assets(scenario: sc.Scenario, domain: Domain, out_dir: Path, key: str,
-                   datasets: Mapping[str, Dataset], results: Mapping) -> list[dict]:
+                   datasets: Mapping[str, Dataset], results: Mapping,
+                   fitted: list[FittedMethod]) -> list[dict]:
     """Pictures and recordings of the domain (:func:`toolbox.report.assets.domain_assets`)."""
     from toolbox.report.assets import domain_assets
 
@@ -684,6 +689,8 @@ def _domain_assets(scenario: sc.Scenario, domain: Domain, out_dir: Path, key: st
         environment=lambda split, i: domain.environment(
             split, i, environment_seed(scenario.random_seed, split, i)),
         arrays=arrays,
+        policies={m.name: m.policy() for m in fitted
+                  if m.kind not in ("oracle", "random_order") and m.reference is None},
     )
     t0 = time.perf_counter()
     assets = domain_assets(scenario.domain.kind, domain, context, results)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from toolbox.domain import Domain, Evaluation, Features
-from toolbox.manipulation.config import ManipulationConfig, SeedLibraryConfig
+from toolbox.manipulation.config import ManipulationConfig
 from toolbox.manipulation.domain import ManipulationDomain
 
 

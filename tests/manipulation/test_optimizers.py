@@ -79,3 +79,32 @@ def test_execution_time_is_the_sum_of_largest_joint_changes():
     assert execution_time_s(traj) == pytest.approx(2.0)
     assert execution_time_s(traj, max_speed_rad_s=2.0) == pytest.approx(1.0)
     assert execution_time_s(traj[:1]) == 0.0
+
+
+def test_dense_check_edge_order_must_cover_every_edge(known_scene, line, kin):
+    _, model = known_scene
+    n_edges = len(line.waypoints) - 1
+    reordered = dense_check(model, line.waypoints, kin.q_lower, kin.q_upper,
+                            edge_order=np.arange(n_edges)[::-1])
+    assert not reordered.success
+    with pytest.raises(ValueError, match="permutation"):
+        dense_check(model, line.waypoints, kin.q_lower, kin.q_upper, edge_order=np.arange(3))
+
+
+def test_default_optimizer_is_the_measured_winner():
+    from toolbox.manipulation.config import ManipulationConfig
+
+    assert ManipulationConfig().optimizer.kind == "chomp"
+
+
+def test_dense_check_sees_self_collision(kin):
+    """A folded posture (found by sampling) collides with itself, with no obstacle around."""
+    from toolbox.manipulation.robot import build_scene_model
+
+    model = build_scene_model(None, 0.02)
+    folded = np.array([-2.311, 2.06, -2.838, 2.057, -1.209, -0.164, 0.278])
+    assert not model.checker.CheckConfigCollisionFree(folded)
+    start = np.array([-2.311, 0.3, -2.838, 0.5, -1.209, -0.164, 0.278])
+    assert model.checker.CheckConfigCollisionFree(start)
+    result = dense_check(model, np.stack([start, folded]), kin.q_lower, kin.q_upper)
+    assert not result.success and result.status.startswith("collision")

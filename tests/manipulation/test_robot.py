@@ -96,3 +96,19 @@ def test_chomp_obstacle_gradient_matches_finite_differences(kin, known_scene):
         numeric = (obstacle_gradient(kin, q + dq, boxes, 0.3)[1]
                    - obstacle_gradient(kin, q - dq, boxes, 0.3)[1]) / 2e-6
         np.testing.assert_allclose(grad[:, j], numeric, atol=1e-6)
+
+
+def test_arm_and_scene_go_into_a_builder_of_ones_own(known_scene):
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.systems.framework import DiagramBuilder
+
+    from toolbox.manipulation.robot import add_arm_and_scene
+
+    scene, _ = known_scene
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+    arm = add_arm_and_scene(plant, scene.to_sdf())
+    plant.Finalize()
+    builder.Build()
+    assert plant.num_positions(arm) == 7
+    assert scene_graph.model_inspector().num_geometries() > len(scene.boxes)

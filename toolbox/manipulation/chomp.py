@@ -24,6 +24,7 @@ import numpy as np
 
 from toolbox.manipulation.boxes import BoxSet, signed_distance, signed_distance_gradient
 from toolbox.manipulation.config import ChompConfig
+from toolbox.manipulation.features import clearance
 from toolbox.manipulation.kinematics import N_JOINTS, ArmKinematics
 
 
@@ -122,9 +123,8 @@ def obstacle_gradient(
 
 
 def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: BoxSet) -> float:
-    centers = kin.sphere_centers(q)
-    d, _ = signed_distance(centers, boxes)
-    return float((d - kin.sphere_radius[None, :, None]).min()) if d.size else np.inf
+    """Smallest sphere-to-box clearance over all configurations ``q``."""
+    return float(clearance(kin, q, boxes).min())
 
 
 def optimize(

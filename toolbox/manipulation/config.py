@@ -202,8 +202,10 @@ class RejectionConfig(StrictModel):
 
     max_attempts: int = Field(default=60, ge=1)
     ik_restarts: int = Field(default=3, ge=1)
-    ik_max_iterations: int = Field(default=300, ge=1)
-    ik_time_limit_s: float = Field(default=0.2, gt=0.0)
+    ik_max_iterations: int = Field(default=100, ge=1)
+    """SNOPT major iterations of the pre-grasp IK: the limit meant to bind, so that a scene
+    does not depend on the machine's load; the time limit is only a safety net."""
+    ik_time_limit_s: float = Field(default=1.0, gt=0.0)
     ik_position_tolerance_m: float = Field(default=0.002, gt=0.0)
     ik_angle_tolerance_rad: float = Field(default=0.05, ge=0.0)
     ik_min_distance_m: float = Field(default=0.01, ge=0.0)
@@ -240,6 +242,7 @@ class ChompConfig(StrictModel):
     kind: Literal["chomp"] = "chomp"
     max_iterations: int = Field(default=20, ge=1)
     time_limit_s: float = Field(default=0.5, gt=0.0)
+    """A safety net (20 iterations take 20–60 ms here): when it binds, results depend on load."""
     step_size: float = Field(default=0.05, gt=0.0)
     """Scale of the covariant step A⁻¹∇ (A⁻¹ unnormalized)."""
     smoothness_weight: float = Field(default=0.05, ge=0.0)
@@ -262,7 +265,9 @@ class KinematicTrajoptConfig(StrictModel):
     """SNOPT major iterations: the limit that really bounds the time (SNOPT checks its time
     limit only between major iterations; 200 let single solves run to ~6 s here)."""
     max_minor_iterations: int = Field(default=2000, ge=1)
-    time_limit_s: float = Field(default=0.5, gt=0.0)
+    time_limit_s: float = Field(default=2.0, gt=0.0)
+    """A safety net: when it binds, results depend on the machine's load (0.5 s bound about
+    half the solves here, see the benchmark's median)."""
     num_control_points: int = Field(default=10, ge=4)
     spline_order: int = Field(default=4, ge=2)
     num_collision_samples: int = Field(default=25, ge=2)

@@ -20,7 +20,7 @@ import numpy as np
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import SnoptSolver, SolverOptions
 
-from toolbox.manipulation.boxes import Box, BoxSet, signed_distance
+from toolbox.manipulation.boxes import Box, BoxSet
 from toolbox.manipulation.config import (
     CabinetFamily,
     ClutterFamily,
@@ -29,7 +29,7 @@ from toolbox.manipulation.config import (
     RadialWallFamily,
     WallEndFamily,
 )
-from toolbox.manipulation.kinematics import ArmKinematics
+from toolbox.manipulation.features import clearance
 from toolbox.manipulation.robot import (
     ARM_URL,
     SceneModel,
@@ -254,13 +254,6 @@ def _structure(rng, config: ManipulationConfig, family, frame: _Frame, target: B
 # rejection rules
 
 
-def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: BoxSet) -> np.ndarray:
-    """Smallest sphere-to-box clearance of the arm at each configuration, (B,)."""
-    centers = kin.sphere_centers(np.atleast_2d(q))
-    d, _ = signed_distance(centers, boxes)
-    return (d - kin.sphere_radius[None, :, None]).min(axis=(1, 2))
-
-
 def solve_pregrasp_ik(
     model: SceneModel,
     p_WT: np.ndarray,
@@ -355,7 +348,7 @@ def sample_scene(
             continue
         boxes = (table, target, *obstacles)
         box_set = BoxSet.from_boxes(boxes)
-        if min_clearance(kin, q_start, box_set)[0] < rules.start_clearance_m:
+        if clearance(kin, q_start, box_set)[0] < rules.start_clearance_m:
             last = "start in collision"
             continue
         p_WT = np.array([xy[0], xy[1], z0 + target.size_m[2] + config.pregrasp_offset_m])

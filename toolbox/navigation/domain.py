@@ -522,4 +522,5 @@ def _result_json(result: RunResult, record_paths: bool) -> dict:
            "remaining_cost_to_go": float(result.remaining_cost_to_go)}
     if record_paths:
         out["path_m"] = np.round(result.poses[:, :2], 2).tolist()
+        out["heading_rad"] = np.round(result.poses[:, 2], 3).tolist()
     return out

@@ -22,9 +22,11 @@ def domain_assets(kind: str, domain, context: ReportContext, results) -> list[di
     if kind == "manipulation" and context.n_recordings > 0:
         assets.extend(manipulation_recordings(domain, context))
     if kind == "navigation":
-        from toolbox.report.navigation_pictures import navigation_pictures
+        from toolbox.report.navigation_pictures import navigation_pictures, rover_recording
 
         assets.extend(navigation_pictures(domain, context, results.get("closed_loop")))
+        if context.n_recordings > 0:
+            assets.extend(rover_recording(domain, context, results["sizes"]["slots"]))
     return assets
 
 

@@ -126,3 +126,77 @@ def _show(episode: Episode, animate: bool) -> Meshcat:
         visualizer.StopRecording()
         visualizer.PublishRecording()
     return meshcat
+
+
+# --- the rover ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RoverRun:
+    """Plain data of one recorded closed-loop run of the rover.
+
+    ``ground_vertices`` ``(3, V)``, ``ground_faces`` ``(3, M)`` and ``ground_colours``
+    ``(3, V)`` (RGB in [0, 1]) describe the terrain as a coloured mesh; ``poses`` ``(T, 3)``
+    are the rover's (x, y, heading) before each step; ``candidates[t]`` ``(N, S, 2)`` the
+    trajectories costed at step t and ``chosen[t]`` the one followed; ``path`` ``(P, 2)`` the
+    executed path; ``goal`` the goal point.
+    """
+
+    ground_vertices: np.ndarray
+    ground_faces: np.ndarray
+    ground_colours: np.ndarray
+    poses: np.ndarray
+    candidates: Sequence[np.ndarray]
+    chosen: Sequence[int]
+    path: np.ndarray
+    goal: np.ndarray
+    seconds_per_step: float = 0.25
+
+
+def _segments(paths: np.ndarray, z: float) -> tuple[np.ndarray, np.ndarray]:
+    start = paths[:, :-1, :].reshape(-1, 2)
+    end = paths[:, 1:, :].reshape(-1, 2)
+    pad = np.full((len(start), 1), z)
+    return np.hstack([start, pad]).T.copy(), np.hstack([end, pad]).T.copy()
+
+
+def record_rover_run(run: RoverRun, path: str | Path) -> Path:
+    """Write one rover run as a self-contained meshcat HTML file; return its path."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    meshcat = _meshcat()
+    meshcat.Delete()
+    meshcat.DeleteRecording()
+    centre = run.poses[0, :2]
+    meshcat.SetCameraPose(np.array([centre[0] - 25.0, centre[1] - 25.0, 35.0]),
+                          np.array([centre[0], centre[1], 0.0]))
+    meshcat.SetTriangleColorMesh("terrain", np.asfortranarray(run.ground_vertices, dtype=float),
+                                 np.asfortranarray(run.ground_faces, dtype=np.int32),
+                                 np.asfortranarray(run.ground_colours, dtype=float))
+    _line(meshcat, "executed_path", np.column_stack([run.path, np.full(len(run.path), 0.15)]), 4.0, RED)
+    from pydrake.geometry import Box, Cylinder
+
+    meshcat.SetObject("goal", Cylinder(1.0, 0.3), Rgba(1.0, 0.85, 0.0, 0.9))
+    meshcat.SetTransform("goal", RigidTransform([float(run.goal[0]), float(run.goal[1]), 0.15]))
+    meshcat.SetObject("rover", Box(1.2, 0.8, 0.5), Rgba(0.15, 0.15, 0.15, 1.0))
+    for t, (paths, best) in enumerate(zip(run.candidates, run.chosen)):
+        start, end = _segments(np.asarray(paths, dtype=float), 0.1)
+        meshcat.SetLineSegments(f"candidates/step_{t:03d}/all", start, end, 1.5, BLUE)
+        s2, e2 = _segments(np.asarray(paths, dtype=float)[best:best + 1], 0.12)
+        meshcat.SetLineSegments(f"candidates/step_{t:03d}/followed", s2, e2, 4.0, GREEN)
+        meshcat.SetProperty(f"candidates/step_{t:03d}", "visible", False)
+    meshcat.StartRecording(frames_per_second=1.0 / run.seconds_per_step,
+                           set_visualizations_while_recording=False)
+    for k in range(1, len(run.candidates)):  # an animated property holds its first keyframe before it
+        meshcat.SetProperty(f"candidates/step_{k:03d}", "visible", False, 0.0)
+    for t, pose in enumerate(run.poses):
+        when = t * run.seconds_per_step
+        X = RigidTransform(RotationMatrix.MakeZRotation(float(pose[2])), [float(pose[0]), float(pose[1]), 0.25])
+        meshcat.SetTransform("rover", X, when)
+        if t < len(run.candidates):
+            meshcat.SetProperty(f"candidates/step_{t:03d}", "visible", True, when)
+        if 0 < t <= len(run.candidates):
+            meshcat.SetProperty(f"candidates/step_{t - 1:03d}", "visible", False, when)
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    out = Path(path)
+    atomic_write_text(out, meshcat.StaticHtml())
+    return out

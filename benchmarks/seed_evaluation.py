@@ -1,0 +1,218 @@
+"""Seed evaluation throughput and quality of the manipulation domain's local optimizers.
+
+For each optimizer (numpy CHOMP and Drake KinematicTrajectoryOptimization + SNOPT with its
+plain default configuration) this samples scenes from the default scene distribution (or a
+scenario's manipulation section), optimizes the straight line and all library seeds in each,
+judges every result by the dense check, and prints:
+
+- seeds per second on the given number of worker processes (wall clock, with and without
+  scene sampling), median and p90 time per seed, dense-checked success rate;
+- the dataset figures the paper-size study is tuned for: straight-line failure rate, the
+  fraction of scenes some library seed solves, the most successful single seed's success
+  rate, and how often the most frequent best seed is the best one; per scene family too.
+
+    python benchmarks/seed_evaluation.py --scenes 24 --trajopt-scenes 6 --workers 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import os
+import time
+from collections import defaultdict
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+_DOMAIN = None
+
+
+def _domain(config_json: str):
+    global _DOMAIN
+    if _DOMAIN is None or _DOMAIN[0] != config_json:
+        from toolbox.manipulation.config import ManipulationConfig
+        from toolbox.manipulation.domain import ManipulationDomain
+
+        _DOMAIN = (config_json, ManipulationDomain(
+            ManipulationConfig.model_validate_json(config_json), random_seed=0))
+    return _DOMAIN[1]
+
+
+def _evaluate_scene(task: tuple[str, int, int, bool]) -> dict:
+    config_json, entropy, index, with_fallback = task
+    domain = _domain(config_json)
+    t0 = time.perf_counter()
+    scene = domain.environment("test", index, np.random.SeedSequence(entropy, spawn_key=(1, index)))
+    t_scene = time.perf_counter() - t0
+    from toolbox.manipulation.seeds import STRAIGHT_LINE
+
+    ids = [STRAIGHT_LINE] + domain.action_ids()
+    evaluations = domain.evaluate(scene, ids)
+    fallback = domain.evaluate_fallback(scene) if with_fallback else None
+    t1 = time.perf_counter()
+    domain.features(scene)
+    t_features = time.perf_counter() - t1
+    return {
+        "family": scene.family,
+        "success": [e.success for e in evaluations],
+        "cost": [e.cost for e in evaluations],
+        "time_s": [e.time_s for e in evaluations],
+        "scene_s": t_scene,
+        "features_s": t_features,
+        "fallback": None if fallback is None else (fallback.success, fallback.time_s, fallback.cost),
+    }
+
+
+def _dataset_figures(success: np.ndarray, cost: np.ndarray) -> dict:
+    """Column 0 is the straight line, the rest the library."""
+    lib_s, lib_c = success[:, 1:], cost[:, 1:]
+    solved = lib_s.any(axis=1)
+    best = np.argmin(lib_c, axis=1)[solved]
+    counts = np.bincount(best, minlength=lib_s.shape[1]) if best.size else np.zeros(1)
+    return {
+        "straight_line_failure": float(1.0 - success[:, 0].mean()),
+        "some_seed_succeeds": float(solved.mean()),
+        "best_single_seed_success": float(lib_s.mean(axis=0).max()),
+        "most_frequent_best_share": float(counts.max() / max(counts.sum(), 1)),
+        "library_success": float(lib_s.mean()),
+        "top_seeds_by_success": [int(i) for i in np.argsort(-lib_s.mean(axis=0))[:3]],
+        "top_seeds_by_best": [int(i) for i in np.argsort(-counts)[:3]],
+    }
+
+
+def run(optimizer: dict, n_scenes: int, workers: int, base: dict, entropy: int,
+        with_fallback: bool = False) -> dict:
+    config = {**base, "optimizer": optimizer}
+    config_json = json.dumps(config)
+    tasks = [(config_json, entropy, i, with_fallback) for i in range(n_scenes)]
+    t0 = time.perf_counter()
+    if workers > 1:
+        with mp.get_context("fork").Pool(workers) as pool:
+            rows = pool.map(_evaluate_scene, tasks, chunksize=1)
+    else:
+        rows = [_evaluate_scene(t) for t in tasks]
+    wall = time.perf_counter() - t0
+    success = np.array([r["success"] for r in rows])
+    cost = np.array([r["cost"] for r in rows])
+    times = np.concatenate([r["time_s"] for r in rows])
+    scene_s = np.array([r["scene_s"] for r in rows])
+    n_seeds = success.size
+    by_family = defaultdict(list)
+    for i, r in enumerate(rows):
+        by_family[r["family"]].append(i)
+    # query latency without the learner: features + the three most successful seeds of this
+    # run, optimized in that order until one succeeds (the prediction itself is not timed)
+    seed_time = np.array([r["time_s"] for r in rows])
+    order = 1 + np.argsort(-success[:, 1:].mean(axis=0))[:3]
+    latency = []
+    for i, r in enumerate(rows):
+        spent = r["features_s"]
+        for j in order:
+            spent += seed_time[i, j]
+            if success[i, j]:
+                break
+        latency.append(spent)
+    fallback = [r["fallback"] for r in rows if r["fallback"] is not None]
+    fallback_figures = {}
+    fallback_s = float(sum(f[1] for f in fallback))
+    if fallback:
+        ok = np.array([f[0] for f in fallback])
+        plan_s = np.array([f[1] for f in fallback])
+        execution = np.array([f[2] for f in fallback])
+        fallback_figures = {
+            "fallback_success": float(ok.mean()),
+            "fallback_median_plan_s": float(np.median(plan_s)),
+            "fallback_mean_plan_plus_execution_s": float(np.mean(plan_s[ok] + execution[ok]))
+            if ok.any() else float("nan"),
+        }
+    return {
+        **fallback_figures,
+        "optimizer": optimizer["kind"],
+        "settings": {k: v for k, v in optimizer.items() if k != "kind"},
+        "scenes": n_scenes,
+        "seeds": n_seeds,
+        "wall_s": wall,
+        # the fallback's planning time (when run) is taken out of the wall time, per worker
+        "seeds_per_s": n_seeds / max(wall - fallback_s / workers, 1e-9),
+        "seeds_per_s_without_scene_sampling": n_seeds / max(
+            wall - (fallback_s + scene_s.sum()) / workers, 1e-9),
+        "median_seed_ms": float(np.median(times) * 1e3),
+        "p90_seed_ms": float(np.percentile(times, 90) * 1e3),
+        "median_scene_sampling_ms": float(np.median(scene_s) * 1e3),
+        "median_features_ms": float(np.median([r["features_s"] for r in rows]) * 1e3),
+        "median_query_latency_n3_ms": float(np.median(latency) * 1e3),
+        "query_failures_n3": float(np.mean(~success[:, order].any(axis=1))),
+        "success_rate": float(success.mean()),
+        **_dataset_figures(success, cost),
+        "families": {
+            f: {"scenes": len(ix), **_dataset_figures(success[ix], cost[ix])}
+            for f, ix in sorted(by_family.items())
+        },
+    }
+
+
+def _print(result: dict) -> None:
+    print(f"\n== {result['optimizer']} {result['settings']}: {result['scenes']} scenes x 31 actions "
+          f"({result['seeds']} optimizations), wall {result['wall_s']:.1f} s")
+    print(f"  seeds/s {result['seeds_per_s']:.1f} (without scene sampling "
+          f"{result['seeds_per_s_without_scene_sampling']:.1f}); per seed median "
+          f"{result['median_seed_ms']:.0f} ms, p90 {result['p90_seed_ms']:.0f} ms; scene sampling "
+          f"median {result['median_scene_sampling_ms']:.0f} ms; features "
+          f"{result['median_features_ms']:.1f} ms")
+    print(f"  query latency, features + 3 most successful seeds in order until one succeeds "
+          f"(no prediction): median {result['median_query_latency_n3_ms']:.0f} ms; that fixed "
+          f"list fails in {result['query_failures_n3']:.2f} of the scenes")
+    print(f"  dense-checked success {result['success_rate']:.3f}; straight-line failure "
+          f"{result['straight_line_failure']:.2f}; some seed succeeds "
+          f"{result['some_seed_succeeds']:.2f}; best single seed succeeds "
+          f"{result['best_single_seed_success']:.2f}; most frequent best seed "
+          f"{result['most_frequent_best_share']:.2f}")
+    if "fallback_success" in result:
+        print(f"  fallback (OMPL RRTConnect, its time taken out of seeds/s): success "
+              f"{result['fallback_success']:.2f}, median plan {result['fallback_median_plan_s']:.2f} s, "
+              f"mean plan+execution when solved {result['fallback_mean_plan_plus_execution_s']:.2f} s")
+    for family, f in result["families"].items():
+        print(f"    {family:12s} n={f['scenes']:3d} SL fail {f['straight_line_failure']:.2f}  "
+              f"some seed {f['some_seed_succeeds']:.2f}  best seed {f['best_single_seed_success']:.2f}"
+              f"  best share {f['most_frequent_best_share']:.2f}  library {f['library_success']:.2f}"
+              f"  top seeds {f['top_seeds_by_success']} best {f['top_seeds_by_best']}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--scenes", type=int, default=24, help="scenes for CHOMP")
+    parser.add_argument("--trajopt-scenes", type=int, default=6,
+                        help="scenes for KinematicTrajectoryOptimization (0 skips it)")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=2012)
+    parser.add_argument("--config", default="{}",
+                        help="JSON overrides of the manipulation section (without optimizer)")
+    parser.add_argument("--chomp", default="{}", help="JSON overrides of the CHOMP settings")
+    parser.add_argument("--trajopt", default="{}",
+                        help="JSON overrides of the KinematicTrajectoryOptimization settings")
+    parser.add_argument("--fallback", action="store_true",
+                        help="also run the OMPL fallback on every CHOMP scene (slows the run)")
+    parser.add_argument("--json", help="also write the figures to this file")
+    args = parser.parse_args()
+    base = json.loads(args.config)
+    if not args.fallback:
+        base.setdefault("fallback", {"enabled": False})
+    results = []
+    runs = [({**json.loads(args.chomp), "kind": "chomp"}, args.scenes)] if args.scenes > 0 else []
+    if args.trajopt_scenes > 0:
+        runs.append(({**json.loads(args.trajopt), "kind": "kinematic_trajopt"}, args.trajopt_scenes))
+    for optimizer, n in runs:
+        result = run(optimizer, n, args.workers, base, args.seed,
+                     with_fallback=args.fallback and optimizer["kind"] == "chomp")
+        _print(result)
+        results.append(result)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(results, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()
