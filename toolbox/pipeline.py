@@ -77,6 +77,10 @@ def environment_seed(random_seed: int, split: str, index: int) -> np.random.Seed
     return np.random.SeedSequence(entropy=random_seed, spawn_key=(SPLITS.index(split), index))
 
 
+class EvaluationError(ValueError):
+    """A domain could not build or evaluate an environment (e.g. an impossible scene distribution)."""
+
+
 def evaluate_environment(scenario_json: str, split: str, index: int,
                          action_ids: tuple[str, ...]) -> EnvironmentRecord:
     """The unit of parallel work: build one environment, evaluate actions, compute features."""
@@ -84,9 +88,12 @@ def evaluate_environment(scenario_json: str, split: str, index: int,
     domain = domain_for(scenario_json)
     random_seed = json.loads(scenario_json)["random_seed"]
     seed = environment_seed(random_seed, split, index)
-    environment = domain.environment(split, index, seed)
-    evaluations = domain.evaluate(environment, action_ids)
-    features = domain.features(environment)
+    try:
+        environment = domain.environment(split, index, seed)
+        evaluations = domain.evaluate(environment, action_ids)
+        features = domain.features(environment)
+    except ValueError as exc:  # bad input reaching a domain; bugs (other types) keep their traceback
+        raise EvaluationError(f"{split} environment {index}: {exc}") from exc
     info = dict(getattr(environment, "info", {}) or {})
     info["seed"] = {"entropy": random_seed, "spawn_key": list(seed.spawn_key)}
     return EnvironmentRecord(

@@ -81,6 +81,10 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         print(exc, file=sys.stderr)
         return 2
+    except pipeline.EvaluationError as exc:
+        print(f"{args.scenario}: evaluation stopped: {exc} (finished environments are kept in "
+              f"{out_dir / 'store.sqlite'})", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted: finished evaluations are in the store; run again to resume",
               file=sys.stderr)

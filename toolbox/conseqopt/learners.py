@@ -488,19 +488,30 @@ class SCP(BaseEstimator):
 
     def _rollout(self, F: np.ndarray, n_slots: int) -> np.ndarray:
         lists = _empty_lists(F.shape[0])
+        state = _Differences(F, "abs", "min")  # running distance to the nearest chosen action
         for slot in range(n_slots):
-            lists = _append(lists, _pick(self.slot_scores(F, lists, slot), lists))
+            lists = _append(lists, _pick(self._scores(state, slot), lists))
+            state.add(lists[:, -1])
         return lists
+
+    def _scores(self, state: "_Differences", slot: int) -> np.ndarray:
+        n, n_actions, d = state.F.shape
+        out = np.empty((n, n_actions))
+        flags = np.array([float(slot == 0), slot / self.n_slots_])
+        for start in range(0, n, _CHUNK):
+            block = slice(start, start + _CHUNK)
+            Fb = state.F[block]
+            nearest = state.parts[0][block] if state.parts else np.zeros_like(Fb)
+            Z = np.concatenate([Fb, nearest, np.broadcast_to(flags, Fb.shape[:2] + (2,))], axis=2)
+            out[block] = np.asarray(self._predictor(Z.reshape(-1, 2 * d + 2)), dtype=float).reshape(Fb.shape[:2])
+        return out
 
     def slot_scores(self, F, lists: np.ndarray, slot: int) -> np.ndarray:
         check_is_fitted(self, "estimator_")
-        out = np.empty(F.shape[:2])
-        for start in range(0, F.shape[0], _CHUNK):
-            block = slice(start, start + _CHUNK)
-            Fb = F[block]
-            Z = self._list_features(Fb, _chosen(Fb, lists[block, :slot]), self.n_slots_)
-            out[block] = np.asarray(self._predictor(Z), dtype=float).reshape(Fb.shape[:2])
-        return out
+        state = _Differences(np.asarray(F, dtype=float), "abs", "min")
+        for j in range(slot):
+            state.add(lists[:, j])
+        return self._scores(state, slot)
 
     def predict(self, F) -> np.ndarray:
         check_is_fitted(self, "estimator_")

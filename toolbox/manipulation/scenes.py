@@ -319,6 +319,10 @@ def _table_and_target(rng, config: ManipulationConfig) -> tuple[Box, Box, float]
     return table, target, z0
 
 
+FAMILY_DRAWS = 5
+"""Families tried, max_attempts draws each, before a scene is declared impossible."""
+
+
 def sample_scene(
     config: ManipulationConfig, split: str, index: int, seed: np.random.SeedSequence
 ) -> tuple[Scene, SceneModel]:
@@ -327,9 +331,11 @@ def sample_scene(
     kin = arm_kinematics()
     rules = config.rejection
     last = "no attempt"
-    # the family is drawn once, so that rejections do not tilt the mixture to easy families
-    family = _choose_family(rng, config)
-    for attempt in range(1, rules.max_attempts + 1):
+    # the family is drawn once, so that rejections do not tilt the mixture to easy families;
+    # only when it cannot be placed in max_attempts draws is another family drawn (rare)
+    for attempt in range(1, FAMILY_DRAWS * rules.max_attempts + 1):
+        if (attempt - 1) % rules.max_attempts == 0:
+            family = _choose_family(rng, config)
         table, target, z0 = _table_and_target(rng, config)
         xy = np.array(target.center_m[:2])
         u = xy / np.linalg.norm(xy)
@@ -380,6 +386,6 @@ def sample_scene(
         )
         return scene, model
     raise ValueError(
-        f"no valid scene for {split}/{index} in {rules.max_attempts} attempts "
+        f"no valid scene for {split}/{index} in {FAMILY_DRAWS * rules.max_attempts} attempts "
         f"(last rejection: {last}); widen the target region or relax rejection"
     )

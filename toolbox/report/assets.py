@@ -19,8 +19,10 @@ def domain_assets(kind: str, domain, context: ReportContext, results) -> list[di
     hook = getattr(domain, "report_assets", None)
     if callable(hook):
         assets.extend(hook(context))
-    if kind == "manipulation" and context.n_recordings > 0:
-        assets.extend(manipulation_recordings(domain, context))
+    if kind == "manipulation":
+        assets.extend(manipulation_scene_files(context))
+        if context.n_recordings > 0:
+            assets.extend(manipulation_recordings(domain, context))
     if kind == "navigation":
         from toolbox.report.navigation_pictures import navigation_pictures, rover_recording
 
@@ -28,6 +30,25 @@ def domain_assets(kind: str, domain, context: ReportContext, results) -> list[di
         if context.n_recordings > 0:
             assets.extend(rover_recording(domain, context, results["sizes"]["slots"]))
     return assets
+
+
+def manipulation_scene_files(context: ReportContext) -> list[dict]:
+    """Every test scene as a Drake-loadable SDFormat file in ``scenes/``."""
+    folder = Path(context.out_dir) / "scenes"
+    folder.mkdir(exist_ok=True)
+    n = context.outcomes["test"]["cost"].shape[0]
+    families: dict[str, int] = {}
+    for i in range(n):
+        scene = context.environment("test", i)
+        (folder / f"test_{i:03d}.sdf").write_text(scene.to_sdf(), encoding="utf-8")
+        families[scene.family] = families.get(scene.family, 0) + 1
+    mix = ", ".join(f"{k} {v}" for k, v in sorted(families.items()))
+    html = (f"<p class=note>The {n} test scenes are in <a href='scenes/'>scenes/</a> as SDFormat "
+            "files (<code>scenes/test_000.sdf</code> …): the table, target and obstacles with their "
+            "poses and sizes; a comment in each names the robot model and the start and goal "
+            f"configurations. Families: {mix}. Load one in Drake with "
+            "<code>Parser(plant).AddModels('scenes/test_000.sdf')</code>.</p>")
+    return [{"kind": "html", "section": "Test scenes", "html": html, "caption": ""}]
 
 
 def _episodes_to_record(context: ReportContext) -> list[int]:
