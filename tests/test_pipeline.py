@@ -211,3 +211,11 @@ def test_new_actions_are_listed_without_retraining(tmp_path):
             assert set(m["new_actions"]["picked"]) == {results["action_ids"][j] for j in (9, 10, 11)}
         elif m["kind"] != "reference":
             assert lists.max() < 9, f"{name} lists an action it never saw"
+
+
+def test_domain_that_cannot_be_built_is_a_located_error(tmp_path):
+    path = write(tmp_path)
+    path.write_text(path.read_text().replace("n_groups: 4", "n_groups: 13"))
+    bad = _cli([path, "--out", tmp_path / "r"], tmp_path)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+    assert "pipe.yaml:7:3: domain: n_groups (13) must be <= n_actions (12)" in bad.stderr

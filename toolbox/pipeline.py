@@ -483,7 +483,10 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    domain = build_domain(scenario)
+    try:
+        domain = build_domain(scenario)
+    except ValueError as exc:  # a combination the schema alone cannot rule out
+        raise sc.scenario_error(scenario, ("domain",), str(exc)) from None
     n_library = len(domain.action_ids())
     if scenario.slots > n_library - scenario.new_actions:
         raise sc.scenario_error(scenario, ("slots",),
