@@ -1,0 +1,88 @@
+"""Both robot domains through the whole pipeline, small: evaluation, learning, closed loop,
+report assets (pictures, recordings, scene files) and the offline report."""
+
+import json
+
+import numpy as np
+
+from tests.conftest import external_references
+from toolbox import pipeline
+from toolbox.report import write_report
+from toolbox.scenario import load_scenario
+
+MANIPULATION = """\
+name: tiny_arm
+random_seed: 5
+train: 6
+test: 3
+slots: 2
+domain:
+  kind: manipulation
+  seeds: {n_left: 3, n_right: 3}
+  fallback: {enabled: false}
+methods:
+  - {kind: conseqopt_regressor, name: ConSeqOpt}
+  - {kind: static_greedy}
+  - {kind: reference, action: straight_line, name: No Seed}
+report: {recordings: 1, bootstrap_resamples: 200}
+"""
+
+NAVIGATION = """\
+name: tiny_rover
+random_seed: 3
+train: 48
+test: 4
+slots: 5
+domain:
+  kind: navigation
+  map: {kind: procedural, size_cells: 96, n_train_maps: 2, n_test_maps: 2}
+  rover: {min_start_goal_distance_m: 15.0, max_start_goal_distance_m: 35.0, max_steps: 80}
+  features: {kind: rover_frame, per_action: true}
+methods:
+  - kind: conseqopt_classifier
+    name: ConSeqOpt (SVM)
+    estimator: {kind: slack_svm}
+  - {kind: conseqopt_regressor, name: regression, aggregate: min, max_train_actions: 20}
+evaluation: {closed_loop_slots: [2, 5]}
+report: {recordings: 1, bootstrap_resamples: 200}
+"""
+
+
+def _run(tmp_path, text, name):
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(text)
+    out = tmp_path / name
+    results = pipeline.run(load_scenario(path), out, workers=1)
+    html = write_report(out, results).read_text()
+    assert not external_references(html)
+    return results, out, html
+
+
+def test_manipulation_end_to_end(tmp_path):
+    results, out, html = _run(tmp_path, MANIPULATION, "arm")
+    assert results["sizes"]["n_actions"] == 6 and results["action_ids"][-1] == "straight_line"
+    success = results["library"]["test"]
+    assert 0.0 <= success["some_action_succeeds"] <= 1.0
+    assert (out / "scenes" / "test_000.sdf").read_text().lstrip().startswith("<?xml")
+    recordings = [a for a in results["assets"] if a["kind"] == "recording"]
+    assert len(recordings) == 1 and (out / recordings[0]["path"]).stat().st_size > 100_000
+    assert "Meshcat recordings" in html and "scenes/" in html
+
+
+def test_navigation_end_to_end(tmp_path):
+    results, out, html = _run(tmp_path, NAVIGATION, "rover")
+    closed = results["closed_loop"]
+    assert set(closed) == {"2", "5"}
+    for budget in closed.values():
+        assert len(budget["runs"]) == 4
+        summary = budget["summary"]["methods"]
+        assert set(summary) == {"ConSeqOpt (SVM)", "regression", "green_kelly", "random_order", "oracle"}
+        assert all(np.isfinite(m["mean_cost"]) for m in summary.values())
+    # the oracle's runs do not depend on N
+    assert [r["results"]["oracle"] for r in closed["2"]["runs"]] == \
+        [r["results"]["oracle"] for r in closed["5"]["runs"]]
+    pictures = {a["path"] for a in results["assets"] if a["kind"] == "image"}
+    assert {"pictures/overhead.png", "pictures/cost.png", "pictures/textons.png"} <= pictures
+    assert (out / "recordings" / "rover_test_000.html").exists()
+    assert "Closed loop" in html
+    json.loads((out / "results.json").read_text())
