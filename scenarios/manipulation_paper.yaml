@@ -31,3 +31,4 @@ methods:
   - {kind: conseqopt_regressor, name: ConSeqOpt regression with 5 new seeds, predict_with_new_actions: true}
 report:
   recordings: 3
+  fallback_action: rrt_connect

@@ -26,3 +26,4 @@ methods:
   - {kind: oracle, name: oracle (best of 30)}
 report:
   recordings: 3
+  fallback_action: rrt_connect

@@ -546,6 +546,14 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
     lists = {m.name: m.predict(test) for m in fitted}
     curves = {name: co.slot_curves(l, outcomes_test, objective, test.success) for name, l in lists.items()}
     oracle_name = next(m.name for m in fitted if m.kind == "oracle")
+    fallback = None
+    if scenario.report.fallback_action is not None:
+        if scenario.report.fallback_action not in test.action_ids[test.n_library:]:
+            raise sc.scenario_error(
+                scenario, ("report", "fallback_action"),
+                f"unknown reference action {scenario.report.fallback_action!r}; this domain has "
+                f"{list(test.action_ids[test.n_library:]) or 'none'}")
+        fallback = test.action_ids.index(scenario.report.fallback_action)
     methods = {}
     for m in fitted:
         c = curves[m.name]
@@ -554,6 +562,13 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
             summary["best_cost"] = co.summarize(
                 co.slot_curves(lists[m.name], test.cost, co.BestCost().prepare(train.cost)),
                 confidence, resamples, random_state=0)["best_cost"]
+        if fallback is not None and c.failed is not None and c.best_cost is not None:
+            # where the whole list failed, run the fallback and pay what it measured
+            measured = test.time_s[:, fallback] + test.cost[:, fallback]
+            with_fallback = np.where(c.failed, measured[:, None], c.best_cost)
+            mean, low, high = co.bootstrap_ci(with_fallback, confidence, resamples, random_state=0)
+            summary["cost_with_fallback"] = {"mean": mean.tolist(), "low": low.tolist(),
+                                             "high": high.tolist()}
         gap, low, high = co.paired_difference_ci(curves[oracle_name].value, c.value, confidence,
                                                  resamples, random_state=0)
         methods[m.name] = {

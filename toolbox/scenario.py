@@ -215,6 +215,9 @@ class ReportSettings(StrictModel):
     recordings: int = Field(3, ge=0, le=50, description="meshcat recordings of test episodes")
     confidence: float = Field(0.95, gt=0.5, lt=1)
     bootstrap_resamples: int = Field(2000, ge=100, le=100_000)
+    fallback_action: str | None = Field(
+        None, description="a reference action run when a whole list fails (e.g. rrt_connect): "
+        "adds the cost with its measured time (compute + its own cost) in place of the penalty")
 
 
 DomainConfig = Annotated[Union[ManipulationConfig, NavigationConfig, SyntheticConfig],

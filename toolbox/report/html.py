@@ -53,6 +53,7 @@ METRICS = {
     "best_cost": ("Mean best cost", "mean over environments of the cheapest of the first k", "{:.3g}"),
     "value": ("Objective f", "mean objective of the first k (higher is better)", "{:.3f}"),
     "regret": ("Regret at slot k", "best available marginal gain minus the one achieved", "{:.3f}"),
+    "cost_with_fallback": ("Cost with fallback", "failed lists charged the fallback's measured time", "{:.3g}"),
 }
 
 
@@ -210,11 +211,13 @@ def _fmt(value, pattern: str) -> str:
 
 
 def _slot_table(results: Mapping, slot: int, colors: Mapping[str, str]) -> str:
-    head = "".join(f"<th>{_esc(METRICS[m][0])}</th><th>95% CI</th>" for m in METRICS)
+    present = [k for k in METRICS if any(k in m["slots"] for m in results["methods"].values())]
+    head = "".join(f"<th>{_esc(METRICS[k][0])}</th><th>95% CI</th>" for k in present)
     rows = []
     for name, m in results["methods"].items():
         cells = []
-        for metric, (_, _, pattern) in METRICS.items():
+        for metric in present:
+            pattern = METRICS[metric][2]
             d = m["slots"].get(metric)
             if not d:
                 cells.append("<td>–</td><td class=ci></td>")
@@ -325,7 +328,11 @@ def render(results: Mapping, out_dir: Path, assets: Sequence[Mapping] = ()) -> s
     has_failures = any("failures" in m["slots"] for m in results["methods"].values())
     if has_failures:
         figs.append(_curve_figure(results, "failures", colors, "Failures vs. slots", "failures"))
-    figs.append(_curve_figure(results, "best_cost", colors, "Mean best cost vs. slots", "mean best cost"))
+    figs.append(_curve_figure(results, "best_cost", colors, "Mean best cost vs. slots (failures charged "
+                              "the penalty)", "mean best cost"))
+    if any("cost_with_fallback" in m["slots"] for m in results["methods"].values()):
+        figs.append(_curve_figure(results, "cost_with_fallback", colors, "Mean cost with the measured "
+                                  "fallback (its compute + its result)", "mean cost"))
     figs.append(_curve_figure(results, "value", colors, "Objective f vs. slots", "f (higher is better)"))
     figs.append(_curve_figure(results, "regret", colors, "Per-slot regret", "regret"))
     figs.append(_curve_figure(results, "gap", colors, "Gap to the oracle (f)", "oracle f − method f",
