@@ -41,7 +41,7 @@ report: {{recordings: 0, bootstrap_resamples: 200}}
 
 TIMING_KEYS = {"fit_s", "predict_ms_per_query", "wall_s", "compute_s_per_action", "total_wall_s",
                "code_version", "closed_loop_wall_s", "evaluated", "reused", "path",
-               "compute_s_per_query"}
+               "compute_s_per_query", "query_latency_ms"}
 
 
 def write(tmp_path, name="pipe.yaml", train=40, test=30, penalty=40.0, delay=0.0, alpha=1.0):

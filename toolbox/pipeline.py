@@ -91,11 +91,14 @@ def evaluate_environment(scenario_json: str, split: str, index: int,
     try:
         environment = domain.environment(split, index, seed)
         evaluations = domain.evaluate(environment, action_ids)
+        t_features = time.perf_counter()
         features = domain.features(environment)
+        features_s = time.perf_counter() - t_features
     except ValueError as exc:  # bad input reaching a domain; bugs (other types) keep their traceback
         raise EvaluationError(f"{split} environment {index}: {exc}") from exc
     info = dict(getattr(environment, "info", {}) or {})
     info["seed"] = {"entropy": random_seed, "spawn_key": list(seed.spawn_key)}
+    info["features_s"] = features_s
     return EnvironmentRecord(
         split=split, index=index, action_ids=tuple(action_ids),
         cost=np.array([e.cost for e in evaluations], dtype=float),
@@ -432,6 +435,19 @@ def _latency_ms(method: FittedMethod, data: Dataset, max_queries: int = 100) -> 
             "queries": len(times)}
 
 
+def query_latency_ms(lists: np.ndarray, data: Dataset, predict_ms: float) -> dict[str, float]:
+    """What one query costs at test time: features + prediction + evaluating the listed
+    actions in order until one succeeds (measured evaluation times), per test environment."""
+    features_ms = np.array([1e3 * float(i.get("features_s", 0.0)) for i in data.info])
+    rows = np.arange(data.n)[:, None]
+    success = data.success[rows, lists]
+    first = np.where(success.any(axis=1), success.argmax(axis=1), lists.shape[1] - 1)
+    mask = np.arange(lists.shape[1])[None, :] <= first[:, None]
+    total = features_ms + predict_ms + 1e3 * (data.time_s[rows, lists] * mask).sum(axis=1)
+    return {"median": float(np.median(total)), "p90": float(np.percentile(total, 90)),
+            "features_median": float(np.median(features_ms)), "predict": predict_ms}
+
+
 def anytime(lists: np.ndarray, data: Dataset) -> dict[str, list[float]]:
     """Try a list's actions in order and stop at the first success: cost of quality.
 
@@ -452,11 +468,13 @@ def anytime(lists: np.ndarray, data: Dataset) -> dict[str, list[float]]:
     return out
 
 
-def library_statistics(data: Dataset) -> dict:
-    """Facts about a split that say whether the library leaves room for learning."""
-    cost, success = data.library_cost(), data.library_success()
+def library_statistics(data: Dataset, n_known: int | None = None) -> dict:
+    """Facts about a split that say whether the library (its first ``n_known`` actions, the
+    ones methods train on) leaves room for learning."""
+    n_known = data.n_library if n_known is None else n_known
+    cost, success = data.library_cost()[:, :n_known], data.library_success()[:, :n_known]
     best = cost.argmin(axis=1)
-    counts = np.bincount(best, minlength=data.n_library)
+    counts = np.bincount(best, minlength=n_known)
     stats = {
         "environments": data.n,
         "some_action_succeeds": float(success.any(axis=1).mean()),
@@ -581,6 +599,9 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
                               "high": np.atleast_1d(high).tolist()},
             "test_lists": lists[m.name].tolist(),
         }
+        if m.kind != "oracle" and m.reference is None:
+            methods[m.name]["query_latency_ms"] = query_latency_ms(
+                lists[m.name], test, methods[m.name]["predict_ms_per_query"]["median"])
         if m.n_predict > m.n_fit:
             new = lists[m.name][:, :] >= m.n_fit
             new &= lists[m.name] < test.n_library
@@ -605,7 +626,7 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
                   "n_references": len(train.action_ids) - train.n_library, "slots": scenario.slots},
         "action_ids": list(train.action_ids),
         "objective": {"kind": scenario.objective.kind, "normalizer": getattr(objective, "normalizer", None)},
-        "library": {"train": library_statistics(train), "test": library_statistics(test)},
+        "library": {"train": library_statistics(train, n_known), "test": library_statistics(test, n_known)},
         "methods": methods,
     }
     order = {

@@ -237,8 +237,10 @@ def _timing_table(results: Mapping) -> str:
     rows = []
     for name, m in results["methods"].items():
         lat = m["predict_ms_per_query"]
+        q = m.get("query_latency_ms")
+        query = "<td>–</td><td>–</td>" if not q else f"<td>{q['median']:.1f}</td><td>{q['p90']:.1f}</td>"
         rows.append(f"<tr><td>{_esc(name)}</td><td>{_esc(m['kind'])}</td><td>{m['fit_s']:.3f}</td>"
-                    f"<td>{lat['median']:.3f}</td><td>{lat['p90']:.3f}</td></tr>")
+                    f"<td>{lat['median']:.3f}</td><td>{lat['p90']:.3f}</td>{query}</tr>")
     ev = results.get("evaluation", {})
     per = ev.get("compute_s_per_action", {})
     summary = ""
@@ -249,7 +251,10 @@ def _timing_table(results: Mapping) -> str:
                    f"p90 {1e3 * per.get('p90', 0):.1f} ms, total {per.get('total', 0):.1f} s. "
                    f"Whole run {results.get('total_wall_s', 0):.1f} s.</p>")
     return (summary + "<table><tr><th>method</th><th>kind</th><th>fit (s)</th>"
-            "<th>predict per query, median (ms)</th><th>p90 (ms)</th></tr>" + "".join(rows) + "</table>")
+            "<th>predict per query, median (ms)</th><th>p90 (ms)</th><th>whole query, median (ms)</th>"
+            "<th>p90 (ms)</th></tr>" + "".join(rows) + "</table><p class=note>A whole query: "
+            "features + prediction + evaluating the listed actions in order until one succeeds "
+            "(measured evaluation times; all N when none does).</p>")
 
 
 def _library_table(results: Mapping) -> str:
