@@ -438,7 +438,9 @@ def _latency_ms(method: FittedMethod, data: Dataset, max_queries: int = 100) -> 
 def query_latency_ms(lists: np.ndarray, data: Dataset, predict_ms: float) -> dict[str, float]:
     """What one query costs at test time: features + prediction + evaluating the listed
     actions in order until one succeeds (measured evaluation times), per test environment."""
-    features_ms = np.array([1e3 * float(i.get("features_s", 0.0)) for i in data.info])
+    if not all("features_s" in i for i in data.info):  # stored by an older version: not measured
+        return {"median": None, "p90": None, "features_median": None, "predict": predict_ms}
+    features_ms = np.array([1e3 * float(i["features_s"]) for i in data.info])
     rows = np.arange(data.n)[:, None]
     success = data.success[rows, lists]
     first = np.where(success.any(axis=1), success.argmax(axis=1), lists.shape[1] - 1)

@@ -238,7 +238,8 @@ def _timing_table(results: Mapping) -> str:
     for name, m in results["methods"].items():
         lat = m["predict_ms_per_query"]
         q = m.get("query_latency_ms")
-        query = "<td>–</td><td>–</td>" if not q else f"<td>{q['median']:.1f}</td><td>{q['p90']:.1f}</td>"
+        query = ("<td>–</td><td>–</td>" if not q or q["median"] is None
+                 else f"<td>{q['median']:.1f}</td><td>{q['p90']:.1f}</td>")
         rows.append(f"<tr><td>{_esc(name)}</td><td>{_esc(m['kind'])}</td><td>{m['fit_s']:.3f}</td>"
                     f"<td>{lat['median']:.3f}</td><td>{lat['p90']:.3f}</td>{query}</tr>")
     ev = results.get("evaluation", {})
