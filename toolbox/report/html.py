@@ -34,7 +34,8 @@ h3{font-size:15px;margin:18px 0 6px}
 table{border-collapse:collapse;background:#fff;font-size:13px;margin:6px 0 12px;width:100%}
 th,td{border:1px solid #dde1e6;padding:4px 8px;text-align:right;white-space:nowrap}
 th{background:#eef1f4;font-weight:600} td:first-child,th:first-child{text-align:left}
-td.ci{color:#5b6670;font-size:12px}
+.ci{color:#5b6670;font-size:11px}
+.scroll{overflow-x:auto}
 .grid{display:grid;grid-template-columns:1fr 1fr;gap:14px}
 .fig{background:#fff;border:1px solid #dde1e6;border-radius:8px;padding:4px}
 .note{font-size:13px;color:#3c454d;max-width:900px}
@@ -212,7 +213,7 @@ def _fmt(value, pattern: str) -> str:
 
 def _slot_table(results: Mapping, slot: int, colors: Mapping[str, str]) -> str:
     present = [k for k in METRICS if any(k in m["slots"] for m in results["methods"].values())]
-    head = "".join(f"<th>{_esc(METRICS[k][0])}</th><th>95% CI</th>" for k in present)
+    head = "".join(f"<th>{_esc(METRICS[k][0])} [95% CI]</th>" for k in present)
     rows = []
     for name, m in results["methods"].items():
         cells = []
@@ -220,17 +221,17 @@ def _slot_table(results: Mapping, slot: int, colors: Mapping[str, str]) -> str:
             pattern = METRICS[metric][2]
             d = m["slots"].get(metric)
             if not d:
-                cells.append("<td>–</td><td class=ci></td>")
+                cells.append("<td>–</td>")
                 continue
-            cells.append(f"<td>{_fmt(d['mean'][slot], pattern)}</td><td class=ci>"
-                         f"[{_fmt(d['low'][slot], pattern)}, {_fmt(d['high'][slot], pattern)}]</td>")
+            cells.append(f"<td>{_fmt(d['mean'][slot], pattern)} <span class=ci>"
+                         f"[{_fmt(d['low'][slot], pattern)}, {_fmt(d['high'][slot], pattern)}]</span></td>")
         g = m["gap_to_oracle"]
-        cells.append(f"<td>{_fmt(g['mean'][slot], '{:.3f}')}</td><td class=ci>"
-                     f"[{_fmt(g['low'][slot], '{:.3f}')}, {_fmt(g['high'][slot], '{:.3f}')}]</td>")
+        cells.append(f"<td>{_fmt(g['mean'][slot], '{:.3f}')} <span class=ci>"
+                     f"[{_fmt(g['low'][slot], '{:.3f}')}, {_fmt(g['high'][slot], '{:.3f}')}]</span></td>")
         rows.append(f"<tr><td><span class=swatch style='background:{colors[name]}'></span>"
                     f"{_esc(name)}</td>{''.join(cells)}</tr>")
-    return (f"<table><tr><th>method</th>{head}<th>gap to oracle (f)</th><th>95% CI</th></tr>"
-            + "".join(rows) + "</table>")
+    return (f"<div class=scroll><table><tr><th>method</th>{head}<th>gap to oracle (f) [95% CI]</th></tr>"
+            + "".join(rows) + "</table></div>")
 
 
 def _timing_table(results: Mapping) -> str:
