@@ -783,7 +783,8 @@ def _json_default(obj):
 def write_results(out_dir: Path, results: Mapping) -> Path:
     """Atomically write ``results.json`` (temp file, fsync, rename)."""
     path = Path(out_dir) / "results.json"
-    text = json.dumps(_finite(json.loads(json.dumps(results, default=_json_default))), indent=1,
-                      allow_nan=False)
+    # compact: a paper-size rover study holds ~10^5 numbers (runs x methods x budgets)
+    text = json.dumps(_finite(json.loads(json.dumps(results, default=_json_default))),
+                      separators=(",", ":"), allow_nan=False)
     atomic_write_text(path, text)
     return path
