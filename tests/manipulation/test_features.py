@@ -52,8 +52,7 @@ def test_left_and_right_seeds_disagree_on_the_side_feature(known_scene, library,
     scene, _ = known_scene
     same = seed_features(kin, library, scene.q_goal, scene.box_set())[:, 16]
     sides = np.array([s.side for s in library])
-    if np.all(same == 0.5):
-        pytest.skip("goal elbow in the shoulder-wrist plane: side feature neutral")
+    assert not np.all(same == 0.5), "the known scene's goal must have a definite elbow side"
     assert set(same[sides > 0]) != set(same[sides < 0])
 
 
