@@ -86,3 +86,25 @@ def test_navigation_end_to_end(tmp_path):
     assert (out / "recordings" / "rover_test_000.html").exists()
     assert "Closed loop" in html
     json.loads((out / "results.json").read_text())
+
+
+class _Probe:
+    """A policy that reads only context features and notes what it was given."""
+
+    features = "X"
+
+    def __init__(self):
+        self.saw_f = []
+
+    def __call__(self, features):
+        self.saw_f.append(features.F is not None)
+        return np.arange(5)
+
+
+def test_context_only_policy_is_not_given_per_action_features(tmp_path):
+    path = tmp_path / "rover.yaml"
+    path.write_text(NAVIGATION)
+    domain = pipeline.build_domain(load_scenario(path))
+    probe = _Probe()
+    domain.closed_loop("test", [0], {"probe": probe}, 5, builtins=())
+    assert probe.saw_f and not any(probe.saw_f)

@@ -159,10 +159,11 @@ class NavigationDomain:
                                    np.asarray(environment.pose), np.asarray(environment.goal_m))
 
     def state_features(self, split: str, map_index: int, pose: np.ndarray,
-                       goal_xy_m: np.ndarray) -> Features:
-        """Features of the rover at ``pose`` heading for ``goal_xy_m`` (X, and F if asked)."""
+                       goal_xy_m: np.ndarray, per_action: bool = True) -> Features:
+        """Features of the rover at ``pose`` heading for ``goal_xy_m`` (X, and F if asked by
+        the config and by ``per_action``: a policy that reads only X need not pay for F)."""
         x = self.context_features(split, map_index, pose, goal_xy_m)
-        if not self.config.features.per_action:
+        if not (self.config.features.per_action and per_action):
             return Features(X=x)
         return Features(X=x, F=self.action_features(split, map_index, pose, goal_xy_m))
 
@@ -504,9 +505,11 @@ class NavigationDomain:
         if policy is None:
             raise ValueError(f"unknown policy {name!r}")
         goal_xy = goal.goal_xy_m
+        # a policy that says it reads only context features (features == "X") gets no F
+        wants_f = getattr(policy, "features", "F") != "X"
 
         def choose(pose: np.ndarray, step: int) -> np.ndarray:
-            features = self.state_features(split, map_index, pose, goal_xy)
+            features = self.state_features(split, map_index, pose, goal_xy, per_action=wants_f)
             order = np.asarray(policy(features), dtype=np.intp).ravel()[:n_slots]
             if order.size == 0 or order.min() < 0 or order.max() >= n_paths:
                 raise ValueError(f"policy {name!r} returned indices outside 0..{n_paths - 1} "
