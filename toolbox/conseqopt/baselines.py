@@ -13,8 +13,13 @@ from sklearn.base import BaseEstimator
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
-from toolbox.conseqopt._validation import check_n_slots, check_outcomes
-from toolbox.conseqopt.learners import ConSeqOptClassifier, ConSeqOptRegressor, _pick
+from toolbox.conseqopt._validation import check_context, check_n_slots, check_outcomes
+from toolbox.conseqopt.learners import (
+    ConSeqOptClassifier,
+    ConSeqOptRegressor,
+    _check_predict_features,
+    _pick,
+)
 from toolbox.conseqopt.objectives import default_objective
 
 __all__ = ["StaticGreedy", "RandomOrder", "SuccessRateOrder", "SortFirstSlot", "Oracle", "FixedOrder"]
@@ -163,9 +168,16 @@ class SortFirstSlot(BaseEstimator):
 
     def predict(self, features) -> np.ndarray:
         check_is_fitted(self, "first_slot_")
-        # predict() validates the features; its one-slot list is the first of ours.
-        self.first_slot_.predict(features)
-        n = np.shape(features)[0]
+        first = self.first_slot_
+        if isinstance(first, ConSeqOptRegressor):
+            features = _check_predict_features(first, features, self.n_slots_)
+        else:
+            features = check_context(features)
+            if features.shape[1] != first.n_features_in_:
+                raise ValueError(
+                    f"'X' has {features.shape[1]} features but SortFirstSlot was fitted with "
+                    f"{first.n_features_in_}: shape (n_environments, {first.n_features_in_}) expected.")
+        n = features.shape[0]
         scores = self.first_slot_.slot_scores(features, np.empty((n, 0), dtype=np.intp), 0)
         return np.argsort(-scores, axis=1, kind="stable")[:, : self.n_slots_].astype(np.intp)
 
