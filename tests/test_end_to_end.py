@@ -94,9 +94,10 @@ class _Probe:
     features = "X"
 
     def __init__(self):
-        self.saw_f = []
+        self.saw_f, self.budgets = [], set()
 
-    def __call__(self, features):
+    def __call__(self, features, n_slots):
+        self.budgets.add(n_slots)
         self.saw_f.append(features.F is not None)
         return np.arange(5)
 
@@ -108,3 +109,4 @@ def test_context_only_policy_is_not_given_per_action_features(tmp_path):
     probe = _Probe()
     domain.closed_loop("test", [0], {"probe": probe}, 5, builtins=())
     assert probe.saw_f and not any(probe.saw_f)
+    assert probe.budgets == {5}  # the policy is told the budget: it may fill only that prefix

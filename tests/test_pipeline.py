@@ -65,6 +65,13 @@ def test_train_and_test_seeds_are_disjoint():
     assert len(train) == 500 and len(test) == 500 and not train & test
 
 
+def test_evaluation_batches_hold_consecutive_indices_of_one_block():
+    todo = [("train", i) for i in (0, 1, 2, 3, 5, 8, 9)] + [("test", 0), ("test", 1)]
+    assert pipeline._batches(todo, 4) == [("train", [0, 1, 2, 3]), ("train", [5]),
+                                          ("train", [8, 9]), ("test", [0, 1])]
+    assert pipeline._batches(todo, 1) == [(split, [i]) for split, i in todo]
+
+
 def test_rerun_reuses_everything_and_learner_change_reevaluates_nothing(tmp_path):
     out = tmp_path / "out"
     first = pipeline.run(load_scenario(write(tmp_path)), out, workers=1)

@@ -52,8 +52,9 @@ class Features:
     F: np.ndarray | None = None
 
 
-Policy = Callable[[Features], np.ndarray]
-"""A fitted method seen by a domain's closed loop: features of one state -> ordered action indices."""
+Policy = Callable[[Features, int], np.ndarray]
+"""A fitted method seen by a domain's closed loop: ``policy(features, n)`` -> the first ``n``
+ordered action indices for one state (a list learned for N slots serves any n <= N)."""
 
 
 @runtime_checkable
@@ -81,6 +82,9 @@ class Domain(Protocol):
 
     def features(self, environment: Any) -> Features:
         """Features of one environment (X and/or F)."""
+
+    # Optional: ``evaluation_batch: int`` - consecutive environment indices in blocks of this
+    # size are evaluated in one task (they share work in the domain); 1 when absent.
 
 
 @dataclass(frozen=True)

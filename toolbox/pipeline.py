@@ -112,6 +112,24 @@ def evaluate_environment(scenario_json: str, split: str, index: int,
     )
 
 
+def evaluate_environments(scenario_json: str, split: str, indices: list[int],
+                          action_ids: tuple[str, ...]) -> list[EnvironmentRecord]:
+    """Several environments in one task (a domain's batch shares work, e.g. one rover run)."""
+    return [evaluate_environment(scenario_json, split, i, action_ids) for i in indices]
+
+
+def _batches(todo: list[tuple[str, int]], size: int) -> list[tuple[str, list[int]]]:
+    """Consecutive indices of one split that fall in the same block of ``size``."""
+    batches: list[tuple[str, list[int]]] = []
+    for split, i in todo:
+        if (batches and batches[-1][0] == split and batches[-1][1][-1] == i - 1
+                and batches[-1][1][0] // size == i // size):
+            batches[-1][1].append(i)
+        else:
+            batches.append((split, [i]))
+    return batches
+
+
 def evaluation_key(scenario: sc.Scenario, domain: Domain) -> str:
     """Hash of everything that determines an evaluation; learners and split sizes are not in it."""
     return sc._digest({"version": EVALUATION_VERSION, "random_seed": scenario.random_seed,
@@ -167,9 +185,20 @@ class Dataset:
 
 def _dataset(split: str, records: list[EnvironmentRecord], action_ids: tuple[str, ...],
              n_library: int) -> Dataset:
+    orders: dict[tuple[str, ...], np.ndarray | slice] = {}
+
+    def order(rec: EnvironmentRecord) -> np.ndarray | slice:
+        """Positions of ``action_ids`` in the record's own order (records mostly share one)."""
+        if rec.action_ids not in orders:
+            where = {a: i for i, a in enumerate(rec.action_ids)}
+            positions = np.array([where[a] for a in action_ids], dtype=np.intp)
+            same = len(rec.action_ids) == len(action_ids) and np.array_equal(
+                positions, np.arange(len(action_ids)))
+            orders[rec.action_ids] = slice(None) if same else positions
+        return orders[rec.action_ids]
+
     def cols(rec: EnvironmentRecord, values: np.ndarray) -> np.ndarray:
-        where = {a: i for i, a in enumerate(rec.action_ids)}
-        return values[[where[a] for a in action_ids]]
+        return values[order(rec)]
 
     def stack(name: str):
         arrays = [getattr(r, name) for r in records]
@@ -181,8 +210,7 @@ def _dataset(split: str, records: list[EnvironmentRecord], action_ids: tuple[str
         cost=np.stack([cols(r, r.cost) for r in records]),
         success=np.stack([cols(r, r.success) for r in records]),
         time_s=np.stack([cols(r, r.time_s) for r in records]),
-        status=tuple(tuple(np.asarray(r.status, dtype=object)[[r.action_ids.index(a) for a in action_ids]])
-                     for r in records),
+        status=tuple(tuple(np.asarray(r.status, dtype=object)[order(r)]) for r in records),
         X=stack("X"), F=None if F is None else F[:, :n_library],
         info=tuple(dict(r.info) for r in records),
     )
@@ -213,13 +241,16 @@ def collect(scenario: sc.Scenario, domain: Domain, store: Store, key: str, execu
              store.path)
     t0 = time.perf_counter()
     if todo:
-        tasks = ((evaluate_environment, scenario_json, split, i, action_ids) for split, i in todo)
+        size = max(1, int(getattr(domain, "evaluation_batch", 1)))
+        tasks = ((evaluate_environments, scenario_json, split, indices, action_ids)
+                 for split, indices in _batches(todo, size))
         with tqdm(total=len(todo), desc="evaluating environments", unit="env",
                   disable=_quiet(progress)) as bar:
-            for record in _completed(executor, tasks, window=_window(executor)):
-                store.put(key, record)
-                stats.evaluated += 1
-                bar.update()
+            for records in _completed(executor, tasks, window=_window(executor)):
+                for record in records:
+                    store.put(key, record)
+                    stats.evaluated += 1
+                    bar.update()
     stats.wall_s = time.perf_counter() - t0
     datasets = {
         split: _dataset(split, [store.get(key, split, i) for i in range(sizes[split])],
@@ -344,14 +375,15 @@ class MethodPolicy:
     features: str
     n_predict: int
 
-    def __call__(self, features: Features) -> np.ndarray:
+    def __call__(self, features: Features, n_slots: int | None = None) -> np.ndarray:
+        """The first ``n_slots`` (default all) actions of the method's list for one state."""
         if self.features == "X":
             x = features.X if features.X is not None else np.ravel(features.F)
-            return self.estimator.predict(np.asarray(x, dtype=float)[None])[0]
+            return self.estimator.predict(np.asarray(x, dtype=float)[None], n_slots=n_slots)[0]
         F = None if features.F is None else np.asarray(features.F)[: self.n_predict]
         if F is None:
             F = co.context_action_features(np.asarray(features.X)[None], self.n_predict)[0]
-        return self.estimator.predict(np.asarray(F, dtype=float)[None])[0]
+        return self.estimator.predict(np.asarray(F, dtype=float)[None], n_slots=n_slots)[0]
 
 
 def closed_loop_task(scenario_json: str, split: str, indices: list[int],

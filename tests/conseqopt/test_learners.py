@@ -257,3 +257,76 @@ def test_regressor_min_aggregate_and_subsampled_training(grouped):
     assert paired_difference_ci(ours, static)[1] > 0
     with pytest.raises(ValueError, match="'aggregate' parameter of ConSeqOptRegressor"):
         ConSeqOptRegressor(aggregate="max").fit(train.F, train.costs)
+
+
+@pytest.mark.parametrize("name", METHODS, ids=list(METHODS))
+def test_predict_fills_a_prefix_of_the_full_list(name):
+    make, kind = METHODS[name]
+    features = FEATURES[kind]
+    est = make(random_state=3) if "random_state" in make().get_params() else make()
+    full = est.fit(features, COSTS_SMALL).predict(features)
+    for k in (1, 2, 3):
+        np.testing.assert_array_equal(est.predict(features, n_slots=k), full[:, :k])
+    for bad in (0, 4, True, 1.5):
+        with pytest.raises(ValueError, match=re.escape("'n_slots' argument of")):
+            est.predict(features, n_slots=bad)
+
+
+def test_oracle_predict_prefix():
+    oracle = Oracle(n_slots=3).fit(X_SMALL, COSTS_SMALL)
+    full = oracle.predict(X_SMALL, COSTS_SMALL)
+    np.testing.assert_array_equal(oracle.predict(X_SMALL, COSTS_SMALL, n_slots=2), full[:, :2])
+
+
+@pytest.mark.parametrize("learner", [
+    ConSeqOptRegressor(n_slots=6, random_state=0),
+    ConSeqOptRegressor(n_slots=6, aggregate="min", random_state=0),
+    ConSeqOptRegressor(n_slots=6, difference="signed", random_state=0),
+    SCP(n_slots=6, n_rounds=1, random_state=0),
+], ids=["concat", "min", "signed", "scp"])
+def test_blockwise_linear_scores_equal_scoring_the_concatenated_rows(grouped, learner):
+    """The fast path (a linear predictor applied part by part, the F part of every slot
+    computed at once) lists exactly what the predictor gives on the concatenated rows."""
+    train, test = grouped
+    learner.fit(train.F, train.costs)
+    fast = learner.predict(test.F)
+    slow = clone(learner).fit(train.F, train.costs)
+    if isinstance(slow, SCP):
+        slow._predictor = slow.estimator_.predict  # not a _LinearPredictor: generic path
+    else:
+        slow._predictors = [e.predict for e in slow.estimators_]
+    np.testing.assert_array_equal(slow.predict(test.F), fast)
+
+
+def _plain_slack_svm(X, costs, alpha, n_epochs, eta0, seed):
+    """The textbook form of OnlineSlackRescalingSVM's updates (full W shrink every step)."""
+    rng = np.random.RandomState(seed)
+    mean, scale = X.mean(axis=0), np.where(X.std(axis=0) > 0, X.std(axis=0), 1.0)
+    Z = np.column_stack([(X - mean) / scale, np.ones(len(X))])
+    W, W_sum, t = np.zeros((costs.shape[1], Z.shape[1])), np.zeros((costs.shape[1], Z.shape[1])), 0
+    best, t0 = costs.argmin(axis=1), 1.0 / (alpha * eta0)
+    for _ in range(n_epochs):
+        for i in rng.permutation(len(X)):
+            eta = 1.0 / (alpha * (t + t0))
+            s = W @ Z[i]
+            violation = costs[i] * (1.0 - s[best[i]] + s)
+            violation[best[i]] = 0.0
+            y_hat = int(violation.argmax())
+            W *= 1.0 - eta * alpha
+            if violation[y_hat] > 0.0:
+                W[y_hat] -= eta * costs[i, y_hat] * Z[i]
+                W[best[i]] += eta * costs[i, y_hat] * Z[i]
+            W_sum += W
+            t += 1
+    return W_sum / t
+
+
+@pytest.mark.parametrize("alpha, eta0", [(1e-3, 0.5), (0.5, 1.5), (1.0, 0.9999999), (1.0, 1.0)],
+                         ids=["default", "strong-regularization", "scale-folded",
+                              "first-step-zeroes-w"])
+def test_lazy_svm_updates_equal_the_plain_form(alpha, eta0):
+    svm = OnlineSlackRescalingSVM(alpha=alpha, n_epochs=3, eta0=eta0, random_state=4)
+    svm.fit(X_SMALL, COSTS_SMALL)
+    W = _plain_slack_svm(X_SMALL, COSTS_SMALL, alpha, 3, eta0, svm.random_state)
+    np.testing.assert_allclose(svm.coef_, W[:, :-1], rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(svm.intercept_, W[:, -1], rtol=1e-7, atol=1e-9)

@@ -106,7 +106,7 @@ def test_state_where_every_path_is_lethal_stays_finite(tmp_path):
 
 def test_closed_loop_runs_every_method_on_the_same_pairs(domain):
     n_paths = domain.library.n_paths
-    policies = {"reversed": lambda features: np.arange(n_paths)[::-1]}
+    policies = {"reversed": lambda features, n: np.arange(n_paths)[::-1]}
     result = domain.closed_loop("test", [0, 1], policies, n_slots=8)
     assert json.loads(json.dumps(result)) == result
     assert result["methods"] == ["reversed", *BUILTIN_POLICIES]
@@ -123,9 +123,9 @@ def test_closed_loop_runs_every_method_on_the_same_pairs(domain):
 
 def test_closed_loop_rejects_bad_policies(domain):
     with pytest.raises(ValueError, match="reserved"):
-        domain.closed_loop("test", [0], {"oracle": lambda f: np.arange(3)}, n_slots=3)
+        domain.closed_loop("test", [0], {"oracle": lambda f, n: np.arange(3)}, n_slots=3)
     with pytest.raises(ValueError, match="outside"):
-        domain.closed_loop("test", [0], {"bad": lambda f: np.array([10**6])}, n_slots=3)
+        domain.closed_loop("test", [0], {"bad": lambda f, n: np.array([10**6])}, n_slots=3)
 
 
 def test_per_action_features_and_policy_states():
@@ -139,7 +139,7 @@ def test_per_action_features_and_policy_states():
 
     seen = []
 
-    def policy(f):
+    def policy(f, n):
         seen.append(f.F.shape)
         return np.arange(domain.library.n_paths)
 

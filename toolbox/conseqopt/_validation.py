@@ -98,3 +98,16 @@ def check_n_slots(n_slots, n_actions: int, owner: str) -> int:
             f"({n_actions}). Got {n_slots} instead."
         )
     return int(n_slots)
+
+
+def check_predict_slots(n_slots, n_fitted: int, owner: str) -> int:
+    """How many slots a ``predict`` fills: all fitted ones (None) or a prefix of them."""
+    if n_slots is None:
+        return n_fitted
+    if (isinstance(n_slots, bool) or not isinstance(n_slots, (int, np.integer))
+            or not 1 <= n_slots <= n_fitted):
+        raise ValueError(
+            f"The 'n_slots' argument of {owner}.predict must be None or an int in "
+            f"[1, {n_fitted}] (a prefix of the fitted list). Got {n_slots!r} instead."
+        )
+    return int(n_slots)

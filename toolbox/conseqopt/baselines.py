@@ -13,7 +13,12 @@ from sklearn.base import BaseEstimator
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
-from toolbox.conseqopt._validation import check_context, check_n_slots, check_outcomes
+from toolbox.conseqopt._validation import (
+    check_context,
+    check_n_slots,
+    check_outcomes,
+    check_predict_slots,
+)
 from toolbox.conseqopt.learners import (
     ConSeqOptClassifier,
     ConSeqOptRegressor,
@@ -52,9 +57,10 @@ class _ContextFree(BaseEstimator):
         self.objective_ = (objective or default_objective(outcomes)).prepare(outcomes)
         return outcomes, n_slots
 
-    def predict(self, features) -> np.ndarray:
+    def predict(self, features, n_slots=None) -> np.ndarray:
         check_is_fitted(self, "order_")
-        return np.tile(self.order_, (_n_rows(features), 1))
+        k = check_predict_slots(n_slots, len(self.order_), type(self).__name__)
+        return np.tile(self.order_[:k], (_n_rows(features), 1))
 
 
 class StaticGreedy(_ContextFree):
@@ -133,12 +139,13 @@ class RandomOrder(BaseEstimator):
         self.n_actions_ = outcomes.shape[1]
         return self
 
-    def predict(self, features) -> np.ndarray:
+    def predict(self, features, n_slots=None) -> np.ndarray:
         check_is_fitted(self, "n_actions_")
+        k = check_predict_slots(n_slots, self.n_slots_, type(self).__name__)
         n = _n_rows(features)
         rng = check_random_state(self.random_state)
         keys = rng.random_sample((n, self.n_actions_))
-        return np.argsort(keys, axis=1)[:, : self.n_slots_].astype(np.intp)
+        return np.argsort(keys, axis=1)[:, :k].astype(np.intp)
 
 
 class SortFirstSlot(BaseEstimator):
@@ -166,8 +173,9 @@ class SortFirstSlot(BaseEstimator):
         self.objective_ = self.first_slot_.objective_
         return self
 
-    def predict(self, features) -> np.ndarray:
+    def predict(self, features, n_slots=None) -> np.ndarray:
         check_is_fitted(self, "first_slot_")
+        k = check_predict_slots(n_slots, self.n_slots_, type(self).__name__)
         first = self.first_slot_
         if isinstance(first, ConSeqOptRegressor):
             features = _check_predict_features(first, features, self.n_slots_)
@@ -179,7 +187,7 @@ class SortFirstSlot(BaseEstimator):
                     f"{first.n_features_in_}: shape (n_environments, {first.n_features_in_}) expected.")
         n = features.shape[0]
         scores = self.first_slot_.slot_scores(features, np.empty((n, 0), dtype=np.intp), 0)
-        return np.argsort(-scores, axis=1, kind="stable")[:, : self.n_slots_].astype(np.intp)
+        return np.argsort(-scores, axis=1, kind="stable")[:, :k].astype(np.intp)
 
 
 class Oracle(BaseEstimator):
@@ -200,10 +208,11 @@ class Oracle(BaseEstimator):
         self.objective_ = (self.objective or default_objective(outcomes)).prepare(outcomes)
         return self
 
-    def predict(self, features, outcomes=None) -> np.ndarray:
+    def predict(self, features, outcomes=None, n_slots=None) -> np.ndarray:
         check_is_fitted(self, "objective_")
+        k = check_predict_slots(n_slots, self.n_slots_, type(self).__name__)
         if outcomes is None:
             raise ValueError("Oracle.predict needs the true 'outcomes' of the environments.")
         outcomes = check_outcomes(outcomes)
         _n_rows(features, outcomes.shape[0])
-        return self.objective_.greedy(outcomes, self.n_slots_)
+        return self.objective_.greedy(outcomes, k)

@@ -125,8 +125,14 @@ class OnlineSlackRescalingSVM(ClassifierMixin, BaseEstimator):
         scale = X.std(axis=0)
         self.scale_ = np.where(scale > 0, scale, 1.0)
         Z = np.column_stack([(X - self.mean_) / self.scale_, np.ones(n)])  # bias as a feature
-        W = np.zeros((n_classes, d + 1))
-        W_sum = np.zeros_like(W)
+        # Lazy form (Shalev-Shwartz et al. 2007; Xu 2011): W_t = a_t V_t, so the shrink
+        # W *= 1 - eta alpha is one scalar product and an update touches two rows. The sum of
+        # the iterates, for averaging, is A_t V_t - U_t with A_t = sum_{s<=t} a_s; a change dV
+        # of V at step t adds A_{t-1} dV to U. Same iterates as the plain form, O(d) per step
+        # beside the scores instead of O(n_classes d).
+        V = np.zeros((n_classes, d + 1))
+        U = np.zeros_like(V)
+        a, A = 1.0, 0.0
         best = costs.argmin(axis=1)
         t0 = 1.0 / (self.alpha * self.eta0)
         t = 0
@@ -134,17 +140,25 @@ class OnlineSlackRescalingSVM(ClassifierMixin, BaseEstimator):
             for i in rng.permutation(n):
                 eta = 1.0 / (self.alpha * (t + t0))
                 z, c, y_star = Z[i], costs[i], best[i]
-                s = W @ z
+                s = a * (V @ z)
                 violation = c * (1.0 - s[y_star] + s)
                 violation[y_star] = 0.0
                 y_hat = int(violation.argmax())
-                W *= 1.0 - eta * self.alpha
+                a *= 1.0 - eta * self.alpha
+                if a < 1e-6:  # fold the scale into V before it underflows (or turns <= 0)
+                    total = A * V - U
+                    V *= a
+                    a = 1.0
+                    U = A * V - total
                 if violation[y_hat] > 0.0:
-                    step = eta * c[y_hat] * z
-                    W[y_hat] -= step
-                    W[y_star] += step
-                W_sum += W
+                    dV = (eta * c[y_hat] / a) * z
+                    V[y_hat] -= dV
+                    U[y_hat] -= A * dV
+                    V[y_star] += dV
+                    U[y_star] += A * dV
+                A += a
                 t += 1
+        W_sum = A * V - U
         self.coef_ = W_sum[:, :d] / t
         self.intercept_ = W_sum[:, d] / t
         self.n_classes_ = n_classes

@@ -21,6 +21,7 @@ from toolbox.conseqopt._validation import (
     check_context,
     check_n_slots,
     check_outcomes,
+    check_predict_slots,
 )
 from toolbox.conseqopt.cost_sensitive import (
     ConstantScores,
@@ -192,17 +193,20 @@ class ConSeqOptClassifier(BaseEstimator):
         check_is_fitted(self, "estimators_")
         return self._scorers[slot](X)
 
-    def predict(self, X) -> np.ndarray:
+    def predict(self, X, n_slots=None) -> np.ndarray:
+        """Ordered lists ``(n_environments, n_slots)``; ``n_slots`` (default: all fitted
+        slots) fills only the first slots, the same prefix the full list starts with."""
         check_is_fitted(self, "estimators_")
+        k = check_predict_slots(n_slots, len(self.estimators_), type(self).__name__)
         X = check_context(X)
         if X.shape[1] != self.n_features_in_:
             raise ValueError(
                 f"'X' has {X.shape[1]} features but {type(self).__name__} was fitted with "
                 f"{self.n_features_in_}: shape (n_environments, {self.n_features_in_}) expected."
             )
-        lists = _empty_lists(len(X))
-        for slot in range(len(self.estimators_)):
-            lists = _append(lists, _pick(self.slot_scores(X, lists, slot), lists))
+        lists = np.empty((len(X), k), dtype=np.intp)
+        for slot in range(k):
+            lists[:, slot] = _pick(self._scorers[slot](X), lists[:, :slot])
         return lists
 
 
@@ -219,10 +223,12 @@ def _training_rows(benefit: np.ndarray, max_actions: int | None, rng: np.random.
         return np.tile(np.arange(n_actions), (n, 1))
     keys = rng.random_sample((n, n_actions))
     keys[np.arange(n), benefit.argmax(axis=1)] = -1.0
-    return np.argsort(keys, axis=1)[:, :max_actions]
+    chosen = np.argpartition(keys, max_actions - 1, axis=1)[:, :max_actions]
+    return np.sort(chosen, axis=1)  # the drawn set, in library order
 
 
 _CHUNK = 256  # environments per block when scoring every action of a large library
+_CACHE_BLOCK = 1 << 18  # numbers per block of an in-place update (2 MB of float64)
 
 
 class ConSeqOptRegressor(BaseEstimator):
@@ -325,15 +331,20 @@ class ConSeqOptRegressor(BaseEstimator):
             state.add(lists[:, j])
         return state.scores(self._predictors[slot])
 
-    def predict(self, F) -> np.ndarray:
+    def predict(self, F, n_slots=None) -> np.ndarray:
+        """Ordered lists ``(n_environments, n_slots)``; ``n_slots`` (default: all fitted
+        slots) fills only the first slots, the same prefix the full list starts with."""
         check_is_fitted(self, "estimators_")
-        F = _check_predict_features(self, F, len(self.estimators_))
-        lists = _empty_lists(F.shape[0])
+        k = check_predict_slots(n_slots, len(self.estimators_), type(self).__name__)
+        F = _check_predict_features(self, F, k)
+        lists = np.empty((F.shape[0], k), dtype=np.intp)
         state = self._differences(F)
-        for predictor in self._predictors:
-            picks = _pick(state.scores(predictor), lists)
-            lists = _append(lists, picks)
-            state.add(picks)
+        firsts = _first_block_scores(F, self._predictors[:k])
+        for slot in range(k):
+            first = None if firsts is None else firsts[..., slot]
+            lists[:, slot] = _pick(state.scores(self._predictors[slot], first), lists[:, :slot])
+            if slot + 1 < k:
+                state.add(lists[:, slot])
         return lists
 
 
@@ -343,6 +354,8 @@ class _Differences:
     ``[F_a, d(F_a, F_s1), ..., d(F_a, F_sk)]`` (``concat``) or ``[F_a, min_j |F_a - F_sj|]``
     (``min``); each pick adds one difference (or updates the minimum) instead of recomputing
     the whole prefix, so a list of N costs O(N) passes over the library, not O(N^2).
+    A linear predictor is applied block by block (``F_a . w_0 + sum_j part_j . w_j + b``)
+    without building the concatenated rows.
     """
 
     def __init__(self, F: np.ndarray, difference: str, aggregate: str):
@@ -351,15 +364,20 @@ class _Differences:
         self._rows = np.arange(F.shape[0])
 
     def add(self, picks: np.ndarray) -> None:
-        diff = self.F - self.F[self._rows, picks][:, None, :]
-        if self.aggregate == "min":
-            diff = np.abs(diff)
-            if self.parts:
-                np.minimum(self.parts[0], diff, out=self.parts[0])
-            else:
-                self.parts.append(diff)
-        else:
-            self.parts.append(np.abs(diff) if self.difference == "abs" else diff)
+        chosen = self.F[self._rows, picks][:, None, :]
+        if self.aggregate == "min" and self.parts:
+            nearest = self.parts[0]
+            step = max(1, _CACHE_BLOCK // max(1, self.F[0].size))  # blocks that stay in cache
+            for start in range(0, len(self.F), step):  # in place, one block at a time
+                block = slice(start, start + step)
+                diff = np.subtract(self.F[block], chosen[block])
+                np.abs(diff, out=diff)
+                np.minimum(nearest[block], diff, out=nearest[block])
+            return
+        diff = self.F - chosen
+        if self.aggregate == "min" or self.difference == "abs":
+            np.abs(diff, out=diff)
+        self.parts.append(diff)
 
     def _block(self, rows, columns=None) -> np.ndarray:
         arrays = [self.F[rows]] + [p[rows] for p in self.parts]
@@ -373,15 +391,43 @@ class _Differences:
         """Training rows: the given action columns of every environment."""
         return self._block(slice(None), columns)
 
-    def scores(self, predictor) -> np.ndarray:
-        """``predictor`` on every action of every environment, in blocks of environments."""
-        n, n_actions = self.F.shape[:2]
+    def scores(self, predictor, first: np.ndarray | None = None) -> np.ndarray:
+        """``predictor`` on every action of every environment. ``first`` may hold the
+        ``F_a . w_0`` part of a linear predictor, computed beforehand."""
+        n, n_actions, d = self.F.shape
+        if _is_linear(predictor, d * (1 + len(self.parts))):
+            W = predictor.W
+            out = (_flat(self.F) @ W[:d]).reshape(n, n_actions) if first is None else first.copy()
+            for j, part in enumerate(self.parts, start=1):
+                out += (_flat(part) @ W[j * d:(j + 1) * d]).reshape(n, n_actions)
+            out += predictor.b
+            return out
         out = np.empty((n, n_actions))
         for start in range(0, n, _CHUNK):
             block = slice(start, start + _CHUNK)
             Z = self._block(block)
             out[block] = np.asarray(predictor(Z), dtype=float).reshape(-1, n_actions)
         return out
+
+
+def _is_linear(predictor, n_inputs: int) -> bool:
+    return isinstance(predictor, _LinearPredictor) and predictor.W.shape == (n_inputs,)
+
+
+def _flat(A: np.ndarray) -> np.ndarray:
+    """``(n, m, d)`` as ``(n * m, d)`` rows (a view when contiguous)."""
+    return A.reshape(-1, A.shape[-1])
+
+
+def _first_block_scores(F: np.ndarray, predictors) -> np.ndarray | None:
+    """``F_a . w_0`` of every slot's linear predictor at once, ``(n, n_actions, n_slots)``;
+    None unless every predictor is linear."""
+    d = F.shape[2]
+    if not predictors or not all(isinstance(p, _LinearPredictor) and p.W.ndim == 1
+                                 and p.W.shape[0] >= d for p in predictors):
+        return None
+    W0 = np.stack([p.W[:d] for p in predictors], axis=1)
+    return (_flat(F) @ W0).reshape(F.shape[0], F.shape[1], len(predictors))
 
 
 def _check_predict_features(estimator, F, n_slots: int) -> np.ndarray:
@@ -487,17 +533,28 @@ class SCP(BaseEstimator):
         return self
 
     def _rollout(self, F: np.ndarray, n_slots: int) -> np.ndarray:
-        lists = _empty_lists(F.shape[0])
+        lists = np.empty((F.shape[0], n_slots), dtype=np.intp)
         state = _Differences(F, "abs", "min")  # running distance to the nearest chosen action
+        first = _first_block_scores(F, [self._predictor])  # the same for every slot
         for slot in range(n_slots):
-            lists = _append(lists, _pick(self._scores(state, slot), lists))
-            state.add(lists[:, -1])
+            lists[:, slot] = _pick(self._scores(state, slot, None if first is None else first[..., 0]),
+                                   lists[:, :slot])
+            if slot + 1 < n_slots:
+                state.add(lists[:, slot])
         return lists
 
-    def _scores(self, state: "_Differences", slot: int) -> np.ndarray:
+    def _scores(self, state: "_Differences", slot: int, first: np.ndarray | None = None) -> np.ndarray:
         n, n_actions, d = state.F.shape
-        out = np.empty((n, n_actions))
         flags = np.array([float(slot == 0), slot / self.n_slots_])
+        predictor = self._predictor
+        if _is_linear(predictor, 2 * d + 2):
+            W = predictor.W
+            out = (_flat(state.F) @ W[:d]).reshape(n, n_actions) if first is None else first.copy()
+            if state.parts:
+                out += (_flat(state.parts[0]) @ W[d:2 * d]).reshape(n, n_actions)
+            out += flags @ W[2 * d:] + predictor.b
+            return out
+        out = np.empty((n, n_actions))
         for start in range(0, n, _CHUNK):
             block = slice(start, start + _CHUNK)
             Fb = state.F[block]
@@ -513,6 +570,9 @@ class SCP(BaseEstimator):
             state.add(lists[:, j])
         return self._scores(state, slot)
 
-    def predict(self, F) -> np.ndarray:
+    def predict(self, F, n_slots=None) -> np.ndarray:
+        """Ordered lists ``(n_environments, n_slots)``; ``n_slots`` (default: all fitted
+        slots) fills only the first slots, the same prefix the full list starts with."""
         check_is_fitted(self, "estimator_")
-        return self._rollout(_check_predict_features(self, F, self.n_slots_), self.n_slots_)
+        k = check_predict_slots(n_slots, self.n_slots_, type(self).__name__)
+        return self._rollout(_check_predict_features(self, F, k), k)

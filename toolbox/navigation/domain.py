@@ -110,6 +110,11 @@ class NavigationDomain:
     def action_ids(self) -> list[str]:
         return self.library.ids()
 
+    @property
+    def evaluation_batch(self) -> int:
+        """Environments evaluated in one task: the states of one run share the run."""
+        return self.config.training_states.states_per_run
+
     def reference_ids(self) -> list[str]:
         return []
 
@@ -510,7 +515,7 @@ class NavigationDomain:
 
         def choose(pose: np.ndarray, step: int) -> np.ndarray:
             features = self.state_features(split, map_index, pose, goal_xy, per_action=wants_f)
-            order = np.asarray(policy(features), dtype=np.intp).ravel()[:n_slots]
+            order = np.asarray(policy(features, n_slots), dtype=np.intp).ravel()[:n_slots]
             if order.size == 0 or order.min() < 0 or order.max() >= n_paths:
                 raise ValueError(f"policy {name!r} returned indices outside 0..{n_paths - 1} "
                                  f"(or none): {order[:10]}")

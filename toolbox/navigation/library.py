@@ -138,11 +138,13 @@ class PathCoster:
                          descent_padded=descent, heading_weight_padded=weight)
 
     def padded_cells(self, points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        rows = np.floor(points_m[..., 1] * self.inv_cell).astype(np.intp) + self.pad
-        cols = np.floor(points_m[..., 0] * self.inv_cell).astype(np.intp) + self.pad
-        limit_r, limit_c = self.cost_padded.shape
-        np.clip(rows, 0, limit_r - 1, out=rows)
-        np.clip(cols, 0, limit_c - 1, out=cols)
+        rows = np.floor(points_m[..., 1] * self.inv_cell).astype(np.intp)
+        cols = np.floor(points_m[..., 0] * self.inv_cell).astype(np.intp)
+        rows += self.pad
+        cols += self.pad
+        limit_r, limit_c = self.cost_padded.shape  # clamp in place (np.clip's wrapper is slow)
+        np.minimum(np.maximum(rows, 0, out=rows), limit_r - 1, out=rows)
+        np.minimum(np.maximum(cols, 0, out=cols), limit_c - 1, out=cols)
         return rows, cols
 
     def cost_to_go_at(self, goal: GoalField, xy_m: np.ndarray) -> float:
@@ -156,8 +158,9 @@ class PathCoster:
         step_costs = self.cost_padded[rows[:, 1:], cols[:, 1:]] * self.library.step_m
         cumulative = np.cumsum(step_costs, axis=1)
         n_steps = step_costs.shape[1]
-        offset = points - goal.goal_xy_m
-        inside = np.einsum("nsk,nsk->ns", offset, offset)[:, 1:] <= goal.radius_m**2
+        dx = points[:, 1:, 0] - goal.goal_xy_m[0]
+        dy = points[:, 1:, 1] - goal.goal_xy_m[1]
+        inside = dx * dx + dy * dy <= goal.radius_m**2
         hits = inside.any(axis=1)
         first = np.where(hits, inside.argmax(axis=1), n_steps - 1)
         integral = cumulative[np.arange(len(first)), first]

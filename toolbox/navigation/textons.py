@@ -102,16 +102,21 @@ class PaddedLabels:
         self.padded = np.pad(labels, pad, constant_values=n_textons)
 
     def lookup(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        r = np.clip(rows + self.pad, 0, self.padded.shape[0] - 1)
-        c = np.clip(cols + self.pad, 0, self.padded.shape[1] - 1)
+        r, c = rows + self.pad, cols + self.pad  # clamp in place (np.clip's wrapper is slow)
+        np.minimum(np.maximum(r, 0, out=r), self.padded.shape[0] - 1, out=r)
+        np.minimum(np.maximum(c, 0, out=c), self.padded.shape[1] - 1, out=c)
         return self.padded[r, c]
 
 
 def _normalized(counts: np.ndarray, n_textons: int) -> np.ndarray:
     """Drop the "outside" bin and normalize each row to sum 1 (uniform when empty)."""
-    inside = counts[..., :n_textons].astype(np.float64)
+    inside = counts[..., :n_textons]
     total = inside.sum(axis=-1, keepdims=True)
-    return np.where(total > 0, inside / np.maximum(total, 1.0), 1.0 / n_textons)
+    out = inside / np.maximum(total, 1)
+    empty = total[..., 0] == 0
+    if empty.any():
+        out[empty] = 1.0 / n_textons
+    return out
 
 
 class WorldPatchHistogram:

@@ -166,8 +166,8 @@ class _Recorder:
     def __init__(self, policy, n_slots: int):
         self.policy, self.n_slots, self.orders = policy, n_slots, []
 
-    def __call__(self, features):
-        order = np.asarray(self.policy(features)).ravel()
+    def __call__(self, features, n_slots):
+        order = np.asarray(self.policy(features, n_slots)).ravel()
         self.orders.append(order[: self.n_slots])
         return order
 
