@@ -1,6 +1,8 @@
 # The paper's rover study: 580 closed-loop test runs between random start and goal points on
 # 8 held-out 256 x 256 maps (0.5 m cells), N = 5, 10 and 30 trajectories per step from a
 # 961-path library; learners trained on 2400 rover states from 300 runs on 8 training maps.
+# The paper's learner (SVM), ConSeqOpt regression and the static list drive the rover at every
+# N; the comparison learners (ridge reduction, SCP) at the paper's N = 30.
 name: navigation_paper
 description: >-
   ConSeqOpt for a rover on cluttered terrain (roads, grass, brush, woods, water, buildings):
@@ -29,6 +31,7 @@ methods:
   - kind: conseqopt_classifier
     name: ConSeqOpt (ridge reduction)
     estimator: {kind: regression, regressor: {kind: ridge, alpha: 300.0}}
+    closed_loop_slots: [30]  # the comparison learners at the paper's N (the 10-minute budget)
   - kind: conseqopt_regressor
     name: ConSeqOpt regression
     aggregate: min
@@ -39,6 +42,7 @@ methods:
     n_rounds: 1
     max_train_actions: 10
     estimator: {kind: ridge, alpha: 10.0}
+    closed_loop_slots: [30]
   - {kind: static_greedy, name: static greedy}
 evaluation:
   closed_loop_slots: [5, 10, 30]

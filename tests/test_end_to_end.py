@@ -88,6 +88,31 @@ def test_navigation_end_to_end(tmp_path):
     json.loads((out / "results.json").read_text())
 
 
+def test_navigation_pool_gives_the_serial_results(tmp_path):
+    """Closed-loop runs go to the workers method by method (the built-in baselines first,
+    each method once it is fitted); the merged runs must not depend on that."""
+    from tests.test_pipeline import comparable
+
+    path = tmp_path / "rover.yaml"
+    path.write_text(NAVIGATION.replace("report: {recordings: 1", "report: {recordings: 0")
+                    .replace("closed_loop_slots: [2, 5]}",
+                             "closed_loop_slots: [2, 5], dagger_rounds: 2, dagger_runs: 3}")
+                    .replace("max_train_actions: 20}", "max_train_actions: 20, closed_loop_slots: [5]}"))
+    serial = pipeline.run(load_scenario(path), tmp_path / "serial", workers=1)
+    pool = pipeline.run(load_scenario(path), tmp_path / "pool", workers=2)
+    assert list(pool["closed_loop"]["5"]["runs"][0]["results"]) == [
+        "ConSeqOpt (SVM)", "regression", "green_kelly", "random_order", "oracle"]
+    assert comparable(pool) == comparable(serial)
+    assert "regression" not in pool["closed_loop"]["2"]["summary"]["methods"]  # only at N = 5
+    # DAgger: each round adds the states the method itself visited from 3 training pairs
+    per_run = 8  # training_states.states_per_run default
+    for name in ("ConSeqOpt (SVM)", "regression"):
+        rounds = serial["methods"][name]["dagger"]
+        assert [r["round"] for r in rounds] == [1, 2]
+        assert [r["states_added"] for r in rounds] == [3 * per_run] * 2
+        assert [r["training_states"] for r in rounds] == [48 + 3 * per_run, 48 + 6 * per_run]
+
+
 class _Probe:
     """A policy that reads only context features and notes what it was given."""
 

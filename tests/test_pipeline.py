@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import sqlite3
 import subprocess
@@ -14,7 +15,7 @@ import pytest
 
 from tests.conftest import external_references
 from toolbox import pipeline
-from toolbox.scenario import load_scenario
+from toolbox.scenario import ScenarioError, load_scenario
 
 SCENARIO = """\
 name: pipe
@@ -41,7 +42,7 @@ report: {{recordings: 0, bootstrap_resamples: 200}}
 
 TIMING_KEYS = {"fit_s", "predict_ms_per_query", "wall_s", "compute_s_per_action", "total_wall_s",
                "code_version", "closed_loop_wall_s", "evaluated", "reused", "path",
-               "compute_s_per_query", "query_latency_ms"}
+               "compute_s_per_query", "query_latency_ms", "rollout_s"}
 
 
 def write(tmp_path, name="pipe.yaml", train=40, test=30, penalty=40.0, delay=0.0, alpha=1.0):
@@ -218,6 +219,14 @@ def test_new_actions_are_listed_without_retraining(tmp_path):
             assert set(m["new_actions"]["picked"]) == {results["action_ids"][j] for j in (9, 10, 11)}
         elif m["kind"] != "reference":
             assert lists.max() < 9, f"{name} lists an action it never saw"
+
+
+def test_dagger_on_a_domain_without_closed_loop_is_a_located_error(tmp_path):
+    path = write(tmp_path)
+    path.write_text(path.read_text() + "evaluation: {dagger_rounds: 1}\n")
+    with pytest.raises(ScenarioError, match=re.escape("evaluation.dagger_rounds")) as info:
+        pipeline.run(load_scenario(path), tmp_path / "out", workers=1)
+    assert "pipe.yaml:" in str(info.value) and "no closed loop" in str(info.value)
 
 
 def test_domain_that_cannot_be_built_is_a_located_error(tmp_path):

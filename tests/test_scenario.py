@@ -68,6 +68,8 @@ CASES = [
     ("missing-key", GOOD.replace("test: 10\n", ""), "s.yaml:1:1: test: required key is missing"),
     ("duplicate-method-name", GOOD.replace("{kind: static_greedy}", "{kind: static_greedy, name: ConSeqOpt}"), "duplicate method name 'ConSeqOpt'"),
     ("bad-name", GOOD.replace("name: tiny", "name: 'my run!'"), "s.yaml:1:7: name: String should match pattern"),
+    ("method-budget-not-run", GOOD.replace("{kind: static_greedy}", "{kind: static_greedy, closed_loop_slots: [2]}"),
+     "methods.2.closed_loop_slots.0: must be one of the closed-loop budgets [3]; found 2"),
 ]
 
 

@@ -11,13 +11,14 @@ arrays. The domain protocol itself is in :mod:`toolbox.domain`.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import logging
 import subprocess
 import sys
 import time
 from collections.abc import Callable, Mapping
-from concurrent.futures import FIRST_COMPLETED, Executor, wait
+from concurrent.futures import FIRST_COMPLETED, Executor, as_completed, wait
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -90,15 +91,22 @@ def evaluate_environment(scenario_json: str, split: str, index: int,
     seed = environment_seed(random_seed, split, index)
     try:
         environment = domain.environment(split, index, seed)
-        evaluations = domain.evaluate(environment, action_ids)
-        t_features = time.perf_counter()
-        features = domain.features(environment)
-        features_s = time.perf_counter() - t_features
+        record = _evaluated(domain, environment, split, index, action_ids)
     except ValueError as exc:  # bad input reaching a domain; bugs (other types) keep their traceback
         raise EvaluationError(f"{split} environment {index}: {exc}") from exc
+    record.info["seed"] = {"entropy": random_seed, "spawn_key": list(seed.spawn_key)}
+    return dataclasses.replace(record, wall_s=time.perf_counter() - t0)
+
+
+def _evaluated(domain: Domain, environment, split: str, index: int,
+               action_ids: tuple[str, ...]) -> EnvironmentRecord:
+    """Evaluate the actions on one environment and compute its features."""
+    t0 = time.perf_counter()
+    evaluations = domain.evaluate(environment, action_ids)
+    t_features = time.perf_counter()
+    features = domain.features(environment)
     info = dict(getattr(environment, "info", {}) or {})
-    info["seed"] = {"entropy": random_seed, "spawn_key": list(seed.spawn_key)}
-    info["features_s"] = features_s
+    info["features_s"] = time.perf_counter() - t_features
     return EnvironmentRecord(
         split=split, index=index, action_ids=tuple(action_ids),
         cost=np.array([e.cost for e in evaluations], dtype=float),
@@ -110,6 +118,22 @@ def evaluate_environment(scenario_json: str, split: str, index: int,
         arrays={a: dict(e.arrays) for a, e in zip(action_ids, evaluations) if e.arrays},
         info=info, wall_s=time.perf_counter() - t0,
     )
+
+
+def dagger_task(scenario_json: str, run_indices: list[int], policy: "MethodPolicy", n_slots: int,
+                action_ids: tuple[str, ...]) -> tuple[int, list[EnvironmentRecord]]:
+    """The unit of parallel DAgger work: the training states a fitted policy visits from some
+    start/goal pairs, evaluated like stored environments (features rounded to float32 as the
+    store keeps them, so aggregated and stored rows agree)."""
+    domain = domain_for(scenario_json)
+    records = []
+    for state in domain.policy_states("train", run_indices, policy, n_slots):
+        record = _evaluated(domain, state, "train", -1, action_ids)
+        records.append(dataclasses.replace(
+            record, arrays={},
+            X=None if record.X is None else record.X.astype(np.float32).astype(float),
+            F=None if record.F is None else record.F.astype(np.float32).astype(float)))
+    return run_indices[0], records
 
 
 def evaluate_environments(scenario_json: str, split: str, indices: list[int],
@@ -182,6 +206,20 @@ class Dataset:
                 f"{size:.2g} numbers")
         return co.context_action_features(self.X, n_actions)
 
+    def concat(self, other: "Dataset") -> "Dataset":
+        """This split's environments followed by ``other``'s (the same columns)."""
+        if other.action_ids != self.action_ids:
+            raise ValueError("datasets with different actions cannot be joined")
+
+        def join(a, b):
+            return None if a is None or b is None else np.concatenate([a, b])
+
+        return Dataset(split=self.split, action_ids=self.action_ids, n_library=self.n_library,
+                       cost=join(self.cost, other.cost), success=join(self.success, other.success),
+                       time_s=join(self.time_s, other.time_s), status=self.status + other.status,
+                       X=join(self.X, other.X), F=join(self.F, other.F),
+                       info=self.info + other.info)
+
 
 def _dataset(split: str, records: list[EnvironmentRecord], action_ids: tuple[str, ...],
              n_library: int) -> Dataset:
@@ -252,6 +290,8 @@ def collect(scenario: sc.Scenario, domain: Domain, store: Store, key: str, execu
                     stats.evaluated += 1
                     bar.update()
     stats.wall_s = time.perf_counter() - t0
+    if todo:
+        log.info("evaluation: %d environments in %.1f s", stats.evaluated, stats.wall_s)
     datasets = {
         split: _dataset(split, [store.get(key, split, i) for i in range(sizes[split])],
                         action_ids, len(library))
@@ -340,6 +380,8 @@ class FittedMethod:
     n_fit: int = 0  # library actions seen in training (the first n_fit)
     n_predict: int = 0  # library actions it may list at test time (more: new actions, no retraining)
     fit_s: float = 0.0
+    dagger: list = dataclasses.field(default_factory=list)  # one entry per DAgger round
+    closed_loop_slots: list[int] | None = None  # budgets it drives a closed loop at (None: all)
 
     def outcomes(self, data: Dataset) -> np.ndarray:
         matrix = data.library_success() if self.success_outcomes else data.library_cost()
@@ -359,6 +401,12 @@ class FittedMethod:
         if self.features == "X":
             return data.context()
         return data.per_action(self.n_predict if predicting else self.n_fit)
+
+    @property
+    def closes_loop(self) -> bool:
+        """Whether the method drives a domain's closed loop (the oracle and random order are
+        the domain's own built-in baselines there; a reference action is not a policy)."""
+        return self.kind not in ("oracle", "random_order") and self.reference is None
 
     def policy(self) -> "MethodPolicy":
         """Closed-loop view for a domain: features of one state -> ordered action indices."""
@@ -388,11 +436,20 @@ class MethodPolicy:
 
 def closed_loop_task(scenario_json: str, split: str, indices: list[int],
                      policies: Mapping[str, MethodPolicy], budgets: list[int],
-                     record_paths: bool) -> dict[int, dict]:
-    """The unit of parallel closed-loop work: some runs, every budget, in one worker."""
+                     record_paths: bool, builtins: tuple[str, ...] | None = None,
+                     method_budgets: Mapping[str, list[int]] | None = None) -> dict[int, dict]:
+    """The unit of parallel closed-loop work: some runs of some methods, every budget, in one
+    worker. ``builtins`` picks the domain's built-in baselines (None: all of them);
+    ``method_budgets`` limits a method to some budgets (default: all)."""
     domain = domain_for(scenario_json)
-    return {n: domain.closed_loop(split, indices, policies, n, record_paths=record_paths)
-            for n in budgets}
+    extra = {} if builtins is None else {"builtins": builtins}
+    out = {}
+    for n in budgets:
+        active = {k: p for k, p in policies.items()
+                  if method_budgets is None or method_budgets.get(k) is None or n in method_budgets[k]}
+        if active or builtins is None or builtins:
+            out[n] = domain.closed_loop(split, indices, active, n, record_paths=record_paths, **extra)
+    return out
 
 
 RECORDED_RUNS = 16
@@ -443,7 +500,7 @@ def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> Fitt
     n_predict = data.n_library if getattr(spec, "predict_with_new_actions", False) else n_fit
     return FittedMethod(spec.display_name, kind, est, feats,
                         success_outcomes=scenario.objective.kind == "probability_of_success",
-                        n_fit=n_fit, n_predict=n_predict)
+                        n_fit=n_fit, n_predict=n_predict, closed_loop_slots=spec.closed_loop_slots)
 
 
 def fit_method(method: FittedMethod, data: Dataset) -> FittedMethod:
@@ -545,6 +602,10 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
                                 f"must be <= the library size ({n_library} actions"
                                 + (f", {scenario.new_actions} of them new" if scenario.new_actions else "")
                                 + f"); found {scenario.slots}")
+    if scenario.evaluation.dagger_rounds and not callable(getattr(domain, "policy_states", None)):
+        raise sc.scenario_error(scenario, ("evaluation", "dagger_rounds"),
+                                f"the {scenario.domain.kind} domain cannot roll out a fitted "
+                                "method (it has no closed loop); use 0")
     key = evaluation_key(scenario, domain)
     with contextlib.ExitStack() as stack:
         if executor is None:
@@ -585,6 +646,33 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
     if not any(s.kind == "oracle" for s in specs):
         specs.append(sc.OracleMethod(kind="oracle", name="oracle"))
     fitted = [] if fitted is None else fitted
+    loop = None
+    if callable(getattr(domain, "closed_loop", None)):
+        from toolbox.parallel import InProcessExecutor
+
+        # the workers drive the built-in baselines, then each method as soon as it is fitted,
+        # while this process fits the next one
+        executor = executor or InProcessExecutor()
+        loop = ClosedLoop(scenario, test.n, executor)
+        loop.submit({}, builtins=None)
+    try:
+        _fit_all(scenario, specs, train, fitted, loop, executor)
+        results = _offline_results(scenario, train, test, objective, outcomes_test, specs, fitted,
+                                   confidence, resamples, n_known)
+        if loop is not None:
+            results["closed_loop"] = loop.collect()
+            results["closed_loop_wall_s"] = loop.wall_s
+            log.info("closed loop: %d runs x budgets %s in %.1f s (from the first fit on)", test.n,
+                     loop.budgets, loop.wall_s)
+    finally:
+        if loop is not None:
+            loop.cancel()
+    return results
+
+
+def _fit_all(scenario: sc.Scenario, specs: list, train: Dataset, fitted: list,
+             loop: "ClosedLoop | None", executor: Executor | None) -> None:
+    waiting: list[FittedMethod] = []
     for i, spec in enumerate(tqdm(specs, desc="fitting methods", unit="method", disable=_quiet(None))):
         method = build_method(spec, i, scenario, train)
         if method.features == "F" and train.F is None:
@@ -595,6 +683,44 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
                                         f"{spec.kind} needs per-action features: {exc}; use "
                                         "conseqopt_classifier (context features)") from None
         fitted.append(fit_method(method, train))
+        if method.reference is None and method.kind != "oracle":
+            log.info("fitted %s in %.1f s", method.name, method.fit_s)
+        if scenario.evaluation.dagger_rounds and loop is not None and method.closes_loop:
+            _dagger(scenario, method, train, executor)
+        if loop is not None and method.closes_loop:
+            waiting.append(method)
+    if loop is not None and waiting:  # one group: each group recomputes its runs' goal fields
+        loop.submit({m.name: m.policy() for m in waiting}, builtins=(),
+                    method_budgets={m.name: m.closed_loop_slots for m in waiting})
+
+
+def _dagger(scenario: sc.Scenario, method: FittedMethod, train: Dataset, executor: Executor) -> None:
+    """DAgger-style rounds (Ross et al. 2011): roll the fitted method out from training
+    start/goal pairs, evaluate every library action on the states it visits, add them to the
+    method's training data and refit. The states a method visits depend on the method, so
+    they are not stored; the same scenario and seed give the same states."""
+    settings = scenario.evaluation
+    scenario_json = scenario.model_dump_json()
+    data = train
+    chunks = [list(range(i, min(i + 8, settings.dagger_runs))) for i in range(0, settings.dagger_runs, 8)]
+    for round_ in range(1, settings.dagger_rounds + 1):
+        t0 = time.perf_counter()
+        policy = method.policy()
+        tasks = ((dagger_task, scenario_json, c, policy, scenario.slots, data.action_ids) for c in chunks)
+        parts = sorted(_completed(executor, tasks, _window(executor)), key=lambda part: part[0])
+        records = [record for _, part in parts for record in part]
+        added = _dataset("train", records, data.action_ids, data.n_library)
+        rollout_s = time.perf_counter() - t0
+        data = data.concat(added)
+        fit_method(method, data)
+        method.dagger.append({"round": round_, "states_added": added.n, "training_states": data.n,
+                              "rollout_s": rollout_s, "fit_s": method.fit_s})
+        log.info("DAgger round %d of %s: %d states visited, refitted on %d in %.1f s", round_,
+                 method.name, added.n, data.n, method.fit_s)
+
+
+def _offline_results(scenario: sc.Scenario, train: Dataset, test: Dataset, objective, outcomes_test,
+                     specs: list, fitted: list, confidence: float, resamples: int, n_known: int) -> dict:
     lists = {m.name: m.predict(test) for m in fitted}
     curves = {name: co.slot_curves(l, outcomes_test, objective, test.success) for name, l in lists.items()}
     oracle_name = next(m.name for m in fitted if m.kind == "oracle")
@@ -627,6 +753,7 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
             "kind": m.kind,
             "in_scenario": m.name in {s.display_name for s in scenario.methods},
             "fit_s": m.fit_s,
+            **({"dagger": m.dagger} if m.dagger else {}),
             "predict_ms_per_query": _latency_ms(m, test),
             "slots": summary,
             "gap_to_oracle": {"mean": np.atleast_1d(gap).tolist(), "low": np.atleast_1d(low).tolist(),
@@ -673,42 +800,73 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
            if m["kind"] not in ("oracle", "reference")},
         **{name: anytime(np.tile(o, (test.n, 1)), test) for name, o in order.items()},
     }
-    if callable(getattr(domain, "closed_loop", None)):
-        t0 = time.perf_counter()
-        from toolbox.parallel import InProcessExecutor
-
-        results["closed_loop"] = run_closed_loop(scenario, fitted, test.n, executor or InProcessExecutor())
-        results["closed_loop_wall_s"] = time.perf_counter() - t0
     return results
 
 
-def run_closed_loop(scenario: sc.Scenario, fitted: list[FittedMethod], n_runs: int,
-                    executor: Executor) -> dict[str, dict]:
-    """Every closed-loop run of the test split with every method and budget, in parallel chunks."""
-    policies = {m.name: m.policy() for m in fitted
-                if m.kind not in ("oracle", "random_order") and m.reference is None}
-    budgets = sorted(set(scenario.evaluation.closed_loop_slots) or {scenario.slots})
-    window = _window(executor)
-    chunk = max(1, min(RECORDED_RUNS, -(-n_runs // max(1, 2 * window))))
-    chunks = [list(range(i, min(i + chunk, n_runs))) for i in range(0, n_runs, chunk)]
-    scenario_json = scenario.model_dump_json()
-    tasks = ((closed_loop_task, scenario_json, "test", c, policies, budgets, c[0] < RECORDED_RUNS)
-             for c in chunks)
-    merged: dict[int, dict] = {}
-    with tqdm(total=n_runs, desc="closed-loop runs", unit="run", disable=_quiet(None)) as bar:
-        for part in _completed(executor, tasks, window):
-            for n, runs in part.items():
-                if n not in merged:
-                    merged[n] = {k: v for k, v in runs.items() if k != "runs"} | {"runs": []}
-                merged[n]["runs"].extend(runs["runs"])
-            bar.update(len(next(iter(part.values()))["runs"]))
-    confidence, resamples = scenario.report.confidence, scenario.report.bootstrap_resamples
-    out = {}
-    for n in budgets:
-        merged[n]["runs"].sort(key=lambda r: r["index"])
-        merged[n]["summary"] = summarize_closed_loop(merged[n], confidence, resamples)
-        out[str(n)] = merged[n]
-    return out
+class ClosedLoop:
+    """Every closed-loop run of the test split, every budget, submitted in groups of methods.
+
+    Each :meth:`submit` queues chunks of runs for a group of methods on the executor: the
+    built-in baselines need no fitting, so they start first and run while the main process
+    fits; the fitted methods follow as one group (each group recomputes its runs' start/goal
+    pairs and goal fields). :meth:`collect` waits for all of them and merges the runs. A run's
+    result for one method does not depend on which other methods share its task, so the
+    grouping changes no number.
+    """
+
+    def __init__(self, scenario: sc.Scenario, n_runs: int, executor: Executor):
+        self.scenario, self.n_runs, self.executor = scenario, n_runs, executor
+        self.budgets = sorted(set(scenario.evaluation.closed_loop_slots) or {scenario.slots})
+        chunk = max(1, min(RECORDED_RUNS, -(-n_runs // max(1, 2 * _window(executor)))))
+        self.chunks = [list(range(i, min(i + chunk, n_runs))) for i in range(0, n_runs, chunk)]
+        self._scenario_json = scenario.model_dump_json()
+        self._futures: list = []
+        self._names: list[str] = []
+        self._start = time.perf_counter()
+        self.wall_s = 0.0
+
+    def submit(self, policies: Mapping[str, MethodPolicy], builtins: tuple[str, ...] | None,
+               method_budgets: Mapping[str, list[int] | None] | None = None) -> None:
+        self._names += list(policies)
+        for c in self.chunks:
+            self._futures.append(self.executor.submit(
+                closed_loop_task, self._scenario_json, "test", c, dict(policies), self.budgets,
+                c[0] < RECORDED_RUNS, builtins, method_budgets))
+
+    def cancel(self) -> None:
+        for future in self._futures:
+            future.cancel()
+
+    def collect(self) -> dict[str, dict]:
+        runs: dict[int, dict[int, dict]] = {n: {} for n in self.budgets}
+        header: dict[int, dict] = {}
+        methods: dict[int, list[str]] = {n: [] for n in self.budgets}
+        total = self.n_runs * len(self._futures) // max(1, len(self.chunks))  # runs x method groups
+        with tqdm(total=total, desc="closed-loop runs", unit="run", disable=_quiet(None)) as bar:
+            for future in as_completed(self._futures):
+                part = future.result()
+                for n, chunk in part.items():
+                    header.setdefault(n, {k: v for k, v in chunk.items() if k not in ("runs", "methods")})
+                    methods[n] += [m for m in chunk["methods"] if m not in methods[n]]
+                    for record in chunk["runs"]:
+                        mine = runs[n].setdefault(record["index"], {**record, "results": {}})
+                        mine["results"].update(record["results"])
+                bar.update(len(next(iter(part.values()))["runs"]))
+        self.wall_s = time.perf_counter() - self._start
+        confidence, resamples = self.scenario.report.confidence, self.scenario.report.bootstrap_resamples
+        out = {}
+        for n in self.budgets:
+            # policies in the order they were fitted, then the domain's built-in baselines
+            order = [m for m in self._names if m in methods[n]] + [m for m in methods[n] if m not in self._names]
+            merged = {**header[n], "methods": order,
+                      "runs": [_ordered_results(runs[n][i], order) for i in sorted(runs[n])]}
+            merged["summary"] = summarize_closed_loop(merged, confidence, resamples)
+            out[str(n)] = merged
+        return out
+
+
+def _ordered_results(record: dict, order: list[str]) -> dict:
+    return {**record, "results": {m: record["results"][m] for m in order}}
 
 
 def _ratio_ci(a: np.ndarray, b: np.ndarray, confidence: float, resamples: int) -> dict:

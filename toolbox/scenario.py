@@ -96,6 +96,9 @@ CostSensitiveSpec = Annotated[Union[RegressionReductionSpec, SlackSVMSpec],
 class _Method(StrictModel):
     name: str | None = Field(None, min_length=1, max_length=60,
                              description="display name; default: the kind")
+    closed_loop_slots: list[int] | None = Field(
+        None, min_length=1, description="budgets N at which this method drives a domain's "
+        "closed loop (some of evaluation.closed_loop_slots); default: all of them")
 
     @property
     def display_name(self) -> str:
@@ -207,6 +210,12 @@ class EvaluationSettings(StrictModel):
     closed_loop_slots: list[int] = Field(
         default_factory=list, description="budgets N for a domain's closed-loop runs (e.g. the "
         "rover's [5, 10, 30]); default: just `slots`")
+    dagger_rounds: int = Field(
+        0, ge=0, le=20, description="DAgger-style rounds for the methods that drive a closed "
+        "loop: roll the fitted method out from training start/goal pairs, evaluate the states it "
+        "visits, add them to its training data and refit (domains with policy_states: the rover)")
+    dagger_runs: int = Field(100, ge=1, le=100_000,
+                             description="training start/goal pairs rolled out per DAgger round")
 
 
 class ReportSettings(StrictModel):
@@ -264,6 +273,12 @@ class Scenario(StrictModel):
             if not 1 <= n <= self.slots:
                 raise ValueError(f"evaluation.closed_loop_slots.{i}: must be in [1, slots={self.slots}]; "
                                  f"found {n}")
+        budgets = sorted(set(self.evaluation.closed_loop_slots) or {self.slots})
+        for i, method in enumerate(self.methods):
+            for j, n in enumerate(method.closed_loop_slots or []):
+                if n not in budgets:
+                    raise ValueError(f"methods.{i}.closed_loop_slots.{j}: must be one of the "
+                                     f"closed-loop budgets {budgets}; found {n}")
         return self
 
     @property

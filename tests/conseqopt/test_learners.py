@@ -28,6 +28,7 @@ from toolbox.conseqopt import (
     paired_difference_ci,
     slot_curves,
 )
+from toolbox.conseqopt.cost_sensitive import plain_slack_svm_iterates
 
 RNG = np.random.default_rng(0)
 X_SMALL = RNG.normal(size=(40, 5))
@@ -298,35 +299,12 @@ def test_blockwise_linear_scores_equal_scoring_the_concatenated_rows(grouped, le
     np.testing.assert_array_equal(slow.predict(test.F), fast)
 
 
-def _plain_slack_svm(X, costs, alpha, n_epochs, eta0, seed):
-    """The textbook form of OnlineSlackRescalingSVM's updates (full W shrink every step)."""
-    rng = np.random.RandomState(seed)
-    mean, scale = X.mean(axis=0), np.where(X.std(axis=0) > 0, X.std(axis=0), 1.0)
-    Z = np.column_stack([(X - mean) / scale, np.ones(len(X))])
-    W, W_sum, t = np.zeros((costs.shape[1], Z.shape[1])), np.zeros((costs.shape[1], Z.shape[1])), 0
-    best, t0 = costs.argmin(axis=1), 1.0 / (alpha * eta0)
-    for _ in range(n_epochs):
-        for i in rng.permutation(len(X)):
-            eta = 1.0 / (alpha * (t + t0))
-            s = W @ Z[i]
-            violation = costs[i] * (1.0 - s[best[i]] + s)
-            violation[best[i]] = 0.0
-            y_hat = int(violation.argmax())
-            W *= 1.0 - eta * alpha
-            if violation[y_hat] > 0.0:
-                W[y_hat] -= eta * costs[i, y_hat] * Z[i]
-                W[best[i]] += eta * costs[i, y_hat] * Z[i]
-            W_sum += W
-            t += 1
-    return W_sum / t
-
-
 @pytest.mark.parametrize("alpha, eta0", [(1e-3, 0.5), (0.5, 1.5), (1.0, 0.9999999), (1.0, 1.0)],
                          ids=["default", "strong-regularization", "scale-folded",
                               "first-step-zeroes-w"])
 def test_lazy_svm_updates_equal_the_plain_form(alpha, eta0):
     svm = OnlineSlackRescalingSVM(alpha=alpha, n_epochs=3, eta0=eta0, random_state=4)
     svm.fit(X_SMALL, COSTS_SMALL)
-    W = _plain_slack_svm(X_SMALL, COSTS_SMALL, alpha, 3, eta0, svm.random_state)
-    np.testing.assert_allclose(svm.coef_, W[:, :-1], rtol=1e-7, atol=1e-9)
-    np.testing.assert_allclose(svm.intercept_, W[:, -1], rtol=1e-7, atol=1e-9)
+    coef, intercept = plain_slack_svm_iterates(X_SMALL, COSTS_SMALL, alpha, 3, eta0, 4)
+    np.testing.assert_allclose(svm.coef_, coef, rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(svm.intercept_, intercept, rtol=1e-7, atol=1e-9)

@@ -175,6 +175,33 @@ class OnlineSlackRescalingSVM(ClassifierMixin, BaseEstimator):
         return self.decision_function(X).argmax(axis=1)
 
 
+def plain_slack_svm_iterates(X, costs, alpha: float, n_epochs: int, eta0: float, random_state):
+    """The textbook form of :class:`OnlineSlackRescalingSVM`'s updates: the whole ``W`` is
+    shrunk and summed every step. Returns the averaged ``(coef, intercept)``. A reference for
+    tests and benchmarks (the estimator computes the same iterates in O(d) per step)."""
+    X, costs = _check_costs(X, costs)
+    rng = check_random_state(random_state)
+    mean, std = X.mean(axis=0), X.std(axis=0)
+    Z = np.column_stack([(X - mean) / np.where(std > 0, std, 1.0), np.ones(len(X))])
+    W = np.zeros((costs.shape[1], Z.shape[1]))
+    W_sum = np.zeros_like(W)
+    best, t0, t = costs.argmin(axis=1), 1.0 / (alpha * eta0), 0
+    for _ in range(n_epochs):
+        for i in rng.permutation(len(X)):
+            eta = 1.0 / (alpha * (t + t0))
+            s = W @ Z[i]
+            violation = costs[i] * (1.0 - s[best[i]] + s)
+            violation[best[i]] = 0.0
+            y_hat = int(violation.argmax())
+            W *= 1.0 - eta * alpha
+            if violation[y_hat] > 0.0:
+                W[y_hat] -= eta * costs[i, y_hat] * Z[i]
+                W[best[i]] += eta * costs[i, y_hat] * Z[i]
+            W_sum += W
+            t += 1
+    return W_sum[:, :-1] / t, W_sum[:, -1] / t
+
+
 class ConstantScores(BaseEstimator):
     """Fallback for a slot whose targets never vary: the same scores for every example."""
 

@@ -516,7 +516,7 @@ class SCP(BaseEstimator):
         rows = np.arange(F.shape[0])[:, None]
         inputs, targets = [], []
         rollout = self.objective_.greedy(outcomes, n_slots)  # round 0: the oracle's prefixes
-        for _ in range(self.n_rounds + 1):
+        for round_ in range(self.n_rounds + 1):
             for k in range(n_slots):
                 benefit = self.objective_.benefit_matrix(outcomes, rollout[:, :k])
                 columns = _training_rows(benefit, self.max_train_actions, rng)
@@ -528,8 +528,8 @@ class SCP(BaseEstimator):
             else:
                 self.estimator_ = _seeded_clone(base, rng).fit(Z, y)
             self._predictor = _compiled_predict(self.estimator_)
-            rollout = self._rollout(F, n_slots)
-        self.train_lists_ = rollout
+            if round_ < self.n_rounds:  # the next round trains along this policy's own lists
+                rollout = self._rollout(F, n_slots)
         return self
 
     def _rollout(self, F: np.ndarray, n_slots: int) -> np.ndarray:

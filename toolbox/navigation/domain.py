@@ -47,10 +47,10 @@ from toolbox.navigation.terrain import (
 )
 from toolbox.navigation.textons import (
     PaddedLabels,
+    PathHistograms,
     SectorHistograms,
     TextonModel,
     WorldPatchHistogram,
-    path_histograms,
 )
 
 BUILTIN_POLICIES = ("green_kelly", "random_order", "oracle")
@@ -103,6 +103,8 @@ class NavigationDomain:
                 config.features.patch_radius_m, config.map.cell_size_m, n_textons)
         else:
             self._histogram = SectorHistograms(config.features.range_bands_m,
+                                               config.map.cell_size_m, n_textons)
+        self._path_histograms = PathHistograms(self.library.points_m[:, 1:],
                                                config.map.cell_size_m, n_textons)
 
     # ---------------------------------------------------------------- Domain protocol
@@ -175,13 +177,11 @@ class NavigationDomain:
     def action_features(self, split: str, map_index: int, pose: np.ndarray,
                         goal_xy_m: np.ndarray) -> np.ndarray:
         """(n_paths, n_textons + 2) per-path features (see ``RoverFrameFeatures.per_action``)."""
-        points = self.library.world_points(pose)
-        histograms = path_histograms(self._labels(split, map_index), points[:, 1:],
-                                     self.config.map.cell_size_m)
+        histograms, end_x, end_y = self._path_histograms(self._labels(split, map_index), pose)
         goal = np.asarray(goal_xy_m, dtype=float)
-        end = points[:, -1]
-        progress = (np.hypot(*(pose[:2] - goal)) - np.hypot(*(end - goal).T)) / self.config.library.length_m
-        to_goal = np.arctan2(goal[1] - end[:, 1], goal[0] - end[:, 0])
+        progress = ((np.hypot(*(pose[:2] - goal)) - np.hypot(end_x - goal[0], end_y - goal[1]))
+                    / self.config.library.length_m)
+        to_goal = np.arctan2(goal[1] - end_y, goal[0] - end_x)
         alignment = np.cos(to_goal - (pose[2] + self.library.headings_rad[:, -1]))
         return np.concatenate([histograms, progress[:, None], alignment[:, None]], axis=1)
 
@@ -301,8 +301,9 @@ class NavigationDomain:
         data = self._map(split, map_index)
         result = run_rover(data.coster, goal, start, chooser, self.config.rover,
                            self.config.failure_penalty)
-        # states worth learning from: before a step, with at least one usable library path
-        poses = [p for p in result.poses[:-1] if not data.coster.cost(p, goal).lethal.all()]
+        # states worth learning from: the poses before a step (the rover left each of them on
+        # a path that was not lethal, so every one has a usable library path)
+        poses = list(result.poses[:-1])
         if not poses:
             poses = [result.poses[0]]
         picks = np.round(np.linspace(0, len(poses) - 1,
@@ -395,7 +396,8 @@ class NavigationDomain:
 
     def texton_labels(self, split: str, map_index: int) -> np.ndarray:
         """(H, W) texton label map of one map (for the report)."""
-        return self._labels(split, map_index).padded[1:-1, 1:-1]
+        labels = self._labels(split, map_index)
+        return labels.padded[labels.pad:-labels.pad, labels.pad:-labels.pad]
 
     def context_features(self, split: str, map_index: int, pose: np.ndarray,
                          goal_xy_m: np.ndarray) -> np.ndarray:
@@ -482,7 +484,9 @@ class NavigationDomain:
         data = self._map(split, map_index)
         if data.labels is None:
             labels = self.texton_model().labels(data.terrain.overhead_rgb)
-            data.labels = PaddedLabels(labels, self.config.textons.n_textons, pad=1)
+            # padded by the paths' reach: per-path lookups from an on-map pose need no clamping
+            data.labels = PaddedLabels(labels, self.config.textons.n_textons,
+                                       pad=self._path_histograms.reach_cells + 1)
         return data.labels
 
     def _failure_cost(self, all_costs: np.ndarray, cost_to_go_here: float, terrain: TerrainMap,

@@ -101,6 +101,12 @@ class PaddedLabels:
         self.pad = pad
         self.padded = np.pad(labels, pad, constant_values=n_textons)
 
+    def covers(self, row: int, col: int, reach: int) -> bool:
+        """True when every cell within ``reach`` cells of (row, col) lies in the padded map."""
+        height, width = self.padded.shape
+        return (reach - self.pad <= row < height - self.pad - reach
+                and reach - self.pad <= col < width - self.pad - reach)
+
     def lookup(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         r, c = rows + self.pad, cols + self.pad  # clamp in place (np.clip's wrapper is slow)
         np.minimum(np.maximum(r, 0, out=r), self.padded.shape[0] - 1, out=r)
@@ -172,6 +178,54 @@ class SectorHistograms:
         codes = self.group * (self.n_textons + 1) + labels.lookup(rows, cols)
         counts = np.bincount(codes, minlength=self.n_groups * (self.n_textons + 1))
         return _normalized(counts.reshape(self.n_groups, self.n_textons + 1), self.n_textons).ravel()
+
+
+class PathHistograms:
+    """Texton histograms of the cells under every library path from a pose.
+
+    The same numbers as :func:`path_histograms` on the library's world points, with the
+    rover-frame samples kept as two contiguous arrays and, when the label map's padding
+    covers the paths' reach, one flat lookup without clamping. Also returns the paths' world
+    end points (the per-path goal features need them).
+    """
+
+    def __init__(self, points_m: np.ndarray, cell_size_m: float, n_textons: int) -> None:
+        """``points_m``: (P, S, 2) rover-frame samples (without the origin)."""
+        self.x = np.ascontiguousarray(points_m[..., 0])
+        self.y = np.ascontiguousarray(points_m[..., 1])
+        self.cell_size_m = cell_size_m
+        self.n_textons = n_textons
+        self.reach_cells = int(np.ceil(np.abs(points_m).max() / cell_size_m)) + 1
+        self._base = (np.arange(points_m.shape[0]) * (n_textons + 1))[:, None]
+
+    def __call__(self, labels: PaddedLabels, pose: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(P, n_textons) histograms, (P,) end x and (P,) end y in metres."""
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        wx = pose[0] + c * self.x - s * self.y
+        wy = pose[1] + s * self.x + c * self.y
+        rows = np.floor(wy / self.cell_size_m).astype(np.intp)
+        cols = np.floor(wx / self.cell_size_m).astype(np.intp)
+        row0 = int(np.floor(pose[1] / self.cell_size_m))
+        col0 = int(np.floor(pose[0] / self.cell_size_m))
+        if labels.covers(row0, col0, self.reach_cells):
+            rows += labels.pad
+            rows *= labels.padded.shape[1]
+            rows += cols
+            rows += labels.pad
+            found = labels.padded.ravel()[rows]
+        else:
+            found = labels.lookup(rows, cols)
+        codes = found + self._base
+        counts = np.bincount(codes.ravel(), minlength=self._base.size * (self.n_textons + 1))
+        counts = counts.reshape(-1, self.n_textons + 1)
+        # every path has the same number of samples: the inside total is that minus "outside"
+        total = self.x.shape[1] - counts[:, self.n_textons]
+        histograms = counts[:, :self.n_textons] / np.maximum(total, 1)[:, None]
+        empty = total == 0
+        if empty.any():
+            histograms[empty] = 1.0 / self.n_textons
+        return histograms, wx[:, -1], wy[:, -1]
 
 
 def path_histograms(labels: PaddedLabels, points_m: np.ndarray, cell_size_m: float) -> np.ndarray:

@@ -146,7 +146,7 @@ def _closed_loop(results: Mapping, colors: Mapping[str, str]) -> str:
              "Percentages are the paired difference of mean traversal cost against the baseline, "
              "with 95% bootstrap CIs over runs.</p>"]
     fig = go.Figure()
-    names = list(closed[budgets[0]]["summary"]["methods"])
+    names = list(dict.fromkeys(n for b in reversed(budgets) for n in closed[b]["summary"]["methods"]))
     extra = {"green_kelly": "#000000", "oracle": "#7f7f7f", "random_order": "#e377c2"}
     for name in names:
         xs = [int(b) for b in budgets if name in closed[b]["summary"]["methods"]]
