@@ -111,6 +111,8 @@ def test_navigation_pool_gives_the_serial_results(tmp_path):
         assert [r["round"] for r in rounds] == [1, 2]
         assert [r["states_added"] for r in rounds] == [3 * per_run] * 2
         assert [r["training_states"] for r in rounds] == [48 + 3 * per_run, 48 + 6 * per_run]
+    html = write_report(tmp_path / "serial", serial).read_text()
+    assert "DAgger rounds" in html and f"round 2 +{3 * per_run} states → {48 + 6 * per_run}" in html
 
 
 class _Probe:

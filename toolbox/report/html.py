@@ -252,6 +252,15 @@ def _timing_table(results: Mapping) -> str:
                    f"compute per action median {1e3 * per.get('median', 0):.1f} ms, "
                    f"p90 {1e3 * per.get('p90', 0):.1f} ms, total {per.get('total', 0):.1f} s. "
                    f"Whole run {results.get('total_wall_s', 0):.1f} s.</p>")
+    dagger = [(name, m["dagger"]) for name, m in results["methods"].items() if m.get("dagger")]
+    if dagger:
+        summary += ("<p class=note>DAgger rounds (each: roll the fitted method out from training "
+                    "start/goal pairs, cost the library from the states it visited, refit on "
+                    "everything so far): " + "; ".join(
+                        f"{_esc(name)}: " + ", ".join(
+                            f"round {r['round']} +{r['states_added']} states → {r['training_states']}"
+                            f" ({r['rollout_s']:.0f} s rollout, {r['fit_s']:.0f} s fit)" for r in rounds)
+                        for name, rounds in dagger) + ". The fit column is the last refit.</p>")
     return (summary + "<table><tr><th>method</th><th>kind</th><th>fit (s)</th>"
             "<th>predict per query, median (ms)</th><th>p90 (ms)</th><th>whole query, median (ms)</th>"
             "<th>p90 (ms)</th></tr>" + "".join(rows) + "</table><p class=note>A whole query: "
