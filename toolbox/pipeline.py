@@ -851,7 +851,7 @@ class ClosedLoop:
                     for record in chunk["runs"]:
                         mine = runs[n].setdefault(record["index"], {**record, "results": {}})
                         mine["results"].update(record["results"])
-                bar.update(len(next(iter(part.values()))["runs"]))
+                bar.update(len(next(iter(part.values()))["runs"]) if part else 0)
         self.wall_s = time.perf_counter() - self._start
         confidence, resamples = self.scenario.report.confidence, self.scenario.report.bootstrap_resamples
         out = {}
