@@ -9,10 +9,12 @@ from toolbox.navigation.terrain import generate_map
 from toolbox.navigation.textons import (
     FILTERS_PER_SCALE,
     PaddedLabels,
+    PathHistograms,
     SectorHistograms,
     TextonModel,
     WorldPatchHistogram,
     filter_bank,
+    path_histograms,
 )
 
 
@@ -77,3 +79,22 @@ def test_sector_histograms_turn_with_the_rover():
     assert facing_north[2, 1] > 0.3 and facing_north[1, 1] == 0.0  # now on the right only
     np.testing.assert_allclose(sectors(padded, np.array([10.25, 10.25, 2 * np.pi])).reshape(3, 2),
                                facing_east)
+
+
+@pytest.mark.parametrize("pose", [[20.3, 17.9, 0.4], [1.0, 1.0, -2.5], [39.6, 0.2, 1.2], [-3.0, 50.0, 0.0]],
+                         ids=["inside", "near-corner", "edge", "off-map"])
+def test_path_histograms_of_the_library_equal_the_generic_lookup(pose):
+    """The fast per-path histograms (flat lookup, no clamping when the padding covers the
+    paths) give exactly the generic ones, also near and beyond the map's edge."""
+    from toolbox.navigation.config import LibraryConfig
+    from toolbox.navigation.library import build_library
+
+    rng = np.random.default_rng(0)
+    labels = rng.integers(0, 6, size=(80, 80)).astype(np.int16)
+    library = build_library(LibraryConfig(), 0.5)
+    fast = PathHistograms(library.points_m[:, 1:], 0.5, 6)
+    padded = PaddedLabels(labels, 6, pad=fast.reach_cells + 1)
+    hist, end_x, end_y = fast(padded, np.array(pose))
+    points = library.world_points(np.array(pose))
+    np.testing.assert_array_equal(hist, path_histograms(PaddedLabels(labels, 6, pad=1), points[:, 1:], 0.5))
+    np.testing.assert_array_equal(np.stack([end_x, end_y], axis=1), points[:, -1])
