@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -37,14 +38,18 @@ SCENARIO = ROOT / "scenarios" / "navigation_paper.yaml"
 TARGET_S = 600.0
 
 
-def run_study(out_dir: Path, reuse: bool) -> float:
+def run_study(out_dir: Path, reuse: bool) -> tuple[float, float]:
     command = [sys.executable, "-m", "toolbox.run", str(SCENARIO), "--out", str(out_dir)]
     if not reuse:
         command.append("--fresh")
     print("$", " ".join(command), flush=True)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - start
+    wall_s = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)  # the run and its worker processes
+    cpu_s = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall_s, cpu_s
 
 
 def log_times(out_dir: Path) -> dict[str, float]:
@@ -62,7 +67,7 @@ def log_times(out_dir: Path) -> dict[str, float]:
     return stamps
 
 
-def print_stages(out_dir: Path, wall_s: float) -> None:
+def print_stages(out_dir: Path, wall_s: float, cpu_s: float) -> None:
     results = json.loads((out_dir / "results.json").read_text())
     stamps = log_times(out_dir)
 
@@ -88,6 +93,9 @@ def print_stages(out_dir: Path, wall_s: float) -> None:
           f"last run); done at {closed:6.1f} s")
     print(f"  report           {report - closed:6.1f} s  (metrics, pictures, recording, HTML); "
           f"done at {report:6.1f} s")
+    print(f"  CPU time         {cpu_s:6.1f} s  (the run and its workers): {cpu_s / 2:.1f} s = "
+          f"{cpu_s / 120:.2f} min of 2 cores; the cores were busy with it {cpu_s / 2 / wall_s:.0%} "
+          "of the wall time (the rest: its serial parts, or other load on a shared machine)")
     verdict = "meets" if wall_s <= TARGET_S else "MISSES"
     print(f"  total wall       {wall_s:6.1f} s = {wall_s / 60:.2f} min (the subprocess): {verdict} "
           f"the {TARGET_S / 60:.0f}-minute target")
@@ -161,8 +169,8 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         out_dir = args.out or Path(tmp) / "navigation_paper"
-        wall_s = run_study(out_dir, args.reuse)
-        print_stages(out_dir, wall_s)
+        wall_s, cpu_s = run_study(out_dir, args.reuse)
+        print_stages(out_dir, wall_s, cpu_s)
         print_baselines(out_dir, args.baseline_train)
 
 
