@@ -34,7 +34,7 @@ from toolbox import conseqopt as co
 from toolbox import scenario as sc
 from toolbox.domain import SPLITS, Domain, Features, ReportContext
 from toolbox.files import atomic_write_text
-from toolbox.store import EnvironmentRecord, Store
+from toolbox.store import EnvironmentRecord, Store, as_stored
 
 log = logging.getLogger("toolbox")
 
@@ -129,10 +129,8 @@ def dagger_task(scenario_json: str, run_indices: list[int], policy: "MethodPolic
     records = []
     for state in domain.policy_states("train", run_indices, policy, n_slots):
         record = _evaluated(domain, state, "train", -1, action_ids)
-        records.append(dataclasses.replace(
-            record, arrays={},
-            X=None if record.X is None else record.X.astype(np.float32).astype(float),
-            F=None if record.F is None else record.F.astype(np.float32).astype(float)))
+        records.append(dataclasses.replace(record, arrays={}, X=as_stored(record.X),
+                                           F=as_stored(record.F)))
     return run_indices[0], records
 
 
@@ -650,8 +648,7 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
     if callable(getattr(domain, "closed_loop", None)):
         from toolbox.parallel import InProcessExecutor
 
-        # the workers drive the built-in baselines, then each method as soon as it is fitted,
-        # while this process fits the next one
+        # the workers drive the built-in baselines while this process fits the methods
         executor = executor or InProcessExecutor()
         loop = ClosedLoop(scenario, test.n, executor)
         loop.submit({}, builtins=None)
@@ -685,9 +682,9 @@ def _fit_all(scenario: sc.Scenario, specs: list, train: Dataset, fitted: list,
         fitted.append(fit_method(method, train))
         if method.reference is None and method.kind != "oracle":
             log.info("fitted %s in %.1f s", method.name, method.fit_s)
-        if scenario.evaluation.dagger_rounds and loop is not None and method.closes_loop:
-            _dagger(scenario, method, train, executor)
         if loop is not None and method.closes_loop:
+            if scenario.evaluation.dagger_rounds:
+                _dagger(scenario, method, train, executor)
             waiting.append(method)
     if loop is not None and waiting:  # one group: each group recomputes its runs' goal fields
         loop.submit({m.name: m.policy() for m in waiting}, builtins=(),
@@ -816,7 +813,7 @@ class ClosedLoop:
 
     def __init__(self, scenario: sc.Scenario, n_runs: int, executor: Executor):
         self.scenario, self.n_runs, self.executor = scenario, n_runs, executor
-        self.budgets = sorted(set(scenario.evaluation.closed_loop_slots) or {scenario.slots})
+        self.budgets = scenario.closed_loop_budgets
         chunk = max(1, min(RECORDED_RUNS, -(-n_runs // max(1, 2 * _window(executor)))))
         self.chunks = [list(range(i, min(i + chunk, n_runs))) for i in range(0, n_runs, chunk)]
         self._scenario_json = scenario.model_dump_json()
@@ -927,8 +924,7 @@ def _domain_assets(scenario: sc.Scenario, domain: Domain, out_dir: Path, key: st
         environment=lambda split, i: domain.environment(
             split, i, environment_seed(scenario.random_seed, split, i)),
         arrays=arrays,
-        policies={m.name: m.policy() for m in fitted
-                  if m.kind not in ("oracle", "random_order") and m.reference is None},
+        policies={m.name: m.policy() for m in fitted if m.closes_loop},
     )
     t0 = time.perf_counter()
     assets = domain_assets(scenario.domain.kind, domain, context, results)

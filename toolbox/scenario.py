@@ -273,13 +273,18 @@ class Scenario(StrictModel):
             if not 1 <= n <= self.slots:
                 raise ValueError(f"evaluation.closed_loop_slots.{i}: must be in [1, slots={self.slots}]; "
                                  f"found {n}")
-        budgets = sorted(set(self.evaluation.closed_loop_slots) or {self.slots})
+        budgets = self.closed_loop_budgets
         for i, method in enumerate(self.methods):
             for j, n in enumerate(method.closed_loop_slots or []):
                 if n not in budgets:
                     raise ValueError(f"methods.{i}.closed_loop_slots.{j}: must be one of the "
                                      f"closed-loop budgets {budgets}; found {n}")
         return self
+
+    @property
+    def closed_loop_budgets(self) -> list[int]:
+        """The budgets N of a domain's closed-loop runs (``slots`` unless the scenario lists some)."""
+        return sorted(set(self.evaluation.closed_loop_slots) or {self.slots})
 
     @property
     def source(self) -> Path | None:

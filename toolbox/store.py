@@ -25,6 +25,13 @@ from pathlib import Path
 import numpy as np
 
 SCHEMA_VERSION = 1
+FEATURE_DTYPE = np.float32
+"""Precision of stored features and arrays: the rover's 961 paths x 27 features halve."""
+
+
+def as_stored(values: np.ndarray | None) -> np.ndarray | None:
+    """Features as a stored record returns them: float32 precision, float64 type."""
+    return None if values is None else np.asarray(values, dtype=FEATURE_DTYPE).astype(float)
 
 
 @dataclass(frozen=True)
@@ -97,10 +104,9 @@ class Store:
     def put(self, key: str, record: EnvironmentRecord) -> None:
         """Write one complete environment in its own transaction."""
         outcomes = _pack({"cost": record.cost, "success": record.success, "time_s": record.time_s})
-        # per-action features can be large (the rover: 961 paths x 27): float32 halves them
-        features = {k: np.asarray(v, dtype=np.float32) for k, v in (("X", record.X), ("F", record.F))
+        features = {k: np.asarray(v, dtype=FEATURE_DTYPE) for k, v in (("X", record.X), ("F", record.F))
                     if v is not None}
-        flat = {f"{a}\x1f{name}": np.asarray(v, dtype=np.float32)
+        flat = {f"{a}\x1f{name}": np.asarray(v, dtype=FEATURE_DTYPE)
                 for a, arrays in record.arrays.items() for name, v in arrays.items()}
         with self._db:
             self._db.execute(

@@ -14,7 +14,6 @@ from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
 from toolbox.conseqopt._validation import (
-    check_context,
     check_n_slots,
     check_outcomes,
     check_predict_slots,
@@ -22,6 +21,7 @@ from toolbox.conseqopt._validation import (
 from toolbox.conseqopt.learners import (
     ConSeqOptClassifier,
     ConSeqOptRegressor,
+    _check_predict_context,
     _check_predict_features,
     _pick,
 )
@@ -180,11 +180,7 @@ class SortFirstSlot(BaseEstimator):
         if isinstance(first, ConSeqOptRegressor):
             features = _check_predict_features(first, features, self.n_slots_)
         else:
-            features = check_context(features)
-            if features.shape[1] != first.n_features_in_:
-                raise ValueError(
-                    f"'X' has {features.shape[1]} features but SortFirstSlot was fitted with "
-                    f"{first.n_features_in_}: shape (n_environments, {first.n_features_in_}) expected.")
+            features = _check_predict_context(first, features, type(self).__name__)
         n = features.shape[0]
         scores = self.first_slot_.slot_scores(features, np.empty((n, 0), dtype=np.intp), 0)
         return np.argsort(-scores, axis=1, kind="stable")[:, :k].astype(np.intp)

@@ -198,16 +198,23 @@ class ConSeqOptClassifier(BaseEstimator):
         slots) fills only the first slots, the same prefix the full list starts with."""
         check_is_fitted(self, "estimators_")
         k = check_predict_slots(n_slots, len(self.estimators_), type(self).__name__)
-        X = check_context(X)
-        if X.shape[1] != self.n_features_in_:
-            raise ValueError(
-                f"'X' has {X.shape[1]} features but {type(self).__name__} was fitted with "
-                f"{self.n_features_in_}: shape (n_environments, {self.n_features_in_}) expected."
-            )
+        X = _check_predict_context(self, X)
         lists = np.empty((len(X), k), dtype=np.intp)
         for slot in range(k):
             lists[:, slot] = _pick(self._scorers[slot](X), lists[:, :slot])
         return lists
+
+
+def _check_predict_context(estimator, X, owner: str | None = None) -> np.ndarray:
+    """Context features at predict time: the fitted feature count."""
+    X = check_context(X)
+    if X.shape[1] != estimator.n_features_in_:
+        raise ValueError(
+            f"'X' has {X.shape[1]} features but {owner or type(estimator).__name__} was fitted "
+            f"with {estimator.n_features_in_}: shape (n_environments, {estimator.n_features_in_}) "
+            "expected."
+        )
+    return X
 
 
 def _chosen(F: np.ndarray, lists: np.ndarray) -> np.ndarray:
@@ -391,17 +398,22 @@ class _Differences:
         """Training rows: the given action columns of every environment."""
         return self._block(slice(None), columns)
 
+    def linear_scores(self, W: np.ndarray, constant, first: np.ndarray | None = None) -> np.ndarray:
+        """``F_a . W[:d] + sum_j part_j . W[jd:(j+1)d] + constant`` for every action, without
+        concatenating the rows (``first``: the ``F_a`` term, computed beforehand)."""
+        n, n_actions, d = self.F.shape
+        out = (_flat(self.F) @ W[:d]).reshape(n, n_actions) if first is None else first.copy()
+        for j, part in enumerate(self.parts, start=1):
+            out += (_flat(part) @ W[j * d:(j + 1) * d]).reshape(n, n_actions)
+        out += constant
+        return out
+
     def scores(self, predictor, first: np.ndarray | None = None) -> np.ndarray:
         """``predictor`` on every action of every environment. ``first`` may hold the
         ``F_a . w_0`` part of a linear predictor, computed beforehand."""
         n, n_actions, d = self.F.shape
         if _is_linear(predictor, d * (1 + len(self.parts))):
-            W = predictor.W
-            out = (_flat(self.F) @ W[:d]).reshape(n, n_actions) if first is None else first.copy()
-            for j, part in enumerate(self.parts, start=1):
-                out += (_flat(part) @ W[j * d:(j + 1) * d]).reshape(n, n_actions)
-            out += predictor.b
-            return out
+            return self.linear_scores(predictor.W, predictor.b, first)
         out = np.empty((n, n_actions))
         for start in range(0, n, _CHUNK):
             block = slice(start, start + _CHUNK)
@@ -547,13 +559,9 @@ class SCP(BaseEstimator):
         n, n_actions, d = state.F.shape
         flags = np.array([float(slot == 0), slot / self.n_slots_])
         predictor = self._predictor
-        if _is_linear(predictor, 2 * d + 2):
-            W = predictor.W
-            out = (_flat(state.F) @ W[:d]).reshape(n, n_actions) if first is None else first.copy()
-            if state.parts:
-                out += (_flat(state.parts[0]) @ W[d:2 * d]).reshape(n, n_actions)
-            out += flags @ W[2 * d:] + predictor.b
-            return out
+        if _is_linear(predictor, 2 * d + 2):  # [F, nearest] blocks, the flags are a constant
+            return state.linear_scores(predictor.W[:2 * d], flags @ predictor.W[2 * d:] + predictor.b,
+                                       first)
         out = np.empty((n, n_actions))
         for start in range(0, n, _CHUNK):
             block = slice(start, start + _CHUNK)

@@ -114,10 +114,12 @@ class PaddedLabels:
         return self.padded[r, c]
 
 
-def _normalized(counts: np.ndarray, n_textons: int) -> np.ndarray:
-    """Drop the "outside" bin and normalize each row to sum 1 (uniform when empty)."""
+def _normalized(counts: np.ndarray, n_textons: int, total: np.ndarray | None = None) -> np.ndarray:
+    """Drop the "outside" bin and normalize each row to sum 1 (uniform when empty); ``total``
+    may give the rows' inside counts (``counts[..., :n_textons].sum(-1, keepdims=True)``)."""
     inside = counts[..., :n_textons]
-    total = inside.sum(axis=-1, keepdims=True)
+    if total is None:
+        total = inside.sum(axis=-1, keepdims=True)
     out = inside / np.maximum(total, 1)
     empty = total[..., 0] == 0
     if empty.any():
@@ -220,12 +222,8 @@ class PathHistograms:
         counts = np.bincount(codes.ravel(), minlength=self._base.size * (self.n_textons + 1))
         counts = counts.reshape(-1, self.n_textons + 1)
         # every path has the same number of samples: the inside total is that minus "outside"
-        total = self.x.shape[1] - counts[:, self.n_textons]
-        histograms = counts[:, :self.n_textons] / np.maximum(total, 1)[:, None]
-        empty = total == 0
-        if empty.any():
-            histograms[empty] = 1.0 / self.n_textons
-        return histograms, wx[:, -1], wy[:, -1]
+        total = self.x.shape[1] - counts[:, self.n_textons:]
+        return _normalized(counts, self.n_textons, total), wx[:, -1], wy[:, -1]
 
 
 def path_histograms(labels: PaddedLabels, points_m: np.ndarray, cell_size_m: float) -> np.ndarray:
