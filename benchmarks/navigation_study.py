@@ -111,33 +111,35 @@ def _per_call_ms(function, repeats: int) -> float:
 
 def print_baselines(out_dir: Path, n_train: int) -> None:
     from toolbox import conseqopt as co
-    from toolbox import pipeline
+    from toolbox.dataset import dataset_from_records
+    from toolbox.evaluation import build_domain, evaluation_key
+    from toolbox.methods import build_method
     from toolbox.conseqopt.cost_sensitive import plain_slack_svm_iterates
     from toolbox.scenario import load_scenario
     from toolbox.store import Store
 
     scenario = load_scenario(SCENARIO)
-    domain = pipeline.build_domain(scenario)
-    key = pipeline.evaluation_key(scenario, domain)
+    domain = build_domain(scenario)
+    key = evaluation_key(scenario, domain)
     ids = tuple(domain.action_ids())
     with Store(out_dir / "store.sqlite") as store:
-        train = pipeline._dataset("train", [store.get(key, "train", i) for i in range(n_train)],
-                                  ids, len(ids))
-        test = pipeline._dataset("test", [store.get(key, "test", i) for i in range(50)], ids, len(ids))
+        train = dataset_from_records("train", [store.get(key, "train", i) for i in range(n_train)],
+                                     ids, len(ids))
+        test = dataset_from_records("test", [store.get(key, "test", i) for i in range(50)], ids, len(ids))
     print(f"\nprediction per state (fitted on {n_train} training states; 50 test states):")
     print(f"  {'method':<24}{'N':>4}{'fast ms':>10}{'plain ms':>10}{'speed-up':>10}")
     specs = {s.display_name: (i, s) for i, s in enumerate(scenario.methods)}
     for name in ("ConSeqOpt regression", "SCP"):
         index, spec = specs[name]
-        method = pipeline.fit_method(pipeline.build_method(spec, index, scenario, train), train)
+        method = build_method(spec, index, scenario, train).fit(train)
         fast = method.estimator
-        plain = pipeline.fit_method(pipeline.build_method(spec, index, scenario, train), train).estimator
+        plain = build_method(spec, index, scenario, train).fit(train).estimator
         # the plain path: the same compiled linear predictors, called on concatenated rows
         if isinstance(plain, co.SCP):
-            linear = plain._predictor
-            plain._predictor = lambda Z, p=linear: p(Z)
+            linear = plain.predictor_
+            plain.predictor_ = lambda Z, p=linear: p(Z)
         else:
-            plain._predictors = [lambda Z, p=p: p(Z) for p in plain._predictors]
+            plain.predictors_ = [lambda Z, p=p: p(Z) for p in plain.predictors_]
         states = [test.F[i:i + 1] for i in range(test.n)]
         for n_slots in (30, 5):
             assert all(np.array_equal(fast.predict(F, n_slots=n_slots), plain.predict(F)[:, :n_slots])

@@ -57,7 +57,7 @@ def bench_cost_to_go(config: NavigationConfig) -> None:
 
 def bench_step_and_features(domain: NavigationDomain, n_slots: int) -> None:
     state = domain.environment("test", 3)
-    coster = domain._map(state.split, state.map_index).coster
+    coster = domain.maps.get(state.split, state.map_index).coster
     goal = domain.goal_field(state.split, state.map_index, state.goal_m)
     pose = np.asarray(state.pose)
     library = domain.library

@@ -4,9 +4,11 @@ report assets (pictures, recordings, scene files) and the offline report."""
 import json
 
 import numpy as np
+import pytest
 
 from tests.conftest import external_references
 from toolbox import pipeline
+from toolbox.evaluation import build_domain
 from toolbox.report import write_report
 from toolbox.scenario import load_scenario
 
@@ -62,7 +64,13 @@ def test_manipulation_end_to_end(tmp_path):
     results, out, html = _run(tmp_path, MANIPULATION, "arm")
     assert results["sizes"]["n_actions"] == 6 and results["action_ids"][-1] == "straight_line"
     success = results["library"]["test"]
-    assert 0.0 <= success["some_action_succeeds"] <= 1.0
+    from toolbox.store import Store  # the run's own success flags, read back independently
+
+    library = results["action_ids"][:results["sizes"]["n_actions"]]
+    with Store(out / "store.sqlite") as store:
+        rows = [store.get(results["evaluation"]["key"], "test", i) for i in range(3)]
+    flags = np.array([[row.success[row.action_ids.index(a)] for a in library] for row in rows])
+    assert success["environments"] == 3 and success["some_action_succeeds"] == flags.any(axis=1).mean()
     assert (out / "scenes" / "test_000.sdf").read_text().lstrip().startswith("<?xml")
     recordings = [a for a in results["assets"] if a["kind"] == "recording"]
     assert len(recordings) == 1 and (out / recordings[0]["path"]).stat().st_size > 100_000
@@ -88,6 +96,7 @@ def test_navigation_end_to_end(tmp_path):
     json.loads((out / "results.json").read_text())
 
 
+@pytest.mark.slow
 def test_navigation_pool_gives_the_serial_results(tmp_path):
     """Closed-loop runs go to the workers method by method (the built-in baselines first,
     each method once it is fitted); the merged runs must not depend on that."""
@@ -132,7 +141,7 @@ class _Probe:
 def test_context_only_policy_is_not_given_per_action_features(tmp_path):
     path = tmp_path / "rover.yaml"
     path.write_text(NAVIGATION)
-    domain = pipeline.build_domain(load_scenario(path))
+    domain = build_domain(load_scenario(path))
     probe = _Probe()
     domain.closed_loop("test", [0], {"probe": probe}, 5, builtins=())
     assert probe.saw_f and not any(probe.saw_f)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import external_references
-from toolbox import pipeline
+from toolbox import evaluation, pipeline
 from toolbox.scenario import ScenarioError, load_scenario
 
 SCENARIO = """\
@@ -61,16 +61,16 @@ def comparable(obj):
 
 
 def test_train_and_test_seeds_are_disjoint():
-    train = {tuple(pipeline.environment_seed(5, "train", i).generate_state(4)) for i in range(500)}
-    test = {tuple(pipeline.environment_seed(5, "test", i).generate_state(4)) for i in range(500)}
+    train = {tuple(evaluation.environment_seed(5, "train", i).generate_state(4)) for i in range(500)}
+    test = {tuple(evaluation.environment_seed(5, "test", i).generate_state(4)) for i in range(500)}
     assert len(train) == 500 and len(test) == 500 and not train & test
 
 
 def test_evaluation_batches_hold_consecutive_indices_of_one_block():
     todo = [("train", i) for i in (0, 1, 2, 3, 5, 8, 9)] + [("test", 0), ("test", 1)]
-    assert pipeline._batches(todo, 4) == [("train", [0, 1, 2, 3]), ("train", [5]),
-                                          ("train", [8, 9]), ("test", [0, 1])]
-    assert pipeline._batches(todo, 1) == [(split, [i]) for split, i in todo]
+    assert evaluation.batches(todo, 4) == [("train", [0, 1, 2, 3]), ("train", [5]),
+                                           ("train", [8, 9]), ("test", [0, 1])]
+    assert evaluation.batches(todo, 1) == [(split, [i]) for split, i in todo]
 
 
 def test_rerun_reuses_everything_and_learner_change_reevaluates_nothing(tmp_path):
@@ -106,13 +106,14 @@ def test_results_content(tmp_path):
             assert all(lo <= mu + 1e-9 and mu <= hi + 1e-9 for lo, mu, hi in zip(d["low"], d["mean"], d["high"]))
         assert all(g >= -1e-12 for g in m["gap_to_oracle"]["mean"]), f"{name} beats the oracle?"
         assert np.all(np.diff(m["slots"]["value"]["mean"]) >= -1e-12), "f grows with k"
-        assert m["predict_ms_per_query"]["median"] >= 0
+        assert 0 < m["predict_ms_per_query"]["median"] <= m["predict_ms_per_query"]["p90"]
     ref = methods["reference"]["slots"]["best_cost"]["mean"]
     assert ref[0] == ref[1] == ref[2]
     assert results["library"]["test"]["references"]["first_action"]["failures"] == \
         methods["reference"]["slots"]["failures"]["mean"][0]
 
 
+@pytest.mark.slow
 def test_serial_pool_and_dask_give_identical_results(tmp_path):
     distributed = pytest.importorskip("distributed")
     serial = pipeline.run(load_scenario(write(tmp_path)), tmp_path / "serial", workers=1)
@@ -132,6 +133,7 @@ def _cli(args, cwd, **kw):
                           capture_output=True, text=True, timeout=300, **kw)
 
 
+@pytest.mark.slow
 def test_kill_9_mid_evaluation_then_resume_is_identical(tmp_path):
     scenario = write(tmp_path, train=40, test=30, delay=0.04)
     out = tmp_path / "killed"

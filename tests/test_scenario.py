@@ -2,15 +2,18 @@
 
 import random
 import re
+import subprocess
+import sys
 from pathlib import Path
 
+import pydantic
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import SCENARIOS
-from toolbox.scenario import Scenario, ScenarioError, load_scenario
+from toolbox.scenario import ScenarioError, load_scenario
 
 GOOD = """\
 name: tiny
@@ -33,9 +36,9 @@ methods:
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.name for p in SCENARIOS])
 def test_every_shipped_scenario_loads(path):
     scenario = load_scenario(path)
-    assert isinstance(scenario, Scenario)
+    assert scenario.name == yaml.safe_load(path.read_text())["name"]
     assert scenario.source == path
-    with pytest.raises(Exception):  # frozen
+    with pytest.raises(pydantic.ValidationError, match="Instance is frozen"):
         scenario.train = 1
 
 
@@ -82,6 +85,17 @@ def test_bad_scenarios_give_located_errors(tmp_path, text, message):
     assert message in str(info.value), str(info.value)
 
 
+@pytest.mark.parametrize("first", ["toolbox.scenario", "toolbox.scenario_loading", "toolbox.scenario_reference"])
+def test_modules_import_in_any_order(first):
+    """``toolbox.scenario_loading`` imports ``toolbox.scenario``, which re-exports its loader."""
+    code = (f"import {first}\n"
+            "from toolbox.scenario import ScenarioError, load_scenario, scenario_error, OracleMethod\n"
+            "import toolbox.scenario_loading as loading, toolbox.method_specs as specs\n"
+            "assert load_scenario is loading.load_scenario and scenario_error is loading.scenario_error\n"
+            "assert loading.ScenarioError is ScenarioError and OracleMethod is specs.OracleMethod\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
 def test_missing_file():
     with pytest.raises(ScenarioError, match=re.escape("nope.yaml:1:1: scenario file not found")):
         load_scenario("nope.yaml")
@@ -94,8 +108,9 @@ def test_referenced_file_must_exist(tmp_path):
         image: ExistingFile
 
     (tmp_path / "there.png").write_bytes(b"x")
-    assert WithFile.model_validate_json('{"image": "there.png"}', context={"base_dir": str(tmp_path)})
-    with pytest.raises(Exception, match="file not found"):
+    found = WithFile.model_validate_json('{"image": "there.png"}', context={"base_dir": str(tmp_path)})
+    assert found.image == str((tmp_path / "there.png").resolve())
+    with pytest.raises(pydantic.ValidationError, match="file not found"):
         WithFile.model_validate_json('{"image": "gone.png"}', context={"base_dir": str(tmp_path)})
 
 

@@ -7,7 +7,13 @@ numpy arrays in :mod:`toolbox.pipeline`.
 
 Heavy objects (Drake plants, collision checkers, k-means models) stay inside the domain
 object; a worker process builds its own domain once from the plain scenario
-(:func:`toolbox.pipeline.domain_for`) and reuses it for every task it receives.
+(:func:`toolbox.evaluation.domain_for`) and reuses it for every task it receives.
+
+Every domain has the methods of :class:`Domain`. The optional capabilities are declared here
+as protocols and checked with ``isinstance``: :class:`BatchedEvaluation`,
+:class:`ClosedLoopDomain`, :class:`PolicyStatesDomain`, and environments that carry
+:class:`HasInfo`. A domain's report assets and live viewer are entries of its registration
+(:mod:`toolbox.registry`). :func:`toolbox.domain_check.check_domain` checks the contract.
 """
 
 from __future__ import annotations
@@ -83,8 +89,51 @@ class Domain(Protocol):
     def features(self, environment: Any) -> Features:
         """Features of one environment (X and/or F)."""
 
-    # Optional: ``evaluation_batch: int`` - consecutive environment indices in blocks of this
-    # size are evaluated in one task (they share work in the domain); 1 when absent.
+
+@runtime_checkable
+class HasInfo(Protocol):
+    """An environment that carries facts for the report (family, sizes, ...), JSON-able."""
+
+    info: Mapping[str, Any]
+
+
+@runtime_checkable
+class BatchedEvaluation(Protocol):
+    """Consecutive environment indices in blocks of ``evaluation_batch`` are evaluated in one
+    task (they share work in the domain, e.g. the states of one rover run)."""
+
+    evaluation_batch: int
+
+
+@runtime_checkable
+class ClosedLoopDomain(Protocol):
+    """A domain whose fitted methods also act, step after step, on the test split.
+
+    ``closed_loop_baseline`` names the built-in policy every closed-loop comparison is made
+    against; ``closed_loop_info`` describes the runs for a report (``baseline``, ``metric``,
+    ``budget_label``, ``display_names`` of the built-in policies; optionally ``runs``, a
+    sentence on what a run is, ``colours`` and ``dotted`` for the report's lines).
+    """
+
+    closed_loop_baseline: str
+    closed_loop_info: Mapping[str, Any]
+
+    def closed_loop(self, split: str, indices: list[int], policies: Mapping[str, Policy],
+                    n_slots: int, *, record_paths: bool = True,
+                    builtins: Sequence[str] = ()) -> dict:
+        """Drive runs ``indices`` of ``split`` with each policy (and the chosen built-in
+        policies) at budget ``n_slots``; JSON-able ``{"methods": [...], "runs": [...]}``
+        where each run has ``"index"`` and ``"results": {method: {"traversal_cost",
+        "success", ...}}``."""
+
+
+@runtime_checkable
+class PolicyStatesDomain(Protocol):
+    """A closed-loop domain that can list the states a fitted policy visits (DAgger rounds)."""
+
+    def policy_states(self, split: str, run_indices: Sequence[int], policy: Policy,
+                      n_slots: int) -> list[Any]:
+        """Environments (states) visited by ``policy`` from runs ``run_indices`` of ``split``."""
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@
   cluster behind the same interface. Workers need the project installed.
 
 Tasks are plain data (a scenario as JSON, a split, an environment index, action ids); each
-worker builds its own domain once and reuses it (:func:`toolbox.pipeline.domain_for`).
+worker builds its own domain once and reuses it (:func:`toolbox.evaluation.domain_for`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import contextlib
 import multiprocessing
 import os
 from collections.abc import Iterator
-from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 
 _SINGLE_THREAD_ENV = {
     "OMP_NUM_THREADS": "1",
@@ -72,3 +72,38 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> I
                 os.environ.pop(key, None)
             else:
                 os.environ[key] = value
+
+
+def window(executor: Executor) -> int:
+    """Tasks kept in flight: enough to keep every worker busy, few enough to store as we go."""
+    workers = getattr(executor, "_max_workers", None)
+    if workers is None:  # Dask: as many as its workers have threads, or a generous default
+        client = getattr(executor, "_client", None)
+        try:
+            workers = sum(w["nthreads"] for w in client.scheduler_info()["workers"].values())
+        except Exception:  # noqa: BLE001 - any failure to ask just means the default
+            workers = 16
+    return 1 if workers == 1 else 2 * int(workers)
+
+
+def completed(executor: Executor, tasks, window: int):
+    """Results of ``tasks`` (tuples ``(fn, *args)``) as they complete, at most ``window`` in flight.
+
+    An in-process executor runs each task at submission; with ``window=1`` each result is
+    handed back (and stored) before the next task starts.
+    """
+    pending = set()
+    try:
+        for fn, *args in tasks:
+            pending.add(executor.submit(fn, *args))
+            if len(pending) >= window:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    yield future.result()
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                yield future.result()
+    finally:
+        for future in pending:
+            future.cancel()

@@ -2,9 +2,11 @@
 
 ``extra="forbid"`` turns a misspelt key into an error instead of a silently dropped value;
 ``strict=True`` keeps ``yes`` from becoming ``1``; ``frozen=True`` makes a loaded scenario
-immutable, so that its hash (the evaluation store's key) cannot drift after loading.
-Domain sections (``toolbox/manipulation/config.py``, ``toolbox/navigation/config.py``)
-derive from :class:`StrictModel` too.
+immutable, so that its hash (the evaluation store's key) cannot drift after loading;
+``use_attribute_docstrings=True`` makes the docstring under a field its ``description`` (unless
+it has one), which the README's field reference prints. Domain sections
+(``toolbox/manipulation/config.py``, ``toolbox/navigation/config.py``) derive from
+:class:`StrictModel` too.
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationInfo
 class StrictModel(BaseModel):
     """Closed, strict and frozen pydantic model."""
 
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True,
+                              use_attribute_docstrings=True)
 
 
 def _existing_file(value: str, info: ValidationInfo) -> str:

@@ -1,9 +1,10 @@
-"""``python -m toolbox.view SCENARIO.yaml --scene K``: one manipulation scene, live in meshcat.
+"""``python -m toolbox.view SCENARIO.yaml --scene K``: one environment of a scenario, live.
 
-Builds scene K of the split (default test) exactly as the run does, draws the library's
-seeds as end-effector traces (blue), the straight-line seed (orange) and the arm at its
-start, and serves it on http://localhost:7000 (the next free port if taken) until Ctrl-C.
-For authoring scenarios: change the YAML, run again, look. Exit status 2 on bad input.
+Builds environment K of the split (default test) exactly as the run does and hands it to
+the viewer its domain registers (:mod:`toolbox.registry`): for the arm, the scene, the
+library's seeds as end-effector traces, the straight-line seed and the arm at its start, on
+http://localhost:7000 (the next free port if taken), until Ctrl-C. For authoring scenarios:
+change the YAML, run again, look. Exit status 2 on bad input.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ import argparse
 import sys
 import time
 
+from toolbox import registry
+from toolbox.domain import HasInfo
 from toolbox.scenario import ScenarioError, load_scenario
 
 
@@ -28,30 +31,26 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         print(exc, file=sys.stderr)
         return 2
-    if scenario.domain.kind != "manipulation":
-        print(f"{args.scenario}: toolbox.view shows manipulation scenes; this scenario's domain "
-              f"is {scenario.domain.kind!r}", file=sys.stderr)
+    viewer = registry.entry(scenario.domain.kind).viewer_function()
+    if viewer is None:
+        viewable = [e.kind for e in registry.entries() if e.viewer is not None]
+        print(f"{args.scenario}: the {scenario.domain.kind!r} domain has no live viewer; "
+              f"toolbox.view shows {', '.join(viewable) or 'no'} domains", file=sys.stderr)
         return 2
     size = scenario.train if args.split == "train" else scenario.test
     if not 0 <= args.scene < size:
         print(f"--scene must be in [0, {size}) for the {args.split} split; found {args.scene}",
               file=sys.stderr)
         return 2
-    from toolbox.pipeline import build_domain, environment_seed
-    from toolbox.report.recording import Episode, serve_episode
+    from toolbox.evaluation import build_domain, environment_seed
 
     domain = build_domain(scenario)
-    scene = domain.environment(args.split, args.scene,
-                               environment_seed(scenario.random_seed, args.split, args.scene))
-    seeds = domain.seeds(scene)
-    episode = Episode(
-        scene_sdf=scene.to_sdf(),
-        library_paths=[domain.tool_path(s.waypoints) for s in seeds[1:]],
-        straight_path=domain.tool_path(seeds[0].waypoints), chosen_paths=[],
-        trajectory=seeds[0].waypoints, max_speed_rad_s=domain.config.max_speed_rad_s)
-    url = serve_episode(episode)
-    print(f"{args.split} scene {args.scene} ({getattr(scene, 'family', '')}): {url}  (Ctrl-C to stop)",
-          flush=True)
+    environment = domain.environment(args.split, args.scene,
+                                     environment_seed(scenario.random_seed, args.split, args.scene))
+    handle = viewer(domain, environment)
+    family = environment.info.get("family", "") if isinstance(environment, HasInfo) else ""
+    print(f"{args.split} scene {args.scene}{f' ({family})' if family else ''}: {handle.web_url()}  "
+          "(Ctrl-C to stop)", flush=True)
     try:
         if args.seconds is not None:
             time.sleep(args.seconds)

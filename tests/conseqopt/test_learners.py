@@ -223,14 +223,14 @@ def test_svm_learns_a_separable_cost_sensitive_problem():
 def test_compiled_linear_prediction_equals_sklearn(grouped, learner):
     import pickle
 
-    from toolbox.conseqopt.learners import _compiled_predict
+    from toolbox.conseqopt.linear import compiled_predict
 
     train, test = grouped
     learner.fit(train.F, train.costs)
     estimators = getattr(learner, "estimators_", None) or [learner.estimator_]
     for est in estimators:
         Z = np.random.default_rng(0).normal(size=(50, est.n_features_in_))
-        np.testing.assert_allclose(_compiled_predict(est)(Z), est.predict(Z), rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(compiled_predict(est)(Z), est.predict(Z), rtol=1e-10, atol=1e-10)
     again = pickle.loads(pickle.dumps(learner))
     np.testing.assert_array_equal(again.predict(test.F), learner.predict(test.F))
 
@@ -240,7 +240,7 @@ def test_compiled_linear_prediction_equals_sklearn(grouped, learner):
 def test_compiled_classifier_scores_equal_decision_function(grouped, estimator):
     train, test = grouped
     model = ConSeqOptClassifier(estimator, n_slots=3).fit(train.X, train.costs)
-    for est, scorer in zip(model.estimators_, model._scorers):
+    for est, scorer in zip(model.estimators_, model.scorers_):
         np.testing.assert_allclose(scorer(test.X), est.decision_function(test.X), rtol=1e-9, atol=1e-9)
 
 
@@ -293,9 +293,9 @@ def test_blockwise_linear_scores_equal_scoring_the_concatenated_rows(grouped, le
     fast = learner.predict(test.F)
     slow = clone(learner).fit(train.F, train.costs)
     if isinstance(slow, SCP):
-        slow._predictor = slow.estimator_.predict  # not a _LinearPredictor: generic path
+        slow.predictor_ = slow.estimator_.predict  # not a LinearPredictor: generic path
     else:
-        slow._predictors = [e.predict for e in slow.estimators_]
+        slow.predictors_ = [e.predict for e in slow.estimators_]
     np.testing.assert_array_equal(slow.predict(test.F), fast)
 
 

@@ -84,3 +84,18 @@ def test_trajopt_failure_is_data_not_an_exception(scene):
     (ev,) = domain.evaluate(scene, ["left_00"])
     assert ev.status.startswith("snopt ")
     assert ev.arrays["trajectory"].shape == (16, 7)
+
+
+def test_seeds_are_named_the_straight_line_and_the_library(domain, scene):
+    seeds = domain.seeds(scene)
+    assert seeds.straight.action_id == "straight_line" and seeds.straight.side == 0.0
+    assert [s.action_id for s in seeds.library] == domain.action_ids()
+    assert seeds.ids() == ["straight_line", *domain.action_ids()]
+    assert seeds.by_id("right_01") is seeds.library[3]
+    assert seeds.by_id("straight_line") is seeds.straight
+    np.testing.assert_allclose(seeds.straight.waypoints[[0, -1]], [scene.q_start, scene.q_goal])
+    with pytest.raises(ValueError, match="unknown seed id 'left_99'; choose from"):
+        seeds.by_id("left_99")
+    # the features read the library in action order and the straight line for the context
+    features = domain.features(scene)
+    assert features.F.shape[0] == len(seeds.library)

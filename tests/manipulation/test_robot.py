@@ -1,5 +1,7 @@
 """The arm model: loads through the PackageMap, iiwa14 limits, numpy FK equals Drake's."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from pydrake.multibody.parsing import PackageMap
@@ -22,6 +24,8 @@ def test_package_map_finds_the_repo_robots_folder():
     assert package_map.Contains("toolbox_robots")
     assert package_map.GetPath("toolbox_robots").rstrip("/") == str(ROBOTS_DIR)
     assert resolve_arm_path().is_file()
+    shipped = Path(__file__).resolve().parents[2] / "robots" / "package.xml"
+    assert (ROBOTS_DIR / "package.xml").read_bytes() == shipped.read_bytes()
 
 
 def test_arm_loads_with_iiwa14_limits_and_gripper():

@@ -10,6 +10,7 @@ import pytest
 
 from toolbox.domain import Domain, Evaluation
 from toolbox.navigation.domain import BUILTIN_POLICIES, NavigationDomain, RoverState
+from toolbox.report.closed_loop import closed_loop_section
 
 from .helpers import small_config, write_png
 
@@ -157,3 +158,19 @@ def test_closed_loop_can_skip_builtins(domain):
     assert "path_m" not in result["runs"][0]["results"]["green_kelly"]
     with pytest.raises(ValueError, match="unknown built-in"):
         domain.closed_loop("test", [0], {}, n_slots=4, builtins=["greedy"])
+
+
+def test_closed_loop_info_names_the_builtins_for_the_report(domain):
+    info = domain.closed_loop_info
+    assert info["baseline"] == domain.closed_loop_baseline == "green_kelly"
+    assert set(info["display_names"]) == set(BUILTIN_POLICIES) == set(info["colours"])
+    assert json.loads(json.dumps(info)) == info
+    runs = domain.closed_loop("test", [0, 1], {}, n_slots=4, record_paths=False)
+    entry = {"mean_cost": 1.0, "low": 0.5, "high": 1.5, "success_rate": 1.0}
+    summary = {"runs": 2, "finished_by_all": 2, "baseline": domain.closed_loop_baseline,
+               "methods": {m: entry for m in runs["methods"]}}
+    page = closed_loop_section({"closed_loop": {"4": {**runs, "summary": summary}},
+                                "closed_loop_info": info}, {})
+    assert "mean traversal cost against the baseline" in page
+    assert "N (trajectories costed per step)" in page and "<th>vs Green–Kelly</th>" in page
+    assert "<td>oracle (whole library)</td>" in page and "green_kelly" not in page.split("<table>")[1]

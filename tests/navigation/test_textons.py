@@ -45,7 +45,7 @@ def test_filter_bank_shapes():
 def test_same_map_same_labels(model, images):
     labels = model.labels(images[0])
     assert labels.shape == images[0].shape[:2]
-    assert labels.min() >= 0 and labels.max() < 25
+    assert labels.max() < 25 and len(np.unique(labels)) > 1
     np.testing.assert_array_equal(labels, model.labels(images[0]))
     again = TextonModel(n_textons=25, n_fit_pixels=3000, n_init=1, random_state=3).fit(images)
     np.testing.assert_array_equal(labels, again.labels(images[0]))

@@ -23,7 +23,6 @@ from toolbox.conseqopt.baselines import (
 )
 from toolbox.conseqopt.cost_sensitive import CostSensitiveRegression, OnlineSlackRescalingSVM
 from toolbox.conseqopt.learners import (
-    SCP,
     ConSeqOptClassifier,
     ConSeqOptRegressor,
     context_action_features,
@@ -37,6 +36,7 @@ from toolbox.conseqopt.metrics import (
     summarize,
 )
 from toolbox.conseqopt.objectives import BestCost, Objective, ProbabilityOfSuccess, default_objective
+from toolbox.conseqopt.scp import SCP
 from toolbox.conseqopt.synthetic import GroupedProblem, SyntheticSample
 
 __all__ = [

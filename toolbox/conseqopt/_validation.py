@@ -111,3 +111,39 @@ def check_predict_slots(n_slots, n_fitted: int, owner: str) -> int:
             f"[1, {n_fitted}] (a prefix of the fitted list). Got {n_slots!r} instead."
         )
     return int(n_slots)
+
+
+def check_max_train_actions(value, owner: str):
+    """None (every action) or a positive int: the actions per environment a slot trains on."""
+    if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer))
+                              or value < 1):
+        raise ValueError(f"The 'max_train_actions' parameter of {owner} must be None or an "
+                         f"int >= 1. Got {value!r} instead.")
+    return value
+
+
+def check_predict_context(estimator, X, owner: str | None = None) -> np.ndarray:
+    """Context features at predict time: the fitted feature count."""
+    X = check_context(X)
+    if X.shape[1] != estimator.n_features_in_:
+        raise ValueError(
+            f"'X' has {X.shape[1]} features but {owner or type(estimator).__name__} was fitted "
+            f"with {estimator.n_features_in_}: shape (n_environments, {estimator.n_features_in_}) "
+            "expected."
+        )
+    return X
+
+
+def check_predict_features(estimator, F, n_slots: int) -> np.ndarray:
+    """Per-action features at predict time: any number of actions, the fitted feature count."""
+    F = check_action_features(F)
+    name = type(estimator).__name__
+    if F.shape[2] != estimator.n_features_in_:
+        raise ValueError(
+            f"'F' has {F.shape[2]} features per action but {name} was fitted with "
+            f"{estimator.n_features_in_}: shape (n_environments, n_actions, "
+            f"{estimator.n_features_in_}) expected."
+        )
+    if F.shape[1] < n_slots:
+        raise ValueError(f"'F' has {F.shape[1]} actions, fewer than the {n_slots} slots to fill.")
+    return F

@@ -16,15 +16,11 @@ from sklearn.utils.validation import check_is_fitted
 from toolbox.conseqopt._validation import (
     check_n_slots,
     check_outcomes,
+    check_predict_context,
+    check_predict_features,
     check_predict_slots,
 )
-from toolbox.conseqopt.learners import (
-    ConSeqOptClassifier,
-    ConSeqOptRegressor,
-    _check_predict_context,
-    _check_predict_features,
-    _pick,
-)
+from toolbox.conseqopt.learners import ConSeqOptClassifier, ConSeqOptRegressor, _pick
 from toolbox.conseqopt.objectives import default_objective
 
 __all__ = ["StaticGreedy", "RandomOrder", "SuccessRateOrder", "SortFirstSlot", "Oracle", "FixedOrder"]
@@ -64,7 +60,23 @@ class _ContextFree(BaseEstimator):
 
 
 class StaticGreedy(_ContextFree):
-    """Streeter and Golovin: one list for all environments, greedy on the mean marginal gain."""
+    """Streeter and Golovin: one list for all environments, greedy on the mean marginal gain.
+
+    Parameters
+    ----------
+    n_slots : int, default 3
+    objective : Objective, default :class:`BestCost` (``ProbabilityOfSuccess`` for boolean
+        outcomes)
+
+    Attributes
+    ----------
+    objective_ : Objective
+        ``objective`` prepared on the training outcomes.
+    order_ : ndarray of shape (n_slots,)
+        The list, the same for every environment.
+    n_actions_ : int
+        Number of actions in the training outcomes.
+    """
 
     def __init__(self, *, n_slots: int = 3, objective=None):
         self.n_slots = n_slots
@@ -87,6 +99,21 @@ class SuccessRateOrder(_ContextFree):
 
     With :class:`ProbabilityOfSuccess` this is the training success rate; with
     :class:`BestCost` the mean absolute benefit ``(N_o - cost) / N_o``.
+
+    Parameters
+    ----------
+    n_slots : int, default 3
+    objective : Objective, default :class:`BestCost` (``ProbabilityOfSuccess`` for boolean
+        outcomes)
+
+    Attributes
+    ----------
+    objective_ : Objective
+        ``objective`` prepared on the training outcomes.
+    order_ : ndarray of shape (n_slots,)
+        The list, the same for every environment.
+    n_actions_ : int
+        Number of actions in the training outcomes.
     """
 
     def __init__(self, *, n_slots: int = 3, objective=None):
@@ -101,7 +128,20 @@ class SuccessRateOrder(_ContextFree):
 
 
 class FixedOrder(_ContextFree):
-    """A list given by hand (e.g. one reference action), the same for every environment."""
+    """A list given by hand (e.g. one reference action), the same for every environment.
+
+    Parameters
+    ----------
+    order : sequence of int, default (0,)
+        Distinct action indices.
+
+    Attributes
+    ----------
+    order_ : ndarray of shape (len(order),)
+        ``order`` checked against the training outcomes.
+    n_actions_ : int
+        Number of actions in the training outcomes.
+    """
 
     def __init__(self, order=(0,)):
         self.order = order
@@ -126,6 +166,18 @@ class RandomOrder(BaseEstimator):
     """A uniformly random list of distinct actions per environment.
 
     The same ``random_state`` gives the same lists for the same environments.
+
+    Parameters
+    ----------
+    n_slots : int, default 3
+    random_state : int, RandomState or None
+
+    Attributes
+    ----------
+    n_slots_ : int
+        Number of slots ``predict`` fills by default.
+    n_actions_ : int
+        Number of actions in the training outcomes.
     """
 
     def __init__(self, *, n_slots: int = 3, random_state=None):
@@ -154,6 +206,24 @@ class SortFirstSlot(BaseEstimator):
     Fits a one-slot ConSeqOpt (Algorithm 2 on per-action features ``F``, Algorithm 1 on
     context features ``X``) and returns the ``n_slots`` best-scoring actions: what ConSeqOpt
     would do if every slot maximized the absolute rather than the marginal benefit.
+
+    Parameters
+    ----------
+    estimator : regressor (per-action features) or cost-sensitive classifier (context
+        features), default as in :class:`ConSeqOptRegressor` / :class:`ConSeqOptClassifier`
+    n_slots : int, default 3
+    objective : Objective, default :class:`BestCost` (``ProbabilityOfSuccess`` for boolean
+        outcomes)
+    random_state : int, RandomState or None
+
+    Attributes
+    ----------
+    first_slot_ : ConSeqOptRegressor or ConSeqOptClassifier
+        The fitted one-slot learner whose scores are sorted.
+    n_slots_ : int
+        Number of slots ``predict`` fills by default.
+    objective_ : Objective
+        ``objective`` prepared on the training outcomes.
     """
 
     def __init__(self, estimator=None, *, n_slots: int = 3, objective=None, random_state=None):
@@ -178,9 +248,9 @@ class SortFirstSlot(BaseEstimator):
         k = check_predict_slots(n_slots, self.n_slots_, type(self).__name__)
         first = self.first_slot_
         if isinstance(first, ConSeqOptRegressor):
-            features = _check_predict_features(first, features, self.n_slots_)
+            features = check_predict_features(first, features, self.n_slots_)
         else:
-            features = _check_predict_context(first, features, type(self).__name__)
+            features = check_predict_context(first, features, type(self).__name__)
         n = features.shape[0]
         scores = self.first_slot_.slot_scores(features, np.empty((n, 0), dtype=np.intp), 0)
         return np.argsort(-scores, axis=1, kind="stable")[:, :k].astype(np.intp)
@@ -191,6 +261,19 @@ class Oracle(BaseEstimator):
 
     ``predict(features, outcomes)`` needs the outcomes of the environments it lists for; the
     objective is prepared on the training outcomes given to ``fit``.
+
+    Parameters
+    ----------
+    n_slots : int, default 3
+    objective : Objective, default :class:`BestCost` (``ProbabilityOfSuccess`` for boolean
+        outcomes)
+
+    Attributes
+    ----------
+    objective_ : Objective
+        ``objective`` prepared on the training outcomes.
+    n_slots_ : int
+        Number of slots ``predict`` fills by default.
     """
 
     def __init__(self, *, n_slots: int = 3, objective=None):

@@ -34,6 +34,18 @@ class CostSensitiveRegression(ClassifierMixin, BaseEstimator):
     Parameters
     ----------
     regressor : scikit-learn regressor, default ``Ridge(alpha=1.0)``
+
+    Attributes
+    ----------
+    estimators_ : list of regressors
+        One fitted clone of ``regressor`` on the whole cost matrix (multi-output regressors),
+        else one per class.
+    n_classes_ : int
+        Number of classes (columns of the training costs).
+    classes_ : ndarray of shape (n_classes_,)
+        ``0, 1, ..., n_classes_ - 1``.
+    n_features_in_ : int
+        Number of features seen in ``fit``.
     """
 
     def __init__(self, regressor=None):
@@ -91,6 +103,23 @@ class OnlineSlackRescalingSVM(ClassifierMixin, BaseEstimator):
         unscaled, quickstart scenario).
     random_state : int, RandomState or None
         Shuffling order.
+
+    Attributes
+    ----------
+    coef_ : ndarray of shape (n_classes_, n_features_in_)
+        Averaged weights, on standardized features.
+    intercept_ : ndarray of shape (n_classes_,)
+        Averaged biases.
+    mean_ : ndarray of shape (n_features_in_,)
+        Training mean of every feature.
+    scale_ : ndarray of shape (n_features_in_,)
+        Training standard deviation of every feature (1 where it is 0).
+    n_classes_ : int
+        Number of classes (columns of the training costs).
+    classes_ : ndarray of shape (n_classes_,)
+        ``0, 1, ..., n_classes_ - 1``.
+    n_features_in_ : int
+        Number of features seen in ``fit``.
     """
 
     def __init__(self, alpha: float = 1e-3, n_epochs: int = 5, eta0: float = 0.5,
@@ -203,7 +232,18 @@ def plain_slack_svm_iterates(X, costs, alpha: float, n_epochs: int, eta0: float,
 
 
 class ConstantScores(BaseEstimator):
-    """Fallback for a slot whose targets never vary: the same scores for every example."""
+    """Fallback for a slot whose targets never vary: the same scores for every example.
+
+    Parameters
+    ----------
+    scores : float or array-like of shape (n_classes,)
+        A constant prediction (a float) or constant scores per class (an array).
+
+    Attributes
+    ----------
+    scores_ : ndarray
+        ``scores`` as a float array.
+    """
 
     def __init__(self, scores=None):
         self.scores = scores

@@ -23,7 +23,14 @@ from toolbox.manipulation.config import ChompConfig, ManipulationConfig
 from toolbox.manipulation.features import clearance, context_features, seed_features
 from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_model
 from toolbox.manipulation.scenes import Scene, sample_scene
-from toolbox.manipulation.seeds import STRAIGHT_LINE, Seed, build_library, seed_ids, straight_line
+from toolbox.manipulation.seeds import (
+    STRAIGHT_LINE,
+    Seed,
+    Seeds,
+    build_library,
+    seed_ids,
+    straight_line,
+)
 
 #: reference action id of the complete planner (OMPL RRTConnect), see fallback.py
 FALLBACK = "rrt_connect"
@@ -63,30 +70,31 @@ class ManipulationDomain:
         return scene
 
     def evaluate(self, environment: Scene, action_ids: Sequence[str]) -> list[Evaluation]:
-        by_id = {s.action_id: s for s in self.seeds(environment)}
-        known = set(by_id) | set(self.reference_ids())
+        seeds = self.seeds(environment)
+        known = set(seeds.ids()) | set(self.reference_ids())
         unknown = [a for a in action_ids if a not in known]
         if unknown:
             raise ValueError(f"unknown action ids {unknown}; choose from {sorted(known)}")
         return [self.evaluate_fallback(environment) if a == FALLBACK
-                else self.evaluate_seed(environment, by_id[a]) for a in action_ids]
+                else self.evaluate_seed(environment, seeds.by_id(a)) for a in action_ids]
 
     def features(self, environment: Scene) -> Features:
         seeds = self.seeds(environment)
         boxes = environment.box_set()
-        F = seed_features(self._kin, seeds[1:], environment.q_goal, boxes)
+        F = seed_features(self._kin, seeds.library, environment.q_goal, boxes)
         X = context_features(self._kin, np.array(environment.target.center_m),
-                             environment.q_start, environment.q_goal, seeds[0], boxes)
+                             environment.q_start, environment.q_goal, seeds.straight, boxes)
         return Features(X=X, F=F)
 
     # -- helpers the report and the benchmark use ------------------------------------------
 
-    def seeds(self, environment: Scene) -> list[Seed]:
-        """The straight line followed by the library's seeds, in ``action_ids`` order."""
+    def seeds(self, environment: Scene) -> Seeds:
+        """The scene's straight-line seed and its library seeds (in ``action_ids`` order)."""
         n = self.config.seeds.n_waypoints
-        sl = straight_line(environment.q_start, environment.q_goal, n)
-        return [sl] + build_library(self.config.seeds, environment.q_start, environment.q_goal,
-                                    self._kin.q_lower, self._kin.q_upper)
+        library = build_library(self.config.seeds, environment.q_start, environment.q_goal,
+                                self._kin.q_lower, self._kin.q_upper)
+        return Seeds(straight=straight_line(environment.q_start, environment.q_goal, n),
+                     library=tuple(library))
 
     def tool_path(self, trajectory: np.ndarray) -> np.ndarray:
         """Tool centre point positions along a (n, 7) joint trajectory, (n, 3)."""

@@ -20,6 +20,8 @@ features, and the distance field probed at fixed points in the target's frame.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from toolbox.manipulation.boxes import BoxSet, signed_distance
@@ -66,7 +68,7 @@ def _at_fractions(path: np.ndarray, fractions: np.ndarray) -> np.ndarray:
 
 
 def seed_features(
-    kin: ArmKinematics, seeds: list[Seed], q_goal: np.ndarray, boxes: BoxSet
+    kin: ArmKinematics, seeds: Sequence[Seed], q_goal: np.ndarray, boxes: BoxSet
 ) -> np.ndarray:
     """The 17 features of each seed, (n_seeds, 17); one batched kinematics call for all."""
     if not seeds:

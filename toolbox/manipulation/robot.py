@@ -1,14 +1,16 @@
 """The arm in Drake: PackageMap, the scene's RobotDiagram, and the numpy kinematics read from it.
 
-The arm model lives in ``robots/`` (``package://toolbox_robots/...``), found relative to the
-installed ``toolbox`` package; nothing is downloaded. Drake objects do not leave this folder:
-callers get :class:`SceneModel` (plant, context, checker, all built once per scene inside a
-worker) or plain arrays (:class:`~toolbox.manipulation.kinematics.ArmKinematics`).
+The arm model lives in ``robots/`` (``package://toolbox_robots/...``), installed as the data
+package ``toolbox_robots`` and found through ``importlib.resources``; nothing is downloaded.
+Drake objects do not leave this folder: callers get :class:`SceneModel` (plant, context,
+checker, all built once per scene inside a worker) or plain arrays
+(:class:`~toolbox.manipulation.kinematics.ArmKinematics`).
 """
 
 from __future__ import annotations
 
 import functools
+import importlib.resources
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -28,15 +30,14 @@ from pydrake.planning import (
 )
 from pydrake.systems.framework import Context
 
-import toolbox
 from toolbox.manipulation.boxes import Box
 from toolbox.manipulation.kinematics import N_JOINTS, ArmKinematics
 
 # Drake logs an INFO line per collision checker; keep its warnings and errors only.
 logging.getLogger("drake").setLevel(logging.WARNING)
 
-ROBOTS_DIR = Path(toolbox.__file__).resolve().parents[1] / "robots"
 PACKAGE_NAME = "toolbox_robots"
+ROBOTS_DIR = Path(str(importlib.resources.files(PACKAGE_NAME)))
 ARM_URL = "package://toolbox_robots/toolbox_iiwa14/urdf/iiwa14_primitive.urdf"
 ARM_MODEL_NAME = "toolbox_iiwa14"
 BASE_LINK = "iiwa_link_0"
@@ -49,7 +50,7 @@ MIN_SPHERE_SPACING_M = 0.04
 
 
 def add_toolbox_packages(package_map: PackageMap) -> PackageMap:
-    """Register ``toolbox_robots`` (the repo's ``robots/`` folder) in ``package_map``."""
+    """Register ``toolbox_robots`` (the installed ``robots/`` folder) in ``package_map``."""
     if not package_map.Contains(PACKAGE_NAME):
         package_map.AddPackageXml(str(ROBOTS_DIR / "package.xml"))
     return package_map

@@ -11,12 +11,13 @@ edge, elbow swung to the left (right) of the shoulder–wrist plane; the right p
 left one mirrored through the robot's xz plane (joints 1, 3, 5, 7 change sign). Both turn
 with the start's joint 1, so the prefix stays short whatever the start's yaw.
 
-``straight_line`` is the paper's "No Seed" baseline: straight from start to goal.
+``straight_line`` is the paper's "No Seed" baseline: straight from start to goal. A scene's
+seeds come as :class:`Seeds`: the straight line and the library, each by name.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -43,6 +44,31 @@ class Seed:
     explore: np.ndarray  # (7,) the exploration point (the goal for the straight line)
     side: float  # +1 left posture, -1 right posture, 0 straight line
     vertices: np.ndarray  # (n_vertices, 7) corners of the piecewise-straight path
+
+
+@dataclass(frozen=True)
+class Seeds:
+    """The seeds of one scene: the straight line (a reference action) and the library's seeds
+    in :func:`seed_ids` order (the action order of the domain)."""
+
+    straight: Seed
+    library: tuple[Seed, ...]
+    _by_id: dict[str, Seed] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        by_id = {s.action_id: s for s in (self.straight, *self.library)}
+        object.__setattr__(self, "_by_id", by_id)
+
+    def ids(self) -> list[str]:
+        """Every seed's action id: the straight line's, then the library's."""
+        return list(self._by_id)
+
+    def by_id(self, action_id: str) -> Seed:
+        """The seed of ``action_id``; ``ValueError`` naming the choices if there is none."""
+        try:
+            return self._by_id[action_id]
+        except KeyError:
+            raise ValueError(f"unknown seed id {action_id!r}; choose from {self.ids()}") from None
 
 
 def seed_ids(config: SeedLibraryConfig) -> list[str]:

@@ -6,8 +6,12 @@ Files by concept: :mod:`~toolbox.navigation.config` (scenario section),
 :mod:`~toolbox.navigation.library` (path library, vectorized costing),
 :mod:`~toolbox.navigation.green_kelly` (max–min dispersion order),
 :mod:`~toolbox.navigation.textons` (filter bank, k-means codebook, histograms),
-:mod:`~toolbox.navigation.rover` (the closed loop) and
-:mod:`~toolbox.navigation.domain` (:class:`NavigationDomain`, the pipeline's view).
+:mod:`~toolbox.navigation.rover` (one rover run), :mod:`~toolbox.navigation.maps` (the
+maps of the splits, goal fields, start/goal placement), :mod:`~toolbox.navigation.driving`
+(choosers, closed-loop runs of several policies), :mod:`~toolbox.navigation.domain`
+(:class:`NavigationDomain`, the pipeline's view) and, for the report,
+:mod:`~toolbox.navigation.pictures`, :mod:`~toolbox.navigation.recording` (a meshcat replay)
+and :mod:`~toolbox.navigation.report_assets`.
 """
 
 from toolbox.navigation.config import NavigationConfig

@@ -13,6 +13,9 @@ Everything random derives from ``random_seed`` through :class:`numpy.random.Seed
 spawn keys, so a worker process that builds its own domain from the same config gets the
 same maps, runs and states. The ``seed`` argument of :meth:`environment` is not needed for
 that and is ignored (the states of one run share the run's seed).
+
+The maps and what derives from them live in :mod:`~toolbox.navigation.maps`; the choosers and
+the closed loop in :mod:`~toolbox.navigation.driving`.
 """
 
 from __future__ import annotations
@@ -27,24 +30,22 @@ from typing import Any
 
 import numpy as np
 
-from toolbox.domain import SPLITS, Evaluation, Features, Policy
-from toolbox.navigation.config import (
-    ClassMapFiles,
-    CostMapFiles,
-    NavigationConfig,
-    PaperFeatures,
-    ProceduralMap,
-)
-from toolbox.navigation.cost_to_go import CostToGoGraph
+from toolbox.domain import Evaluation, Features, Policy
+from toolbox.navigation.config import NavigationConfig, PaperFeatures
+from toolbox.navigation.driving import BUILTIN_POLICIES, drive_closed_loop, make_chooser
 from toolbox.navigation.green_kelly import green_kelly_order
-from toolbox.navigation.library import GoalField, PathCoster, PathLibrary, build_library
-from toolbox.navigation.rover import Chooser, RunResult, run_rover
-from toolbox.navigation.terrain import (
-    TerrainMap,
-    generate_map,
-    load_class_map_files,
-    load_cost_map_files,
+from toolbox.navigation.library import GoalField, PathLibrary, build_library
+from toolbox.navigation.maps import (
+    CLOSED_RUN_STREAM,
+    SPLIT_CODE,
+    TRAIN_RUN_STREAM,
+    MapData,
+    Maps,
+    check_split,
+    seed_sequence,
 )
+from toolbox.navigation.rover import Chooser, run_rover
+from toolbox.navigation.terrain import TerrainMap
 from toolbox.navigation.textons import (
     PaddedLabels,
     PathHistograms,
@@ -53,9 +54,8 @@ from toolbox.navigation.textons import (
     WorldPatchHistogram,
 )
 
-BUILTIN_POLICIES = ("green_kelly", "random_order", "oracle")
-_SPLIT_CODE = {"train": 0, "test": 1}
-_MAP, _TRAIN_RUN, _CLOSED_RUN, _CLOSED_RANDOM, _TEXTONS = 0, 1, 2, 3, 4
+__all__ = ["BUILTIN_POLICIES", "NavigationDomain", "RoverState"]
+
 _EVALUATION_VERSION = 1
 
 
@@ -74,29 +74,29 @@ class RoverState:
     """Position of the state among its run's usable states (those with a non-lethal path)."""
 
 
-@dataclass
-class _MapData:
-    terrain: TerrainMap
-    graph: CostToGoGraph
-    coster: PathCoster
-    allowed: np.ndarray
-    """(H, W) cells where starts and goals may be placed."""
-    labels: PaddedLabels | None = None
-
-
 class NavigationDomain:
     """The grid rover on terrain maps (see the module docstring)."""
+
+    closed_loop_baseline = "green_kelly"
+    closed_loop_info = {
+        "baseline": "green_kelly",
+        "metric": "traversal cost",
+        "budget_label": "trajectories costed per step",
+        "runs": "start and goal pairs on held-out maps",
+        "display_names": {"green_kelly": "Green–Kelly", "oracle": "oracle (whole library)",
+                          "random_order": "random order"},
+        "colours": {"green_kelly": "#000000", "oracle": "#7f7f7f", "random_order": "#e377c2"},
+        "dotted": ["oracle"],
+    }
+    """How a report describes the closed-loop runs (see :class:`toolbox.domain.ClosedLoopDomain`)."""
 
     def __init__(self, config: NavigationConfig, random_seed: int) -> None:
         self.config = config
         self.random_seed = int(random_seed)
         self.library: PathLibrary = build_library(config.library, config.map.cell_size_m)
         self._gk_order: np.ndarray | None = None
-        self._maps: dict[tuple[str, int], _MapData] = {}
-        self._goals: OrderedDict[tuple, GoalField] = OrderedDict()
         self._runs: OrderedDict[tuple[str, int], list[RoverState]] = OrderedDict()
         self._oracle_runs: dict[tuple[str, int, bool], dict] = {}
-        self._textons: TextonModel | None = None
         n_textons = config.textons.n_textons
         if isinstance(config.features, PaperFeatures):
             self._histogram: WorldPatchHistogram | SectorHistograms = WorldPatchHistogram(
@@ -106,6 +106,9 @@ class NavigationDomain:
                                                config.map.cell_size_m, n_textons)
         self._path_histograms = PathHistograms(self.library.points_m[:, 1:],
                                                config.map.cell_size_m, n_textons)
+        # labels padded by the paths' reach: per-path lookups from an on-map pose need no clamping
+        self.maps = Maps(config, self.random_seed, self.library,
+                         label_pad=self._path_histograms.reach_cells + 1)
 
     # ---------------------------------------------------------------- Domain protocol
 
@@ -207,54 +210,13 @@ class NavigationDomain:
                                             "status", "steps", "remaining_cost_to_go",
                                             "path_m": [[x, y], ...]}}}]}
         """
-        self._check_split(split)
-        if n_slots < 1:
-            raise ValueError(f"The 'n_slots' parameter must be >= 1. Got {n_slots} instead.")
-        clash = sorted(set(policies) & set(BUILTIN_POLICIES))
-        if clash:
-            raise ValueError(f"policy names {clash} are reserved for the built-in policies "
-                             f"{list(BUILTIN_POLICIES)}: rename them")
-        unknown = sorted(set(builtins) - set(BUILTIN_POLICIES))
-        if unknown:
-            raise ValueError(f"unknown built-in policies {unknown}; choose from "
-                             f"{list(BUILTIN_POLICIES)}")
-        methods = list(policies) + [b for b in BUILTIN_POLICIES if b in builtins]
-        runs = []
-        for index in indices:
-            map_index, start, goal = self.closed_loop_pair(split, int(index))
-            data = self._map(split, map_index)
-            record: dict[str, Any] = {
-                "index": int(index), "map_index": map_index,
-                "start_pose": [float(v) for v in start],
-                "goal_m": [float(v) for v in goal.goal_xy_m],
-                "start_cost_to_go": data.coster.cost_to_go_at(goal, start[:2]),
-                "results": {},
-            }
-            for name in methods:
-                if name == "oracle":  # it costs the whole library: its run does not depend on N
-                    key = (split, int(index), record_paths)
-                    if key not in self._oracle_runs:
-                        chooser = self._chooser(name, None, n_slots, split, map_index, goal, None)
-                        result = run_rover(data.coster, goal, start, chooser, self.config.rover,
-                                           self.config.failure_penalty)
-                        self._oracle_runs[key] = _result_json(result, record_paths)
-                    record["results"][name] = self._oracle_runs[key]
-                    continue
-                random_rng = np.random.default_rng(
-                    self._seed(_CLOSED_RANDOM, _SPLIT_CODE[split], int(index)))
-                chooser = self._chooser(name, policies.get(name), n_slots, split, map_index,
-                                        goal, random_rng)
-                result = run_rover(data.coster, goal, start, chooser, self.config.rover,
-                                   self.config.failure_penalty)
-                record["results"][name] = _result_json(result, record_paths)
-            runs.append(record)
-        return {"split": split, "n_slots": int(n_slots), "library_size": self.library.n_paths,
-                "methods": methods, "runs": runs}
+        return drive_closed_loop(self, split, indices, policies, n_slots, record_paths, builtins,
+                                 self._oracle_runs)
 
     def closed_loop_pair(self, split: str, index: int) -> tuple[int, np.ndarray, GoalField]:
         """(map index, start pose, goal field) of closed-loop run ``index`` of ``split``."""
         map_index = index % self.n_maps(split)
-        rng = np.random.default_rng(self._seed(_CLOSED_RUN, _SPLIT_CODE[split], index))
+        rng = np.random.default_rng(self._seed(CLOSED_RUN_STREAM, SPLIT_CODE[split], index))
         start, goal = self.sample_start_goal(split, map_index, rng)
         return map_index, start, goal
 
@@ -270,7 +232,7 @@ class NavigationDomain:
         map_index, start, goal, rng = self._training_pair(split, run_index)
         policy = settings.visit_policies[run_index % len(settings.visit_policies)]
         name = {"oracle": "oracle", "green_kelly": "green_kelly", "random": "random_order"}[policy]
-        chooser = self._chooser(name, None, settings.visit_n_paths, split, map_index, goal, rng)
+        chooser = make_chooser(self, name, None, settings.visit_n_paths, split, map_index, goal, rng)
         states = self._states_of_run(split, run_index, map_index, start, goal, chooser)
         self._runs[key] = states
         if len(self._runs) > 64:
@@ -285,14 +247,14 @@ class NavigationDomain:
         states: list[RoverState] = []
         for run_index in run_indices:
             map_index, start, goal, rng = self._training_pair(split, int(run_index))
-            chooser = self._chooser("policy", policy, n_slots, split, map_index, goal, rng)
+            chooser = make_chooser(self, "policy", policy, n_slots, split, map_index, goal, rng)
             states += self._states_of_run(split, int(run_index), map_index, start, goal, chooser)
         return states
 
     def _training_pair(self, split: str, run_index: int
                        ) -> tuple[int, np.ndarray, GoalField, np.random.Generator]:
         map_index = run_index % self.n_maps(split)
-        rng = np.random.default_rng(self._seed(_TRAIN_RUN, _SPLIT_CODE[split], run_index))
+        rng = np.random.default_rng(self._seed(TRAIN_RUN_STREAM, SPLIT_CODE[split], run_index))
         start, goal = self.sample_start_goal(split, map_index, rng)
         return map_index, start, goal, rng
 
@@ -317,62 +279,18 @@ class NavigationDomain:
                           ) -> tuple[np.ndarray, GoalField]:
         """A start pose and a goal on non-lethal cells, at least the minimum distance apart,
         with the goal reachable from the start."""
-        data = self._map(split, map_index)
-        rover = self.config.rover
-        cells = np.flatnonzero(data.allowed)
-        if cells.size == 0:
-            raise ValueError(f"no cell of map {map_index} ({split}) can hold a start or goal: "
-                             "the map is all lethal or smaller than twice rover.margin_m")
-        width = data.allowed.shape[1]
-        centres = data.terrain.centre_of(cells // width, cells % width)
-        for _ in range(100):
-            goal_cell = int(rng.choice(cells))
-            goal_xy = data.terrain.centre_of(goal_cell // width, goal_cell % width)
-            goal = self.goal_field(split, map_index, goal_xy)
-            distance = np.hypot(*(centres - goal_xy).T)
-            ok = ((distance >= max(rover.min_start_goal_distance_m, rover.goal_radius_m * 1.01))
-                  & (distance <= rover.max_start_goal_distance_m)
-                  & np.isfinite(goal.cost_to_go.ravel()[cells]))
-            candidates = np.flatnonzero(ok)
-            needed = max(1, int(np.ceil(rover.start_min_free_paths_fraction * self.library.n_paths)))
-            for _ in range(min(20, candidates.size)):
-                start_xy = centres[int(rng.choice(candidates))]
-                start = np.array([start_xy[0], start_xy[1], rng.uniform(-np.pi, np.pi)])
-                if np.count_nonzero(~data.coster.cost(start, goal).lethal) >= needed:
-                    return start, goal
-        raise ValueError(
-            f"could not place a start and a goal {rover.min_start_goal_distance_m}–"
-            f"{rover.max_start_goal_distance_m} m apart on map {map_index} ({split}) in 100 "
-            "tries: make the map larger, rover.min_start_goal_distance_m or "
-            "rover.start_min_free_paths_fraction smaller")
+        return self.maps.sample_start_goal(split, map_index, rng)
 
     # ---------------------------------------------------------------- maps, goals, features
 
     def n_maps(self, split: str) -> int:
-        self._check_split(split)
-        source = self.config.map
-        if isinstance(source, ProceduralMap):
-            return source.n_train_maps if split == "train" else source.n_test_maps
-        return 1
+        return self.maps.n_maps(split)
 
     def terrain(self, split: str, map_index: int) -> TerrainMap:
-        return self._map(split, map_index).terrain
+        return self.maps.get(split, map_index).terrain
 
     def goal_field(self, split: str, map_index: int, goal_xy_m: Sequence[float]) -> GoalField:
-        key = (split, map_index, float(goal_xy_m[0]), float(goal_xy_m[1]))
-        if key in self._goals:
-            self._goals.move_to_end(key)
-            return self._goals[key]
-        data = self._map(split, map_index)
-        goal_xy = np.asarray(goal_xy_m, dtype=float)
-        row, col = data.terrain.cell_of(goal_xy)
-        field = data.coster.goal_field(goal_xy, self.config.rover.goal_radius_m,
-                                       data.graph.cost_to_go((int(row), int(col))),
-                                       self.config.rover.heading_penalty_m)
-        self._goals[key] = field
-        if len(self._goals) > 16:
-            self._goals.popitem(last=False)
-        return field
+        return self.maps.goal_field(split, map_index, goal_xy_m)
 
     def green_kelly_order(self) -> np.ndarray:
         if self._gk_order is None:
@@ -381,18 +299,7 @@ class NavigationDomain:
 
     def texton_model(self) -> TextonModel:
         """The k-means codebook, fitted once on the training maps (lazily)."""
-        if self._textons is None:
-            settings = self.config.textons
-            seed = self._seed(_TEXTONS).generate_state(1)[0]
-            images, masks = [], []
-            for m in range(self.n_maps("train")):
-                data = self._map("train", m)
-                images.append(data.terrain.overhead_rgb)
-                masks.append(self._region("train", data.terrain))
-            self._textons = TextonModel(settings.n_textons, settings.filter_scales_px,
-                                        settings.n_fit_pixels, settings.kmeans_n_init,
-                                        int(seed)).fit(images, masks)
-        return self._textons
+        return self.maps.texton_model()
 
     def texton_labels(self, split: str, map_index: int) -> np.ndarray:
         """(H, W) texton label map of one map (for the report)."""
@@ -421,12 +328,11 @@ class NavigationDomain:
     # ---------------------------------------------------------------- internals
 
     def _seed(self, *key: int) -> np.random.SeedSequence:
-        return np.random.SeedSequence(self.random_seed, spawn_key=tuple(int(k) for k in key))
+        return seed_sequence(self.random_seed, *key)
 
     @staticmethod
     def _check_split(split: str) -> None:
-        if split not in SPLITS:
-            raise ValueError(f"unknown split {split!r}; choose from {list(SPLITS)}")
+        check_split(split)
 
     def _indices_of(self, action_ids: Sequence[str]) -> list[int]:
         if not hasattr(self, "_id_index"):
@@ -439,55 +345,11 @@ class NavigationDomain:
             indices.append(self._id_index[a])
         return indices
 
-    def _map(self, split: str, map_index: int) -> _MapData:
-        key = (split, map_index)
-        if key not in self._maps:
-            self._check_split(split)
-            if not 0 <= map_index < self.n_maps(split):
-                raise ValueError(f"map index {map_index} out of range for split {split!r} "
-                                 f"({self.n_maps(split)} maps)")
-            source = self.config.map
-            classes = self.config.terrain_classes
-            if isinstance(source, ProceduralMap):
-                terrain = generate_map(source, classes,
-                                       self._seed(_MAP, _SPLIT_CODE[split], map_index))
-            elif isinstance(source, ClassMapFiles):
-                terrain = load_class_map_files(source, classes)
-            else:
-                assert isinstance(source, CostMapFiles)
-                terrain = load_cost_map_files(source)
-            region = self._region(split, terrain)
-            margin = int(np.ceil(self.config.rover.margin_m / terrain.cell_size_m))
-            allowed = region & ~terrain.lethal
-            inner = np.zeros_like(allowed)
-            height, width = allowed.shape
-            inner[margin:height - margin, margin:width - margin] = True
-            self._maps[key] = _MapData(terrain=terrain,
-                                       graph=CostToGoGraph(terrain.cost_per_m, terrain.cell_size_m),
-                                       coster=PathCoster(self.library, terrain),
-                                       allowed=allowed & inner)
-        return self._maps[key]
-
-    def _region(self, split: str, terrain: TerrainMap) -> np.ndarray:
-        """Cells of the map that belong to ``split`` (all of a procedural map)."""
-        region = np.ones(terrain.shape, dtype=bool)
-        source = self.config.map
-        if isinstance(source, (ClassMapFiles, CostMapFiles)):
-            boundary = int(round(terrain.shape[1] * (1.0 - source.test_fraction)))
-            if split == "train":
-                region[:, boundary:] = False
-            else:
-                region[:, :boundary] = False
-        return region
+    def _map(self, split: str, map_index: int) -> MapData:
+        return self.maps.get(split, map_index)
 
     def _labels(self, split: str, map_index: int) -> PaddedLabels:
-        data = self._map(split, map_index)
-        if data.labels is None:
-            labels = self.texton_model().labels(data.terrain.overhead_rgb)
-            # padded by the paths' reach: per-path lookups from an on-map pose need no clamping
-            data.labels = PaddedLabels(labels, self.config.textons.n_textons,
-                                       pad=self._path_histograms.reach_cells + 1)
-        return data.labels
+        return self.maps.labels(split, map_index)
 
     def _failure_cost(self, all_costs: np.ndarray, cost_to_go_here: float, terrain: TerrainMap,
                       goal: GoalField) -> float:
@@ -498,41 +360,3 @@ class NavigationDomain:
         floor = cost_to_go_here + self.config.library.length_m * terrain.max_finite_cost_per_m
         worst = float(finite.max()) if finite.size else 0.0
         return self.config.failure_penalty.path_factor * max(worst, floor)
-
-    def _chooser(self, name: str, policy: Policy | None, n_slots: int, split: str,
-                 map_index: int, goal: GoalField, rng: np.random.Generator) -> Chooser:
-        n_paths = self.library.n_paths
-        if name == "oracle":
-            everything = np.arange(n_paths)
-            return lambda pose, step: everything
-        if name == "green_kelly":
-            first = self.green_kelly_order()[:n_slots]
-            return lambda pose, step: first
-        if name == "random_order":
-            count = min(n_slots, n_paths)
-            return lambda pose, step: rng.choice(n_paths, size=count, replace=False)
-        if policy is None:
-            raise ValueError(f"unknown policy {name!r}")
-        goal_xy = goal.goal_xy_m
-        # a policy that says it reads only context features (features == "X") gets no F
-        wants_f = getattr(policy, "features", "F") != "X"
-
-        def choose(pose: np.ndarray, step: int) -> np.ndarray:
-            features = self.state_features(split, map_index, pose, goal_xy, per_action=wants_f)
-            order = np.asarray(policy(features, n_slots), dtype=np.intp).ravel()[:n_slots]
-            if order.size == 0 or order.min() < 0 or order.max() >= n_paths:
-                raise ValueError(f"policy {name!r} returned indices outside 0..{n_paths - 1} "
-                                 f"(or none): {order[:10]}")
-            return order
-
-        return choose
-
-
-def _result_json(result: RunResult, record_paths: bool) -> dict:
-    out = {"traversal_cost": float(result.traversal_cost), "driven_cost": float(result.driven_cost),
-           "success": bool(result.success), "status": result.status, "steps": int(result.steps),
-           "remaining_cost_to_go": float(result.remaining_cost_to_go)}
-    if record_paths:
-        out["path_m"] = np.round(result.poses[:, :2], 2).tolist()
-        out["heading_rad"] = np.round(result.poses[:, 2], 3).tolist()
-    return out

@@ -1,6 +1,12 @@
 """Reports of a run: ``results.json`` (written by the pipeline), ``index.html`` and the files
 a domain adds (pictures, meshcat recordings).
 
+The report knows no domain: the page (:mod:`~toolbox.report.html`) is built from
+``results.json`` alone, with its figures (:mod:`~toolbox.report.plots`), tables
+(:mod:`~toolbox.report.tables`) and closed-loop section (:mod:`~toolbox.report.closed_loop`);
+a domain writes its own pictures and recordings and may draw them in Meshcat with
+:mod:`toolbox.report.meshcat`.
+
 ``python -m toolbox.report DIR`` regenerates ``DIR/index.html`` from ``DIR/results.json``
 without evaluating anything.
 """

@@ -1,38 +1,27 @@
-"""Pictures and recordings for a report, per domain (main process, after the evaluation).
-
-A domain may draw its own pictures (``domain.report_assets(context)``, plain files and
-data); recordings need Drake's Meshcat and live in :mod:`toolbox.report.recording`, which
-the domains do not import (arrows point inward: the report imports domains).
-"""
+"""What the arm adds to a report: the test scenes as SDFormat files and meshcat recordings of
+a few test episodes (main process, after the evaluation; see
+:class:`toolbox.domain.ReportContext`)."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from toolbox.domain import ReportContext
+from toolbox.manipulation.seeds import STRAIGHT_LINE
 
 
-def domain_assets(kind: str, domain, context: ReportContext, results) -> list[dict]:
-    assets: list[dict] = []
-    hook = getattr(domain, "report_assets", None)
-    if callable(hook):
-        assets.extend(hook(context))
-    if kind == "manipulation":
-        assets.extend(manipulation_scene_files(context))
-        if context.n_recordings > 0:
-            assets.extend(manipulation_recordings(domain, context))
-    if kind == "navigation":
-        from toolbox.report.navigation_pictures import navigation_pictures, rover_recording
-
-        assets.extend(navigation_pictures(domain, context, results.get("closed_loop")))
-        if context.n_recordings > 0:
-            assets.extend(rover_recording(domain, context, results["sizes"]["slots"]))
+def report_assets(domain, context: ReportContext, results: Mapping) -> list[dict]:
+    """The scene files, then (if the scenario asks for any) the recordings."""
+    assets = scene_files(context)
+    if context.n_recordings > 0:
+        assets.extend(recordings(domain, context))
     return assets
 
 
-def manipulation_scene_files(context: ReportContext) -> list[dict]:
+def scene_files(context: ReportContext) -> list[dict]:
     """Every test scene as a Drake-loadable SDFormat file in ``scenes/``."""
     folder = Path(context.out_dir) / "scenes"
     folder.mkdir(exist_ok=True)
@@ -51,8 +40,9 @@ def manipulation_scene_files(context: ReportContext) -> list[dict]:
     return [{"kind": "html", "section": "Test scenes", "html": html, "caption": ""}]
 
 
-def _episodes_to_record(context: ReportContext) -> list[int]:
-    """Test scenes worth watching: the main method succeeds where the straight line fails first."""
+def episodes_to_record(context: ReportContext) -> list[int]:
+    """Test scenes worth watching: first those where the main method succeeds and every
+    reference action fails, then the others in order; ``n_recordings`` of them."""
     n = context.outcomes["test"]["success"].shape[0]
     if context.main_method is None:
         return list(range(min(n, context.n_recordings)))
@@ -66,33 +56,33 @@ def _episodes_to_record(context: ReportContext) -> list[int]:
     return order[: context.n_recordings]
 
 
-def manipulation_recordings(domain, context: ReportContext) -> list[dict]:
-    from toolbox.report.recording import Episode, record_episode
+def recordings(domain, context: ReportContext) -> list[dict]:
+    """One meshcat recording per episode of :func:`episodes_to_record`, in ``recordings/``."""
+    from toolbox.manipulation.recording import Episode, record_episode
 
-    out_dir = Path(context.out_dir)
-    folder = out_dir / "recordings"
+    folder = Path(context.out_dir) / "recordings"
     folder.mkdir(exist_ok=True)
     success = context.outcomes["test"]["success"]
     cost = context.outcomes["test"]["cost"]
     ids = context.action_ids
-    straight = ids.index("straight_line") if "straight_line" in ids else None
+    straight = ids.index(STRAIGHT_LINE) if STRAIGHT_LINE in ids else None
     assets = []
-    for i in _episodes_to_record(context):
+    for i in episodes_to_record(context):
         scene = context.environment("test", i)
         arrays = context.arrays("test", i)
-        seeds = {s.action_id: s for s in domain.seeds(scene)}
+        seeds = domain.seeds(scene)
         chosen = [] if context.main_method is None else list(context.lists[context.main_method][i])
         ok = [j for j in chosen if success[i, j]]
         best = min(ok, key=lambda j: cost[i, j]) if ok else None
         trajectory = None if best is None else arrays[ids[best]]["trajectory"]
         failed = None
-        if straight is not None and not success[i, straight] and "straight_line" in arrays:
-            failed = domain.tool_path(arrays["straight_line"]["trajectory"])
+        if straight is not None and not success[i, straight] and STRAIGHT_LINE in arrays:
+            failed = domain.tool_path(arrays[STRAIGHT_LINE]["trajectory"])
         episode = Episode(
             scene_sdf=scene.to_sdf(),
-            library_paths=[domain.tool_path(seeds[a].waypoints) for a in ids[: context.n_library]],
-            straight_path=domain.tool_path(seeds["straight_line"].waypoints),
-            chosen_paths=[domain.tool_path(seeds[ids[j]].waypoints) for j in chosen],
+            library_paths=[domain.tool_path(seeds.by_id(a).waypoints) for a in ids[: context.n_library]],
+            straight_path=domain.tool_path(seeds.straight.waypoints),
+            chosen_paths=[domain.tool_path(seeds.by_id(ids[j]).waypoints) for j in chosen],
             trajectory=trajectory, failed_path=failed,
             max_speed_rad_s=domain.config.max_speed_rad_s,
         )

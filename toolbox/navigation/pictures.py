@@ -1,4 +1,4 @@
-"""Pictures of the navigation domain for the report (PNG, drawn with Pillow).
+"""Pictures of the rover for the report (PNG, drawn with Pillow).
 
 The overhead colour map, the cost map and the texton map of a test map; closed-loop runs of
 every method drawn on the map; and the N trajectories that ConSeqOpt and Green–Kelly choose
@@ -7,7 +7,7 @@ from one rover state (the paper's third figure).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -143,66 +143,3 @@ def _chosen_at_one_step(domain, context: ReportContext, terrain, scale: int, out
                                   "(gold: the cheapest, which the rover follows)."})
     return assets
 
-
-def _ground(terrain, max_vertices: int = 128) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The overhead image as a coloured triangle mesh (vertices at cell centres)."""
-    step = max(1, int(np.ceil(max(terrain.shape) / max_vertices)))
-    rows = np.arange(0, terrain.shape[0], step)
-    cols = np.arange(0, terrain.shape[1], step)
-    rr, cc = np.meshgrid(rows, cols, indexing="ij")
-    xy = np.asarray(terrain.centre_of(rr.ravel(), cc.ravel()), dtype=float).reshape(-1, 2)
-    vertices = np.column_stack([xy, np.zeros(len(xy))]).T
-    colours = terrain.overhead_rgb[rr, cc].reshape(-1, 3).T / 255.0
-    h, w = rr.shape
-    idx = np.arange(h * w).reshape(h, w)
-    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel()
-    faces = np.concatenate([np.stack([a, b, d]), np.stack([a, d, c])], axis=1)
-    return vertices, faces, colours
-
-
-class _Recorder:
-    """Wraps a policy and keeps what it returned at every step."""
-
-    def __init__(self, policy, n_slots: int):
-        self.policy, self.n_slots, self.orders = policy, n_slots, []
-
-    def __call__(self, features, n_slots):
-        order = np.asarray(self.policy(features, n_slots)).ravel()
-        self.orders.append(order[: self.n_slots])
-        return order
-
-
-def rover_recording(domain, context: ReportContext, n_slots: int) -> list[dict]:
-    """A meshcat replay of test run 0 with the main method: terrain, rover, candidates per step."""
-    from toolbox.navigation.domain import RoverState
-    from toolbox.report.recording import RoverRun, record_rover_run
-
-    name = context.main_method
-    if name is None or name not in context.policies:
-        return []
-    recorder = _Recorder(context.policies[name], n_slots)
-    runs = domain.closed_loop("test", [0], {name: recorder}, n_slots, record_paths=True, builtins=())
-    run = runs["runs"][0]
-    result = run["results"][name]
-    poses = np.column_stack([np.asarray(result["path_m"]), np.asarray(result["heading_rad"])])
-    candidates, chosen = [], []
-    for t, order in enumerate(recorder.orders[: len(poses) - 1]):
-        state = RoverState(split="test", map_index=run["map_index"], pose=tuple(poses[t]),
-                           goal_m=tuple(run["goal_m"]))
-        paths = domain.candidate_paths_m(state, order)
-        # the path followed is the one whose samples pass closest to the next pose
-        gaps = np.linalg.norm(paths - poses[t + 1, :2], axis=2).min(axis=1)
-        candidates.append(paths)
-        chosen.append(int(gaps.argmin()))
-    terrain = domain.terrain("test", run["map_index"])
-    vertices, faces, colours = _ground(terrain)
-    folder = Path(context.out_dir) / "recordings"
-    folder.mkdir(exist_ok=True)
-    record_rover_run(RoverRun(vertices, faces, colours, poses, candidates, chosen,
-                              np.asarray(result["path_m"]), np.asarray(run["goal_m"])),
-                     folder / "rover_test_000.html")
-    return [{"kind": "recording", "section": "Meshcat recordings", "path": "recordings/rover_test_000.html",
-             "title": f"test run 0 with {name} at N = {n_slots}",
-             "caption": (f"{result['steps']} steps, {result['status']}, traversal cost "
-                         f"{result['traversal_cost']:.1f}: the terrain, the rover, the {n_slots} "
-                         "trajectories costed at each step (blue) and the one followed (green)")}]

@@ -1,0 +1,174 @@
+"""The methods a scenario compares, fitted: one common shape for learners, baselines, the
+oracle and reference actions.
+
+Each method spec (:mod:`toolbox.method_specs`) builds its own estimator; here every built
+estimator is wrapped as a :class:`FittedMethod` that reads the features it needs from a
+:class:`~toolbox.dataset.Dataset` and predicts ``(n_env, n_slots)`` lists of column indices.
+The oracle reads the test outcomes themselves (its "features"); a reference action is a
+constant list. :class:`MethodPolicy` is the picklable view a domain's closed loop calls.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolbox import conseqopt as co
+from toolbox import scenario as sc
+from toolbox.dataset import Dataset
+from toolbox.domain import SPLITS, Features
+from toolbox.method_specs import BuildContext
+
+
+def objective_of(scenario: sc.Scenario) -> co.Objective:
+    """The scenario's objective, not yet prepared on training outcomes."""
+    spec = scenario.objective
+    if spec.kind == "best_cost":
+        return co.BestCost(normalizer=spec.normalizer)
+    return co.ProbabilityOfSuccess()
+
+
+def uses_success(scenario: sc.Scenario) -> bool:
+    """Whether methods learn from success flags (ProbabilityOfSuccess) rather than costs."""
+    return scenario.objective.kind == "probability_of_success"
+
+
+@dataclass
+class FittedMethod:
+    """A method of the scenario, with what it needs at prediction time.
+
+    ``features`` says what ``estimator`` reads: ``"X"`` (context), ``"F"`` (per-action),
+    ``"outcomes"`` (the oracle) or ``"none"`` (a reference action). ``role`` is one of
+    ``learned``, ``baseline``, ``oracle``, ``reference``.
+    """
+
+    name: str
+    kind: str
+    role: str
+    estimator: object
+    features: str
+    success_outcomes: bool = False  # learn from success flags (ProbabilityOfSuccess), else costs
+    n_fit: int = 0  # library actions seen in training (the first n_fit)
+    n_predict: int = 0  # library actions it may list at test time (more: new actions, no retraining)
+    drives_closed_loop: bool = False  # acts from features alone in a domain's closed loop
+    fit_s: float = 0.0
+    dagger: list = dataclasses.field(default_factory=list)  # one entry per DAgger round
+    closed_loop_slots: list[int] | None = None  # budgets it drives a closed loop at (None: all)
+
+    def outcomes(self, data: Dataset) -> np.ndarray:
+        matrix = data.library_success() if self.success_outcomes else data.library_cost()
+        return matrix[:, : self.n_fit]
+
+    def fit(self, data: Dataset) -> "FittedMethod":
+        t0 = time.perf_counter()
+        self.estimator.fit(self.inputs(data), self.outcomes(data))
+        self.fit_s = time.perf_counter() - t0
+        return self
+
+    def predict(self, data: Dataset, rows: slice | np.ndarray | None = None) -> np.ndarray:
+        rows = slice(None) if rows is None else rows
+        return self.estimator.predict(self.inputs(data, predicting=True)[rows])
+
+    def inputs(self, data: Dataset, predicting: bool = False) -> np.ndarray:
+        """What the estimator reads from ``data`` (rows are environments)."""
+        if self.features == "X":
+            return data.context()
+        if self.features == "F":
+            return data.per_action(self.n_predict if predicting else self.n_fit)
+        if self.features == "outcomes":
+            return self.outcomes(data)
+        return np.zeros((data.n, 0))
+
+    @property
+    def closes_loop(self) -> bool:
+        """Whether the method drives a domain's closed loop (the oracle and random order are
+        the domain's own built-in policies there; a reference action is not a policy)."""
+        return self.drives_closed_loop
+
+    def policy(self) -> "MethodPolicy":
+        """Closed-loop view for a domain: features of one state -> ordered action indices."""
+        if not self.drives_closed_loop:
+            raise ValueError(f"method {self.name!r} cannot run closed loop from features alone")
+        return MethodPolicy(self.estimator, self.features, self.n_predict)
+
+
+@dataclass(frozen=True)
+class MethodPolicy:
+    """A fitted method as a :data:`toolbox.domain.Policy` (picklable: it travels to workers)."""
+
+    estimator: object
+    features: str
+    n_predict: int
+
+    def __call__(self, features: Features, n_slots: int | None = None) -> np.ndarray:
+        """The first ``n_slots`` (default all) actions of the method's list for one state."""
+        if self.features == "X":
+            x = features.X if features.X is not None else np.ravel(features.F)
+            return self.estimator.predict(np.asarray(x, dtype=float)[None], n_slots=n_slots)[0]
+        F = None if features.F is None else np.asarray(features.F)[: self.n_predict]
+        if F is None:
+            F = co.context_action_features(np.asarray(features.X)[None], self.n_predict)[0]
+        return self.estimator.predict(np.asarray(F, dtype=float)[None], n_slots=n_slots)[0]
+
+
+class ConstantList:
+    """A reference action as a method: the same column in every slot of every list."""
+
+    def __init__(self, column: int, n_slots: int):
+        self.column, self.n_slots = column, n_slots
+
+    def fit(self, inputs, outcomes) -> "ConstantList":
+        return self
+
+    def predict(self, inputs, n_slots: int | None = None) -> np.ndarray:
+        return np.full((len(inputs), n_slots or self.n_slots), self.column, dtype=np.intp)
+
+
+class OutcomeOracle:
+    """:class:`toolbox.conseqopt.Oracle` reading the outcomes as its inputs: greedy on each
+    environment's true outcomes (the bound for every learner)."""
+
+    def __init__(self, oracle: co.Oracle):
+        self.oracle = oracle
+
+    def fit(self, outcomes, training_outcomes) -> "OutcomeOracle":
+        self.oracle.fit(outcomes, training_outcomes)  # prepares the objective on training data
+        return self
+
+    def predict(self, outcomes, n_slots: int | None = None) -> np.ndarray:
+        return self.oracle.predict(outcomes, outcomes, n_slots=n_slots)
+
+
+def method_random_state(random_seed: int, index: int) -> int:
+    """The learner seed of method ``index``: its own stream of the scenario's seed."""
+    return int(np.random.SeedSequence(entropy=random_seed,
+                                      spawn_key=(len(SPLITS), index)).generate_state(1)[0])
+
+
+def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> FittedMethod:
+    """An unfitted method from its scenario entry (``methods[index]``)."""
+    references = {a: j for j, a in enumerate(data.action_ids) if j >= data.n_library}
+    context = BuildContext(n_slots=scenario.slots, objective=objective_of(scenario),
+                           random_state=method_random_state(scenario.random_seed, index),
+                           references=references)
+    try:
+        estimator, features = spec.build(context)
+    except KeyError as exc:  # a reference action the domain does not have
+        raise sc.scenario_error(
+            scenario, ("methods", index, "action"),
+            f"unknown reference action {exc.args[0]!r}; this domain has "
+            f"{list(references) or 'none'}") from None
+    n_fit = data.n_library - scenario.new_actions
+    n_predict = data.n_library if getattr(spec, "predict_with_new_actions", False) else n_fit
+    return FittedMethod(spec.display_name, spec.kind, spec.role, estimator, features,
+                        success_outcomes=uses_success(scenario), n_fit=n_fit, n_predict=n_predict,
+                        drives_closed_loop=spec.drives_closed_loop,
+                        closed_loop_slots=spec.closed_loop_slots)
+
+
+def fit_method(method: FittedMethod, data: Dataset) -> FittedMethod:
+    """``method`` fitted on ``data`` (timed in ``fit_s``)."""
+    return method.fit(data)
