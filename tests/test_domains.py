@@ -94,7 +94,8 @@ def test_a_domain_registered_from_a_test_runs_the_whole_pipeline(coin_domain, tm
     results = pipeline.run(scenario, tmp_path / "out", workers=1)
     assert results["sizes"] == {"train": 60, "test": 20, "n_actions": 5, "new_actions": 0,
                                 "n_references": 1, "slots": 2}
-    assert set(results["methods"]) == {"conseqopt_classifier", "static_greedy", "reference", "oracle"}
+    assert set(results["methods"]) == {"conseqopt_classifier", "static_greedy", "reference", "oracle",
+                                       "oracle (library only)"}
     # the reference method lists its column in every slot; the oracle never does worse
     assert np.all(np.asarray(results["methods"]["reference"]["test_lists"]) == 5)
     oracle = results["methods"]["oracle"]["slots"]["value"]["mean"]

@@ -84,7 +84,8 @@ def test_navigation_end_to_end(tmp_path):
     for budget in closed.values():
         assert len(budget["runs"]) == 4
         summary = budget["summary"]["methods"]
-        assert set(summary) == {"ConSeqOpt (SVM)", "regression", "green_kelly", "random_order", "oracle"}
+        assert set(summary) == {"ConSeqOpt (SVM)", "regression", "static greedy", "green_kelly",
+                                "random_order", "oracle"}
         assert all(np.isfinite(m["mean_cost"]) for m in summary.values())
     # the oracle's runs do not depend on N
     assert [r["results"]["oracle"] for r in closed["2"]["runs"]] == \
@@ -110,7 +111,7 @@ def test_navigation_pool_gives_the_serial_results(tmp_path):
     serial = pipeline.run(load_scenario(path), tmp_path / "serial", workers=1)
     pool = pipeline.run(load_scenario(path), tmp_path / "pool", workers=2)
     assert list(pool["closed_loop"]["5"]["runs"][0]["results"]) == [
-        "ConSeqOpt (SVM)", "regression", "green_kelly", "random_order", "oracle"]
+        "ConSeqOpt (SVM)", "regression", "static greedy", "green_kelly", "random_order", "oracle"]
     assert comparable(pool) == comparable(serial)
     assert "regression" not in pool["closed_loop"]["2"]["summary"]["methods"]  # only at N = 5
     # DAgger: each round adds the states the method itself visited from 3 training pairs

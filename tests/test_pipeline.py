@@ -42,7 +42,7 @@ report: {{recordings: 0, bootstrap_resamples: 200}}
 
 TIMING_KEYS = {"fit_s", "predict_ms_per_query", "wall_s", "compute_s_per_action", "total_wall_s",
                "code_version", "closed_loop_wall_s", "evaluated", "reused", "path",
-               "compute_s_per_query", "query_latency_ms", "rollout_s"}
+               "compute_s_per_query", "query_latency_ms", "rollout_s", "run_date"}
 
 
 def write(tmp_path, name="pipe.yaml", train=40, test=30, penalty=40.0, delay=0.0, alpha=1.0):
@@ -219,6 +219,8 @@ def test_new_actions_are_listed_without_retraining(tmp_path):
         if name == "with new":
             assert (lists[lists < 12] >= 9).any(), "new actions get listed"
             assert set(m["new_actions"]["picked"]) == {results["action_ids"][j] for j in (9, 10, 11)}
+        elif name == "oracle":  # the best of everything the scene offers, new actions included
+            assert lists.max() >= 9
         elif m["kind"] != "reference":
             assert lists.max() < 9, f"{name} lists an action it never saw"
 

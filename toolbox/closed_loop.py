@@ -62,9 +62,10 @@ class ClosedLoop:
     grouping changes no number.
     """
 
-    def __init__(self, scenario: sc.Scenario, n_runs: int, executor: Executor, baseline: str):
+    def __init__(self, scenario: sc.Scenario, n_runs: int, executor: Executor, baseline: str,
+                 fixed_list: str | None = None):
         self.scenario, self.n_runs, self.executor = scenario, n_runs, executor
-        self.baseline = baseline
+        self.baseline, self.fixed_list = baseline, fixed_list
         self.budgets = scenario.closed_loop_budgets
         chunk = max(1, min(RECORDED_RUNS, -(-n_runs // max(1, 2 * window(executor)))))
         self.chunks = [list(range(i, min(i + chunk, n_runs))) for i in range(0, n_runs, chunk)]
@@ -109,7 +110,8 @@ class ClosedLoop:
             order = [m for m in self._names if m in methods[n]] + [m for m in methods[n] if m not in self._names]
             merged = {**header[n], "methods": order,
                       "runs": [_ordered_results(runs[n][i], order) for i in sorted(runs[n])]}
-            merged["summary"] = summarize_closed_loop(merged, self.baseline, confidence, resamples)
+            merged["summary"] = summarize_closed_loop(merged, self.baseline, confidence, resamples,
+                                                      fixed_list=self.fixed_list)
             out[str(n)] = merged
         return out
 
@@ -118,38 +120,55 @@ def _ordered_results(record: dict, order: list[str]) -> dict:
     return {**record, "results": {m: record["results"][m] for m in order}}
 
 
-def _ratio_ci(a: np.ndarray, b: np.ndarray, confidence: float, resamples: int) -> dict:
-    """(mean(a) - mean(b)) / mean(b) in percent, with a paired bootstrap CI over runs."""
+def _ratio_ci(a: np.ndarray, b: np.ndarray, confidence: float, resamples: int,
+              groups: np.ndarray | None = None) -> dict:
+    """(mean(a) - mean(b)) / mean(b) in percent, with a paired bootstrap CI over runs; with
+    ``groups`` (the map of each run) also one that resamples whole maps."""
     rng = np.random.default_rng(0)
     idx = rng.integers(0, len(a), size=(resamples, len(a)))
     boot = 100 * (a[idx].mean(axis=1) - b[idx].mean(axis=1)) / b[idx].mean(axis=1)
     tail = (1 - confidence) / 2 * 100
     low, high = np.percentile(boot, [tail, 100 - tail])
-    return {"percent": float(100 * (a.mean() - b.mean()) / b.mean()), "low": float(low),
-            "high": float(high)}
+    out = {"percent": float(100 * (a.mean() - b.mean()) / b.mean()), "low": float(low),
+           "high": float(high)}
+    if groups is not None and len(np.unique(groups)) > 1:
+        names = np.unique(groups)
+        sum_a = np.array([a[groups == g].sum() for g in names])
+        sum_b = np.array([b[groups == g].sum() for g in names])
+        pick = np.random.default_rng(0).integers(0, len(names), size=(resamples, len(names)))
+        boot = 100 * (sum_a[pick].sum(axis=1) - sum_b[pick].sum(axis=1)) / sum_b[pick].sum(axis=1)
+        low, high = np.percentile(boot, [tail, 100 - tail])
+        out["maps_resampled"] = {"low": float(low), "high": float(high), "maps": int(len(names))}
+    return out
 
 
 def summarize_closed_loop(runs: Mapping, baseline: str, confidence: float = 0.95,
-                          resamples: int = 2000) -> dict:
+                          resamples: int = 2000, fixed_list: str | None = None) -> dict:
     """Per method over the same runs: mean traversal cost (all runs, failures charged their
     penalty; and over the runs every method finished), success rate, and the paired
-    percentage difference against ``baseline`` with a bootstrap CI."""
+    percentage difference against ``baseline`` and against the best fixed list
+    (``fixed_list``, static greedy) with bootstrap CIs over runs and over maps."""
     methods = list(runs["methods"])
     cost = {m: np.array([r["results"][m]["traversal_cost"] for r in runs["runs"]]) for m in methods}
     ok = {m: np.array([r["results"][m]["success"] for r in runs["runs"]], dtype=bool) for m in methods}
     all_ok = np.logical_and.reduce([ok[m] for m in methods]) if methods else np.zeros(0, bool)
+    maps = (np.array([r["map_index"] for r in runs["runs"]])
+            if all("map_index" in r for r in runs["runs"]) else None)
+    fixed_list = fixed_list if fixed_list in cost else None
     out = {"runs": len(runs["runs"]), "finished_by_all": int(all_ok.sum()), "baseline": baseline,
-           "methods": {}}
+           "fixed_list": fixed_list, "methods": {}}
     for m in methods:
         mean, low, high = co.bootstrap_ci(cost[m], confidence, resamples, random_state=0)
         entry = {"mean_cost": float(mean), "low": float(low), "high": float(high),
                  "success_rate": float(ok[m].mean()),
                  "mean_cost_finished_by_all": float(cost[m][all_ok].mean()) if all_ok.any() else None}
         if baseline in cost and len(cost[m]):
-            entry["vs_baseline"] = _ratio_ci(cost[m], cost[baseline], confidence, resamples)
+            entry["vs_baseline"] = _ratio_ci(cost[m], cost[baseline], confidence, resamples, maps)
             if all_ok.sum() > 1:
                 entry["vs_baseline_finished_by_all"] = _ratio_ci(cost[m][all_ok], cost[baseline][all_ok],
                                                                  confidence, resamples)
+        if fixed_list is not None and m != fixed_list and len(cost[m]):
+            entry["vs_fixed_list"] = _ratio_ci(cost[m], cost[fixed_list], confidence, resamples, maps)
         out["methods"][m] = entry
     return out
 

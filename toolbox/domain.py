@@ -11,7 +11,8 @@ object; a worker process builds its own domain once from the plain scenario
 
 Every domain has the methods of :class:`Domain`. The optional capabilities are declared here
 as protocols and checked with ``isinstance``: :class:`BatchedEvaluation`,
-:class:`ClosedLoopDomain`, :class:`PolicyStatesDomain`, and environments that carry
+:class:`ClosedLoopDomain`, :class:`PolicyStatesDomain`, :class:`GroupedDomain`, and
+environments that carry
 :class:`HasInfo`. A domain's report assets and live viewer are entries of its registration
 (:mod:`toolbox.registry`). :func:`toolbox.domain_check.check_domain` checks the contract.
 """
@@ -95,6 +96,15 @@ class HasInfo(Protocol):
     """An environment that carries facts for the report (family, sizes, ...), JSON-able."""
 
     info: Mapping[str, Any]
+
+
+@runtime_checkable
+class GroupedDomain(Protocol):
+    """A domain whose environments come in groups (scene families, maps): comparisons are
+    also reported per group, with confidence intervals that resample whole groups."""
+
+    def environment_group(self, environment: Any) -> str:
+        """The group of ``environment`` (a short name)."""
 
 
 @runtime_checkable

@@ -19,7 +19,7 @@ import numpy as np
 from toolbox import registry
 from toolbox import scenario as sc
 from toolbox.dataset import Dataset, dataset_from_records
-from toolbox.domain import SPLITS, BatchedEvaluation, Domain, HasInfo
+from toolbox.domain import SPLITS, BatchedEvaluation, Domain, GroupedDomain, HasInfo
 from toolbox.parallel import completed, window
 from toolbox.progress import bar
 from toolbox.store import EnvironmentRecord, Store
@@ -93,6 +93,8 @@ def evaluated_record(domain: Domain, environment, split: str, index: int,
     t_features = time.perf_counter()
     features = domain.features(environment)
     info = dict(environment.info) if isinstance(environment, HasInfo) else {}
+    if isinstance(domain, GroupedDomain):
+        info["group"] = str(domain.environment_group(environment))
     info["features_s"] = time.perf_counter() - t_features
     return EnvironmentRecord(
         split=split, index=index, action_ids=tuple(action_ids),
@@ -117,6 +119,11 @@ def batches(todo: list[tuple[str, int]], size: int) -> list[tuple[str, list[int]
         else:
             out.append((split, [i]))
     return out
+
+
+def _describe(task: tuple) -> str:
+    _, _, split, indices, _ = task
+    return f"{split} environments {indices}"
 
 
 @dataclass
@@ -148,7 +155,7 @@ def collect(scenario: sc.Scenario, domain: Domain, store: Store, key: str, execu
         tasks = ((evaluate_environments, scenario_json, split, indices, action_ids)
                  for split, indices in batches(todo, size))
         with bar(total=len(todo), desc="evaluating environments", unit="env", progress=progress) as shown:
-            for records in completed(executor, tasks, window=window(executor)):
+            for records in completed(executor, tasks, window=window(executor), describe=_describe):
                 for record in records:
                     store.put(key, record)
                     stats.evaluated += 1

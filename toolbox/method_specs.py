@@ -248,6 +248,9 @@ class OracleMethod(_Method):
     """Greedy on each test environment's true outcomes: the upper bound."""
 
     kind: Literal["oracle"]
+    actions: Literal["all", "library"] = "all"
+    """`all`: the best of everything the scene offers (the library and the domain's reference
+    actions); `library`: the best of the library alone."""
     role: ClassVar[str] = "oracle"
     drives_closed_loop: ClassVar[bool] = False  # it reads the outcomes
 

@@ -57,10 +57,17 @@ class FittedMethod:
     fit_s: float = 0.0
     dagger: list = dataclasses.field(default_factory=list)  # one entry per DAgger round
     closed_loop_slots: list[int] | None = None  # budgets it drives a closed loop at (None: all)
+    all_columns: bool = False  # reads the outcomes of every column (library and references)
 
     def outcomes(self, data: Dataset) -> np.ndarray:
+        if self.all_columns:
+            return data.success if self.success_outcomes else data.cost
         matrix = data.library_success() if self.success_outcomes else data.library_cost()
         return matrix[:, : self.n_fit]
+
+    def available_columns(self, data: Dataset) -> int:
+        """How many columns (from the first) this method may list; regret is measured over them."""
+        return data.cost.shape[1] if self.all_columns else self.n_predict
 
     def fit(self, data: Dataset) -> "FittedMethod":
         t0 = time.perf_counter()
@@ -166,7 +173,8 @@ def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> Fitt
     return FittedMethod(spec.display_name, spec.kind, spec.role, estimator, features,
                         success_outcomes=uses_success(scenario), n_fit=n_fit, n_predict=n_predict,
                         drives_closed_loop=spec.drives_closed_loop,
-                        closed_loop_slots=spec.closed_loop_slots)
+                        closed_loop_slots=spec.closed_loop_slots,
+                        all_columns=spec.role in ("oracle", "reference") and getattr(spec, "actions", "all") == "all")
 
 
 def fit_method(method: FittedMethod, data: Dataset) -> FittedMethod:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import time
+from datetime import datetime, timezone
 from collections.abc import Mapping
 from concurrent.futures import Executor
 from pathlib import Path
@@ -30,7 +31,7 @@ from toolbox.dataset import Dataset
 from toolbox.domain import ClosedLoopDomain, Domain, PolicyStatesDomain, ReportContext
 from toolbox.evaluation import (EvaluationError, build_domain, collect, environment_seed,
                                 evaluation_key)
-from toolbox.method_specs import OracleMethod
+from toolbox.method_specs import OracleMethod, StaticGreedyMethod
 from toolbox.methods import FittedMethod, build_method, objective_of, uses_success
 from toolbox.progress import bar
 from toolbox.results import offline_results, write_results
@@ -50,6 +51,7 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
+    run_date = datetime.now(timezone.utc).isoformat(timespec="seconds")
     domain = _checked_domain(scenario)
     key = evaluation_key(scenario, domain)
     with contextlib.ExitStack() as stack:
@@ -67,6 +69,7 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
         "compute_s_per_action": {"median": float(np.median(times)),
                                  "p90": float(np.percentile(times, 90)), "total": float(times.sum())},
     }
+    results["run_date"] = run_date
     results["total_wall_s"] = time.perf_counter() - t_start
     write_results(out_dir, results)
     return results
@@ -98,9 +101,7 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
     success = uses_success(scenario)
     objective = objective_of(scenario).prepare(train.success if success else train.cost)
     outcomes_test = test.success if success else test.cost
-    specs = list(scenario.methods)
-    if not any(s.role == "oracle" for s in specs):
-        specs.append(OracleMethod(kind="oracle", name="oracle"))
+    specs = _with_bars(scenario, list(scenario.methods), has_references=test.n_library < len(test.action_ids))
     fitted = [] if fitted is None else fitted
     loop = None
     if isinstance(domain, ClosedLoopDomain):
@@ -108,7 +109,9 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
 
         # the workers drive the built-in baselines while this process fits the methods
         executor = executor or InProcessExecutor()
-        loop = ClosedLoop(scenario, test.n, executor, baseline=domain.closed_loop_baseline)
+        fixed = next(s.display_name for s in specs if s.kind == "static_greedy")
+        loop = ClosedLoop(scenario, test.n, executor, baseline=domain.closed_loop_baseline,
+                          fixed_list=fixed)
         loop.submit({}, builtins=None)
     try:
         _fit_all(scenario, specs, train, fitted, loop, executor)
@@ -125,6 +128,25 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
         if loop is not None:
             loop.cancel()
     return results
+
+
+def _with_bars(scenario: sc.Scenario, specs: list, has_references: bool) -> list:
+    """The scenario's methods plus the bars every report needs when the scenario lacks them:
+    the best fixed list (static greedy), the oracle over everything the scene offers, and the
+    oracle over the library alone when the domain has reference actions."""
+    names = {s.display_name for s in specs}
+
+    def free(name: str) -> str:
+        return name if name not in names else f"{name} (added)"
+
+    if not any(s.kind == "static_greedy" for s in specs):
+        specs.append(StaticGreedyMethod(kind="static_greedy", name=free("static greedy")))
+    oracles = [s for s in specs if s.role == "oracle"]
+    if not any(s.actions == "all" for s in oracles):
+        specs.append(OracleMethod(kind="oracle", name=free("oracle")))
+    if has_references and not any(s.actions == "library" for s in oracles):
+        specs.append(OracleMethod(kind="oracle", actions="library", name=free("oracle (library only)")))
+    return specs
 
 
 def _fit_all(scenario: sc.Scenario, specs: list, train: Dataset, fitted: list,

@@ -5,6 +5,7 @@ atomic writing of ``results.json``.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import time
@@ -16,6 +17,7 @@ import numpy as np
 import toolbox
 from toolbox import conseqopt as co
 from toolbox import scenario as sc
+from toolbox.comparisons import context_headroom, versus_fixed_list
 from toolbox.dataset import Dataset
 from toolbox.files import atomic_write_text
 from toolbox.methods import FittedMethod
@@ -95,12 +97,28 @@ def library_statistics(data: Dataset, n_known: int | None = None) -> dict:
     return stats
 
 
+def _curves(lists: np.ndarray, outcomes: np.ndarray, objective, success: np.ndarray,
+            available: int) -> co.SlotCurves:
+    """Slot curves whose regret counts only the columns the method may list."""
+    curves = co.slot_curves(lists, outcomes, objective, success)
+    if available >= outcomes.shape[1]:
+        return curves
+    regret = np.empty_like(curves.value)
+    previous = np.zeros(outcomes.shape[0])
+    for k in range(lists.shape[1]):
+        best = objective.marginal_gains(outcomes, lists[:, :k])[:, :available].max(axis=1)
+        regret[:, k] = np.maximum(best - (curves.value[:, k] - previous), 0.0)
+        previous = curves.value[:, k]
+    return dataclasses.replace(curves, regret=regret)
+
+
 def offline_results(scenario: sc.Scenario, train: Dataset, test: Dataset, objective, outcomes_test,
                     fitted: list[FittedMethod], confidence: float, resamples: int, n_known: int) -> dict:
     """Predict with every fitted method on ``test`` and measure its lists, slot by slot."""
     lists = {m.name: m.predict(test) for m in fitted}
-    curves = {name: co.slot_curves(l, outcomes_test, objective, test.success) for name, l in lists.items()}
-    oracle_name = next(m.name for m in fitted if m.role == "oracle")
+    curves = {m.name: _curves(lists[m.name], outcomes_test, objective, test.success,
+                              m.available_columns(test)) for m in fitted}
+    oracle_name = next(m.name for m in fitted if m.role == "oracle" and m.all_columns)
     fallback = None
     if scenario.report.fallback_action is not None:
         if scenario.report.fallback_action not in test.action_ids[test.n_library:]:
@@ -173,12 +191,27 @@ def offline_results(scenario: sc.Scenario, train: Dataset, test: Dataset, object
         "success-rate order (all actions)": np.argsort(-train.library_success()[:, :n_known].mean(axis=0),
                                                        kind="stable"),
     }
+    fixed = next((m.name for m in fitted if m.kind == "static_greedy"), None)
+    groups = _groups(test)
+    if fixed is not None:
+        results["versus_fixed_list"] = versus_fixed_list(curves, fixed, groups, confidence, resamples)
+    library_outcomes = (train.library_success() if outcomes_test.dtype == bool else train.library_cost())
+    results["context_headroom"] = context_headroom(
+        train.context(), library_outcomes[:, :n_known], test.context(),
+        outcomes_test[:, :n_known], test.success[:, :n_known], objective, scenario.slots,
+        confidence, resamples)
     results["anytime"] = {
         **{name: anytime(np.asarray(m["test_lists"]), test) for name, m in methods.items()
            if m["role"] not in ("oracle", "reference")},
         **{name: anytime(np.tile(o, (test.n, 1)), test) for name, o in order.items()},
     }
     return results
+
+
+def _groups(data: Dataset) -> np.ndarray | None:
+    """The environment groups a domain recorded (scene family, map), if every record has one."""
+    groups = [info.get("group") for info in data.info]
+    return None if any(g is None for g in groups) else np.asarray(groups, dtype=str)
 
 
 def code_version() -> dict:

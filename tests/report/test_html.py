@@ -110,7 +110,7 @@ def test_report_is_one_self_contained_file(run):
 def test_every_method_has_a_row_in_every_method_table(run):
     results, _, page = run
     names = list(results["methods"])
-    assert ODD_NAME in names and len(names) == 9
+    assert ODD_NAME in names and len(names) == 10  # the scenario's 8, the oracle and the library oracle
     parsed = _parse(page)
     slot_tables = [(h, rows) for h, rows in parsed.tables if h.startswith("k = ")]
     assert [h for h, _ in slot_tables] == [f"k = {k}" for k in range(1, results["sizes"]["slots"] + 1)]

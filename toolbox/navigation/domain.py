@@ -164,6 +164,10 @@ class NavigationDomain:
                                               time_s=elapsed, status=status))
         return evaluations
 
+    def environment_group(self, environment: RoverState) -> str:
+        """States of one map are not independent: comparisons also resample whole maps."""
+        return f"map {environment.map_index}"
+
     def features(self, environment: RoverState) -> Features:
         return self.state_features(environment.split, environment.map_index,
                                    np.asarray(environment.pose), np.asarray(environment.goal_m))
