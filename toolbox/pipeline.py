@@ -15,6 +15,7 @@ arrays. The domain protocol itself is in :mod:`toolbox.domain`.
 from __future__ import annotations
 
 import contextlib
+import difflib
 import logging
 import time
 from datetime import datetime, timezone
@@ -37,22 +38,25 @@ from toolbox.progress import bar
 from toolbox.results import offline_results, write_results
 from toolbox.store import Store
 
-__all__ = ["EvaluationError", "build_domain", "evaluate_methods", "run"]
+__all__ = ["EvaluationError", "build_domain", "evaluate_methods", "prepare", "run"]
 
 log = logging.getLogger("toolbox")
 
 
 def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
         scheduler: str | None = None, fresh: bool = False, progress: bool | None = None,
-        executor: Executor | None = None) -> dict:
-    """Run a scenario end to end; write ``results.json``; return the results."""
+        executor: Executor | None = None, domain: Domain | None = None) -> dict:
+    """Run a scenario end to end; write ``results.json``; return the results.
+
+    ``domain``: the scenario's domain from :func:`prepare` (built here when not given).
+    """
     from toolbox.parallel import make_executor
 
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     run_date = datetime.now(timezone.utc).isoformat(timespec="seconds")
-    domain = _checked_domain(scenario)
+    domain = prepare(scenario) if domain is None else domain
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
     key = evaluation_key(scenario, domain)
     with contextlib.ExitStack() as stack:
         if executor is None:
@@ -75,8 +79,10 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
     return results
 
 
-def _checked_domain(scenario: sc.Scenario) -> Domain:
-    """The scenario's domain, after the checks that need it (library size, capabilities)."""
+def prepare(scenario: sc.Scenario) -> Domain:
+    """The scenario's domain, after every check that needs it and no evaluation: the library
+    size, the reference actions methods and the report name, the capabilities asked for.
+    Raises :class:`~toolbox.scenario.ScenarioError` (located); writes nothing."""
     try:
         domain = build_domain(scenario)
     except ValueError as exc:  # a combination the schema alone cannot rule out
@@ -87,6 +93,17 @@ def _checked_domain(scenario: sc.Scenario) -> Domain:
                                 f"must be <= the library size ({n_library} actions"
                                 + (f", {scenario.new_actions} of them new" if scenario.new_actions else "")
                                 + f"); found {scenario.slots}")
+    references = list(domain.reference_ids())
+    named = [(("methods", i, "action"), m.action) for i, m in enumerate(scenario.methods)
+             if m.kind == "reference"]
+    if scenario.report.fallback_action is not None:
+        named.append((("report", "fallback_action"), scenario.report.fallback_action))
+    for loc, action in named:
+        if action not in references:
+            close = difflib.get_close_matches(action, references, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise sc.scenario_error(scenario, loc, f"unknown reference action {action!r}{hint}; "
+                                    f"this domain has {references or 'none'}")
     if scenario.evaluation.dagger_rounds and not isinstance(domain, PolicyStatesDomain):
         raise sc.scenario_error(scenario, ("evaluation", "dagger_rounds"),
                                 f"the {scenario.domain.kind} domain cannot roll out a fitted "
