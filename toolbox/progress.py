@@ -1,12 +1,24 @@
-"""Progress bars of the long stages (evaluation, fitting, the closed loop): one place decides
-whether they show."""
+"""Progress of the long stages (evaluation, fitting, the closed loop, the report's assets).
+
+On a terminal a tqdm bar with the time left; off a terminal (a log file, CI, a pipe) a line
+in the ``toolbox`` log at the start, at least every ``LOG_EVERY_S`` seconds, and at the end,
+each with the count done, the rate and the time left, so ``run.log`` shows that a long run
+is alive and when it will finish.
+"""
 
 from __future__ import annotations
 
+import logging
 import sys
-from collections.abc import Iterable
+import time
+from collections.abc import Iterable, Iterator
 
 from tqdm import tqdm
+
+LOG_EVERY_S = 30.0
+"""Largest gap between two progress lines in the log off a terminal."""
+
+log = logging.getLogger("toolbox")
 
 
 def hidden(progress: bool | None) -> bool:
@@ -14,7 +26,56 @@ def hidden(progress: bool | None) -> bool:
     return not sys.stderr.isatty() if progress is None else not progress
 
 
+class LoggedProgress:
+    """The part of tqdm's interface the stages use, reported as log lines."""
+
+    def __init__(self, iterable: Iterable | None, total: int | None, desc: str, unit: str,
+                 every_s: float = LOG_EVERY_S, clock=time.monotonic):
+        self.iterable, self.desc, self.unit, self.every_s, self.clock = iterable, desc, unit, every_s, clock
+        if total is None and iterable is not None and hasattr(iterable, "__len__"):
+            total = len(iterable)
+        self.total, self.n = total, 0
+        self._start = self._last = clock()
+        self._closed = False
+        log.info("%s: started (%s %s)", desc, "?" if total is None else total, unit)
+
+    def _line(self) -> str:
+        elapsed = self.clock() - self._start
+        rate = self.n / elapsed if elapsed > 0 else 0.0
+        text = f"{self.desc}: {self.n}" + (f"/{self.total}" if self.total is not None else "")
+        text += f" {self.unit} in {elapsed:.0f} s"
+        if self.total and rate > 0 and self.n < self.total:
+            text += f", about {(self.total - self.n) / rate:.0f} s left"
+        return text
+
+    def update(self, n: int = 1) -> None:
+        self.n += n
+        now = self.clock()
+        if now - self._last >= self.every_s:
+            self._last = now
+            log.info("%s", self._line())
+
+    def close(self) -> None:
+        if not self._closed:
+            self._closed = True
+            log.info("%s (done)", self._line())
+
+    def __iter__(self) -> Iterator:
+        for item in self.iterable:
+            yield item
+            self.update()
+        self.close()
+
+    def __enter__(self) -> "LoggedProgress":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def bar(iterable: Iterable | None = None, *, total: int | None = None, desc: str, unit: str,
-        progress: bool | None = None) -> tqdm:
-    """A tqdm bar on stderr, hidden off a terminal unless ``progress`` says otherwise."""
-    return tqdm(iterable, total=total, desc=desc, unit=unit, disable=hidden(progress))
+        progress: bool | None = None):
+    """A tqdm bar on a terminal (or when ``progress`` is True), else progress lines in the log."""
+    if hidden(progress):
+        return LoggedProgress(iterable, total, desc, unit)
+    return tqdm(iterable, total=total, desc=desc, unit=unit)

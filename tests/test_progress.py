@@ -1,0 +1,34 @@
+"""Progress off a terminal: a log line at the start, at least every 30 s, and at the end."""
+
+import logging
+
+from toolbox.progress import LoggedProgress, bar
+
+
+class Clock:
+    def __init__(self):
+        self.t = 0.0
+
+    def __call__(self):
+        return self.t
+
+
+def test_logged_progress_reports_every_interval_with_the_time_left(caplog):
+    clock = Clock()
+    with caplog.at_level(logging.INFO, logger="toolbox"):
+        with LoggedProgress(None, total=10, desc="evaluating", unit="env", every_s=30, clock=clock) as p:
+            for _ in range(4):
+                clock.t += 10
+                p.update()
+    lines = [r.getMessage() for r in caplog.records]
+    assert lines[0] == "evaluating: started (10 env)"
+    assert lines[1] == "evaluating: 3/10 env in 30 s, about 70 s left"  # the first after 30 s
+    assert lines[-1] == "evaluating: 4/10 env in 40 s, about 60 s left (done)"
+    assert len(lines) == 3
+
+
+def test_bar_off_a_terminal_iterates_and_logs(caplog):
+    with caplog.at_level(logging.INFO, logger="toolbox"):
+        items = list(bar(range(3), desc="fitting methods", unit="method", progress=False))
+    assert items == [0, 1, 2]
+    assert caplog.records[-1].getMessage().startswith("fitting methods: 3/3 method in")
