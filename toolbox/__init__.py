@@ -5,3 +5,10 @@ the two robot domains in :mod:`toolbox.manipulation` and :mod:`toolbox.navigatio
 """
 
 __version__ = "0.1.0"
+
+
+def load(folder, method: str | None = None):
+    """The planner of a run's saved model (``DIR/model``): see :mod:`toolbox.model`."""
+    from toolbox.model import load as _load
+
+    return _load(folder, method)

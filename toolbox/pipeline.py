@@ -33,6 +33,7 @@ from toolbox.domain import ClosedLoopDomain, Domain, PolicyStatesDomain, ReportC
 from toolbox.evaluation import (EvaluationError, build_domain, collect, environment_seed,
                                 evaluation_key)
 from toolbox.method_specs import OracleMethod, StaticGreedyMethod
+from toolbox.model import save_bundle
 from toolbox.methods import FittedMethod, build_method, objective_of, uses_success
 from toolbox.progress import bar
 from toolbox.results import offline_results, write_results
@@ -67,6 +68,8 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
         fitted: list[FittedMethod] = []
         results = evaluate_methods(scenario, domain, train, test, executor, fitted)
     results["assets"] = _domain_assets(scenario, domain, out_dir, key, datasets, results, fitted)
+    results["model"] = save_bundle(out_dir / "model", scenario, domain, fitted,
+                                   results["objective"]["normalizer"])
     times = np.concatenate([train.time_s.ravel(), test.time_s.ravel()])
     results["evaluation"] = {
         "key": key, "evaluated": stats.evaluated, "reused": stats.reused, "wall_s": stats.wall_s,

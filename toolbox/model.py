@@ -1,0 +1,269 @@
+"""The model a run leaves behind (``DIR/model/``) and the planning API that answers new queries.
+
+A bundle is a folder::
+
+    model/manifest.json        what was learned, from what, with which versions; file checksums
+    model/<method>.skops       each fitted method's estimator, in skops' format
+
+``manifest.json`` holds the scenario (as run), the library's action ids, the reference ids,
+the objective and its normalizer, the domain's evaluation key (what the robot, scenes and
+optimizer were), the toolbox / scikit-learn / Drake versions and a SHA-256 per file.
+Estimators are written with skops (``skops.io``), not pickle: loading builds objects of an
+allow-list of types only (this toolbox's learners and scikit-learn's estimators) and runs no
+code from the file. :func:`load` checks every checksum and version first and raises
+``ValueError`` naming the file or what differs.
+
+:class:`Planner` is the query side: ``select(environment)`` lists actions for one
+environment (the rover's N paths for a state, the arm's seeds for a scene) in
+milliseconds; ``plan(environment, budget)`` also evaluates them in order until one succeeds
+and returns what it did, with timings.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import time
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import toolbox
+from toolbox.domain import Domain, Evaluation, Features
+from toolbox.files import atomic_write_text
+from toolbox.store import as_stored
+
+BUNDLE_SCHEMA = 1
+MANIFEST = "manifest.json"
+TRUSTED_PREFIXES = ("toolbox.conseqopt.", "sklearn.")
+"""Types a bundle may contain: the toolbox's learners and scikit-learn's estimators."""
+
+
+def _version(package: str) -> str | None:
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def versions() -> dict[str, str | None]:
+    """The versions a bundle records and must match when loaded."""
+    return {"toolbox": toolbox.__version__, "scikit-learn": _version("scikit-learn"),
+            "numpy": _version("numpy"), "drake": _version("drake")}
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _slug(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "method"
+
+
+def save_bundle(folder: Path, scenario, domain: Domain, fitted: list, normalizer: float | None) -> dict:
+    """Write the fitted learners and baselines of a run to ``folder``; return its summary."""
+    import skops.io as sio
+
+    from toolbox.evaluation import evaluation_key
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    methods, files = [], {}
+    for method in fitted:
+        if method.role not in ("learned", "baseline"):
+            continue  # the oracle needs the outcomes; a reference action needs no model
+        name = f"{_slug(method.name)}.skops"
+        sio.dump(method.estimator, folder / name)
+        files[name] = _sha256(folder / name)
+        methods.append({"name": method.name, "kind": method.kind, "role": method.role,
+                        "file": name, "features": method.features, "n_fit": method.n_fit,
+                        "n_predict": method.n_predict})
+    manifest = {
+        "schema": BUNDLE_SCHEMA, "versions": versions(),
+        "scenario": scenario.model_dump(mode="json"), "scenario_hash": scenario.digest(),
+        "domain": scenario.domain.kind, "evaluation_key": evaluation_key(scenario, domain),
+        "action_ids": list(domain.action_ids()), "reference_ids": list(domain.reference_ids()),
+        "objective": {"kind": scenario.objective.kind, "normalizer": normalizer},
+        "slots": scenario.slots, "methods": methods, "files": files,
+    }
+    atomic_write_text(folder / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True))
+    return {"path": folder.name, "methods": [m["name"] for m in methods],
+            "bytes": sum((folder / f).stat().st_size for f in [*files, MANIFEST])}
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """What :meth:`Planner.plan` did for one query.
+
+    ``actions``: the listed actions in order; ``tried``: those evaluated (up to the first
+    success); ``success`` and ``action``: whether and which one succeeded; ``evaluation``: its
+    :class:`~toolbox.domain.Evaluation` (``arrays["trajectory"]`` for the arm), or the last
+    failure's; ``timings``: ``features_s``, ``predict_s``, ``evaluate_s``, ``total_s``.
+    """
+
+    actions: list[str]
+    tried: list[str]
+    success: bool
+    action: str | None
+    evaluation: Evaluation | None
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def trajectory(self) -> np.ndarray | None:
+        arrays = {} if self.evaluation is None else self.evaluation.arrays
+        return arrays.get("trajectory")
+
+
+class Planner:
+    """A loaded bundle: one fitted method, its library and the domain it was trained for."""
+
+    def __init__(self, folder: Path, manifest: dict, method: dict, estimator):
+        self.folder, self.manifest, self.method, self.estimator = folder, manifest, method, estimator
+        self.action_ids: list[str] = manifest["action_ids"]
+        self._domain: Domain | None = None
+        self._scenario = None
+
+    @property
+    def name(self) -> str:
+        return self.method["name"]
+
+    @property
+    def scenario(self):
+        """The scenario the bundle was trained by (validated again)."""
+        if self._scenario is None:
+            from toolbox.scenario import Scenario
+
+            self._scenario = Scenario.model_validate_json(json.dumps(self.manifest["scenario"]))
+        return self._scenario
+
+    @property
+    def domain(self) -> Domain:
+        """The domain, built on first use (for the arm: Drake plants; for the rover: maps)."""
+        if self._domain is None:
+            from toolbox.evaluation import build_domain, evaluation_key
+
+            domain = build_domain(self.scenario)
+            key = evaluation_key(self.scenario, domain)
+            if key != self.manifest["evaluation_key"] or list(domain.action_ids()) != self.action_ids:
+                raise ValueError(f"{self.folder}: this toolbox builds a different domain or library "
+                                 "from the bundle's scenario than the one the bundle was trained on")
+            self._domain = domain
+        return self._domain
+
+    def environment(self, split: str, index: int):
+        """Environment ``index`` of ``split`` of the training scenario, built from its seed."""
+        from toolbox.evaluation import environment_seed
+
+        return self.domain.environment(split, index, environment_seed(self.scenario.random_seed, split, index))
+
+    def _budget(self, budget: int | None) -> int:
+        limit = self.method["n_predict"]
+        budget = self.manifest["slots"] if budget is None else budget
+        if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or not 1 <= budget <= limit:
+            raise ValueError(f"The 'budget' parameter must be an int in [1, {limit}]. Got {budget!r} instead.")
+        return int(budget)
+
+    def select_from_features(self, features: Features, budget: int | None = None) -> list[str]:
+        """The first ``budget`` actions of the method's list for features of one environment."""
+        from toolbox import conseqopt as co
+
+        n = self._budget(budget)
+        if self.method["features"] == "X":
+            x = features.X if features.X is not None else np.ravel(features.F)
+            inputs = as_stored(np.asarray(x, dtype=float))[None]
+        else:
+            F = features.F
+            if F is None:
+                F = co.context_action_features(as_stored(np.asarray(features.X, dtype=float))[None],
+                                               self.method["n_predict"])[0]
+            inputs = as_stored(np.asarray(F, dtype=float)[: self.method["n_predict"]])[None]
+        picks = self.estimator.predict(inputs.astype(float), n_slots=n)[0]
+        return [self.action_ids[int(j)] for j in picks]
+
+    def select(self, environment: Any, budget: int | None = None) -> list[str]:
+        """The first ``budget`` actions of the method's list for one environment."""
+        return self.select_from_features(self.domain.features(environment), budget)
+
+    def plan(self, environment: Any, budget: int | None = None) -> PlanResult:
+        """List ``budget`` actions, then evaluate them in order until one succeeds."""
+        t0 = time.perf_counter()
+        features = self.domain.features(environment)
+        t1 = time.perf_counter()
+        actions = self.select_from_features(features, budget)
+        t2 = time.perf_counter()
+        tried, last = [], None
+        for action in actions:
+            tried.append(action)
+            last = self.domain.evaluate(environment, [action])[0]
+            if last.success:
+                break
+        t3 = time.perf_counter()
+        ok = last is not None and last.success
+        return PlanResult(actions, tried, ok, tried[-1] if ok else None, last,
+                          {"features_s": t1 - t0, "predict_s": t2 - t1, "evaluate_s": t3 - t2,
+                           "total_s": t3 - t0})
+
+
+def _manifest(folder: Path) -> dict:
+    path = folder / MANIFEST
+    if not path.is_file():
+        raise ValueError(f"{path}: not found; a bundle is the model/ folder a run writes "
+                         "(python -m toolbox.run SCENARIO.yaml)")
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a bundle manifest (truncated or corrupt: {exc})") from None
+    if not isinstance(manifest, dict) or manifest.get("schema") != BUNDLE_SCHEMA:
+        raise ValueError(f"{path}: not a bundle manifest of schema {BUNDLE_SCHEMA}")
+    return manifest
+
+
+def _check(folder: Path, manifest: dict) -> None:
+    here = versions()
+    differ = [f"{k} {v} (this installation: {here.get(k)})" for k, v in manifest["versions"].items()
+              if k != "drake" and here.get(k) != v]
+    if differ:
+        raise ValueError(f"{folder}: the bundle was written with {', '.join(differ)}; retrain with "
+                         "python -m toolbox.run on this installation")
+    for name, digest in manifest["files"].items():
+        path = folder / name
+        if Path(name).name != name or not path.is_file():
+            raise ValueError(f"{path}: listed in the manifest but missing")
+        if _sha256(path) != digest:
+            raise ValueError(f"{path}: checksum mismatch (the file was changed after the run wrote it)")
+
+
+def load(folder, method: str | None = None) -> Planner:
+    """The planner of one method of a bundle (default: its first learned method).
+
+    Raises ``ValueError`` for a missing or corrupt bundle, a changed file, another toolbox or
+    scikit-learn version, or an unknown method name.
+    """
+    import skops.io as sio
+
+    folder = Path(folder)
+    manifest = _manifest(folder)
+    _check(folder, manifest)
+    entries = {m["name"]: m for m in manifest["methods"]}
+    if not entries:
+        raise ValueError(f"{folder}: the bundle holds no fitted method")
+    if method is None:
+        method = next((m["name"] for m in manifest["methods"] if m["role"] == "learned"),
+                      manifest["methods"][0]["name"])
+    if method not in entries:
+        raise ValueError(f"The 'method' parameter must be one of {list(entries)}. Got {method!r} instead.")
+    path = folder / entries[method]["file"]
+    untrusted = sio.get_untrusted_types(file=path)
+    refused = [t for t in untrusted if not t.startswith(TRUSTED_PREFIXES)]
+    if refused:
+        raise ValueError(f"{path}: holds types outside the allow-list: {refused[:5]}")
+    estimator = sio.load(path, trusted=untrusted)
+    return Planner(folder, manifest, entries[method], estimator)

@@ -1,0 +1,51 @@
+"""``python -m toolbox.plan MODEL_DIR --index K``: answer one query with a run's saved model.
+
+Loads ``MODEL_DIR`` (the ``model/`` folder a run writes), builds environment K of a split of
+the scenario it was trained by (default: test) and prints the method's list, the actions
+tried in order until one succeeded, where it succeeded, and the timings. Exit status 0 when
+an action succeeded, 1 when none did, 2 on bad input (one line).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m toolbox.plan", description=__doc__.split("\n\n")[0])
+    parser.add_argument("model", help="a run's model folder, e.g. reports/quickstart_manipulation/model")
+    parser.add_argument("--index", type=int, default=0, help="environment index (default 0)")
+    parser.add_argument("--split", choices=("train", "test"), default="test")
+    parser.add_argument("--budget", type=int, default=None, help="actions to list (default: the run's N)")
+    parser.add_argument("--method", default=None, help="method name (default: the first learned one)")
+    parser.add_argument("--select-only", action="store_true", help="list the actions, evaluate none")
+    args = parser.parse_args(argv)
+    from toolbox.model import load
+
+    try:
+        planner = load(args.model, args.method)
+        size = planner.scenario.train if args.split == "train" else planner.scenario.test
+        if not 0 <= args.index < size:
+            raise ValueError(f"--index must be in [0, {size}) for the {args.split} split; found {args.index}")
+        planner._budget(args.budget)
+        environment = planner.environment(args.split, args.index)
+        if args.select_only:
+            print(f"{planner.name}: {', '.join(planner.select(environment, args.budget))}")
+            return 0
+        result = planner.plan(environment, args.budget)
+    except ValueError as exc:
+        print(" ".join(str(exc).split()), file=sys.stderr)
+        return 2
+    t = result.timings
+    print(f"{planner.name}, {args.split} environment {args.index}: listed {', '.join(result.actions)}")
+    print(f"tried {', '.join(result.tried)}: " + (f"{result.action} succeeded"
+          + (f" (cost {result.evaluation.cost:.4g})" if result.evaluation else "") if result.success
+          else "none succeeded"))
+    print(f"features {1e3 * t['features_s']:.2f} ms, prediction {1e3 * t['predict_s']:.2f} ms, "
+          f"evaluation {1e3 * t['evaluate_s']:.1f} ms, total {1e3 * t['total_s']:.1f} ms")
+    return 0 if result.success else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
