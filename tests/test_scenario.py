@@ -69,10 +69,16 @@ CASES = [
     ("unknown-domain", GOOD.replace("kind: synthetic", "kind: synthetik"), "s.yaml:7:9: domain.kind: unknown kind 'synthetik' (did you mean 'synthetic'?)"),
     ("unknown-method", GOOD.replace("kind: static_greedy", "kind: static_gredy"), "s.yaml:14:12: methods.2.kind: unknown kind 'static_gredy' (did you mean 'static_greedy'?)"),
     ("missing-key", GOOD.replace("test: 10\n", ""), "s.yaml:1:1: test: required key is missing"),
-    ("duplicate-method-name", GOOD.replace("{kind: static_greedy}", "{kind: static_greedy, name: ConSeqOpt}"), "duplicate method name 'ConSeqOpt'"),
+    ("duplicate-method-name", GOOD.replace("{kind: static_greedy}", "{kind: static_greedy, name: ConSeqOpt}"),
+     "s.yaml:14:33: methods.2.name: duplicate method name 'ConSeqOpt' (also methods.0)"),
     ("bad-name", GOOD.replace("name: tiny", "name: 'my run!'"), "s.yaml:1:7: name: String should match pattern"),
     ("method-budget-not-run", GOOD.replace("{kind: static_greedy}", "{kind: static_greedy, closed_loop_slots: [2]}"),
-     "methods.2.closed_loop_slots.0: must be one of the closed-loop budgets [3]; found 2"),
+     "s.yaml:14:47: methods.2.closed_loop_slots.0: must be one of the closed-loop budgets [3]; found 2"),
+    ("validator-names-a-key", GOOD.replace("kind: synthetic\n  n_actions: 12\n  n_groups: 4",
+                                            "kind: navigation\n  map: {kind: procedural, roads: {terrain: highway}}"),
+     "s.yaml:8:44: domain.map.roads.terrain: unknown terrain class 'highway'; choose from ['road', "),
+    ("exponent-float-not-finite", GOOD.replace("n_groups: 4", "n_groups: 4\n  penalty: 1e999"),
+     "s.yaml:10:12: domain.penalty: must be finite; found inf"),
 ]
 
 
@@ -96,6 +102,42 @@ def test_modules_import_in_any_order(first):
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
+def test_every_problem_on_its_own_located_line(tmp_path):
+    text = GOOD.replace("train: 20", "train: yes").replace("n_groups: 4", "n_grups: 4")
+    path = _write(tmp_path, text.replace("n_epochs: 3", "n_epochs: -1"))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.problems == [
+        f"{path}:3:8: train: Input should be a valid integer; found True (YAML reads yes/no/on/off/true/false as booleans)",
+        f"{path}:9:3: domain.n_grups: unknown key (did you mean 'n_groups'?)",
+        f"{path}:13:44: methods.1.estimator.n_epochs: Input should be greater than or equal to 1; found -1",
+    ]
+    assert str(info.value).startswith(info.value.problems[0] + "\n")
+
+
+def test_check_command_prints_the_resolved_scenario_and_its_digest(tmp_path):
+    good, bad = _write(tmp_path, GOOD), _write(tmp_path, GOOD.replace("slots: 3", "slots: 0"), "bad.yaml")
+    done = subprocess.run([sys.executable, "-m", "toolbox.scenario", "check", str(good)],
+                          capture_output=True, text=True, check=True)
+    scenario = load_scenario(good)
+    assert yaml.safe_load(done.stdout) == scenario.model_dump(mode="json")
+    assert done.stdout.splitlines()[-1] == f"# digest: {scenario.digest()}"
+    failed = subprocess.run([sys.executable, "-m", "toolbox.scenario", "check", str(bad)],
+                            capture_output=True, text=True)
+    assert (failed.returncode, failed.stdout) == (2, "")
+    assert failed.stderr == f"{bad}:5:8: slots: Input should be greater than or equal to 1; found 0\n"
+
+
+def test_scenario_help_is_short():
+    done = subprocess.run([sys.executable, "-m", "toolbox.scenario", "--help"], capture_output=True,
+                          text=True, check=True)
+    assert len(done.stdout.splitlines()) <= 6
+    assert "check FILE" in done.stdout and "reference [--readme README.md]" in done.stdout
+    wrong = subprocess.run([sys.executable, "-m", "toolbox.scenario", "chekc", "x.yaml"],
+                           capture_output=True, text=True)
+    assert wrong.returncode == 2 and wrong.stderr.startswith("usage: python -m toolbox.scenario check FILE")
+
+
 def test_missing_file():
     with pytest.raises(ScenarioError, match=re.escape("nope.yaml:1:1: scenario file not found")):
         load_scenario("nope.yaml")
@@ -112,6 +154,8 @@ def test_referenced_file_must_exist(tmp_path):
     assert found.image == str((tmp_path / "there.png").resolve())
     with pytest.raises(pydantic.ValidationError, match="file not found"):
         WithFile.model_validate_json('{"image": "gone.png"}', context={"base_dir": str(tmp_path)})
+    with pytest.raises(pydantic.ValidationError, match=re.escape(f"not a regular file: {tmp_path}")):
+        WithFile.model_validate_json('{"image": "."}', context={"base_dir": str(tmp_path)})
 
 
 # --- fuzz: mutate the real scenario files; only ScenarioError may escape ----------------------

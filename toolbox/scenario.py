@@ -16,10 +16,11 @@ A scenario is one YAML file::
 
 The ``methods:`` entries and their estimators are the models of :mod:`toolbox.method_specs`;
 :func:`load_scenario` (in :mod:`toolbox.scenario_loading`) reads a file into a frozen
-:class:`Scenario` or raises :class:`ScenarioError` whose message starts ``FILE:LINE:COL:``.
-Both modules' names stay importable from here. ``python -m toolbox.scenario`` prints the
-field reference of :mod:`toolbox.scenario_reference` (``--readme README.md`` rewrites the
-README's copy).
+:class:`Scenario` or raises :class:`ScenarioError` with one ``FILE:LINE:COL:`` line per
+problem. Both modules' names stay importable from here. On the command line::
+
+    python -m toolbox.scenario check FILE                  # the resolved scenario and its digest
+    python -m toolbox.scenario reference [--readme README.md]  # the field reference
 """
 
 from __future__ import annotations
@@ -81,7 +82,14 @@ __all__ = [
 
 
 class ScenarioError(ValueError):
-    """Bad scenario input; the message starts with ``FILE:LINE:COL:``."""
+    """Bad scenario input: one line per problem, each ``FILE:LINE:COL: dotted.key: ...``.
+
+    The first line is the first problem; commands print the whole message as it is.
+    """
+
+    @property
+    def problems(self) -> list[str]:
+        return str(self).splitlines()
 
 
 # --- objective, evaluation, report ----------------------------------------------------------
@@ -219,9 +227,40 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-if __name__ == "__main__":
+USAGE = """\
+usage: python -m toolbox.scenario check FILE | reference [--readme README.md]
+  check FILE      validate FILE; print the resolved scenario and its digest (exit 0),
+                  or its problems, one located line each (exit 2)
+  reference       print the field reference; --readme README.md rewrites the README's copy"""
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``check FILE`` or ``reference [--readme README.md]`` (also bare, or just ``--readme``)."""
     import sys
 
-    from toolbox.scenario_reference import main
+    import yaml
 
-    sys.exit(main(sys.argv[1:]))
+    from toolbox import scenario_loading, scenario_reference
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv in (["-h"], ["--help"]):
+        print(USAGE)
+        return 0
+    command, rest = (argv[0], argv[1:]) if argv[:1] in (["check"], ["reference"]) else ("reference", argv)
+    if command == "reference" and (rest == [] or (len(rest) == 2 and rest[0] == "--readme")):
+        return scenario_reference.main(rest)
+    if command == "check" and len(rest) == 1:
+        try:  # the classes of toolbox.scenario, also when this file runs as __main__
+            scenario = scenario_loading.load_scenario(rest[0])
+        except scenario_loading.ScenarioError as exc:
+            print(exc, file=sys.stderr)
+            return 2
+        print(yaml.safe_dump(scenario.model_dump(mode="json"), sort_keys=False, allow_unicode=True), end="")
+        print(f"# digest: {scenario.digest()}")
+        return 0
+    print(USAGE, file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

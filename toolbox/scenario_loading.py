@@ -1,12 +1,19 @@
 """Loading a scenario file, with errors that name file, line, column and key.
 
-:func:`load_scenario` reads one YAML file (plain YAML, duplicate keys rejected) and validates
-it as a :class:`~toolbox.scenario.Scenario`. Every bad input raises
-:class:`~toolbox.scenario.ScenarioError` whose message starts ``FILE:LINE:COL:`` and names the
-dotted key path, what was expected, what was found, and a did-you-mean for a misspelt key or
-choice: pydantic's error ``loc`` is mapped onto the marks of ``yaml.compose``, and the
-allowed keys at a ``loc`` come from walking the models along it. :func:`scenario_error`
-builds the same kind of message for checks made after loading.
+:func:`load_scenario` reads one YAML file and validates it as a
+:class:`~toolbox.scenario.Scenario`. Every bad input raises
+:class:`~toolbox.scenario.ScenarioError` with one line per problem (at most
+:data:`MAX_PROBLEMS`), each ``FILE:LINE:COL: dotted.key: what was expected; found …`` with a
+did-you-mean for a misspelt key or choice: pydantic's error ``loc`` is mapped onto the marks
+of ``yaml.compose``, and the allowed keys at a ``loc`` come from walking the models along it.
+A validator's message that starts with a dotted key path (``map.legend.0.terrain: ...``) is
+located at that key. :func:`scenario_error` builds the same kind of message for checks made
+after loading.
+
+The file itself is read by :func:`toolbox.scenario_yaml.read_yaml`, which bounds what a
+hostile file can cost (size, nesting, aliases) before any Python object is built. Every value
+shown in a message is cut at 80 characters and control characters are escaped, so each
+problem is one line.
 """
 
 from __future__ import annotations
@@ -14,74 +21,36 @@ from __future__ import annotations
 import difflib
 import json
 import re
-import types
 import typing
+import weakref
 from pathlib import Path
-from typing import Annotated, Any, Union
 
 import yaml
 from pydantic import ValidationError
 
 from toolbox import registry
 from toolbox.scenario import Scenario, ScenarioError
-from toolbox.schema import StrictModel
+from toolbox.scenario_yaml import MAX_SHOWN, dotted, line, read_yaml, shown
+from toolbox.schema import is_model, iter_models, tag_of, union_members
 
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that rejects duplicate keys instead of keeping the last one."""
-
-    def construct_mapping(self, node, deep=False):
-        seen: dict[Any, yaml.Node] = {}
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            if key in seen:
-                first = seen[key].start_mark
-                raise yaml.constructor.ConstructorError(
-                    None, None,
-                    f"duplicate key {key!r} (first defined at line {first.line + 1})",
-                    key_node.start_mark,
-                )
-            seen[key] = key_node
-        return super().construct_mapping(node, deep=deep)
+MAX_PROBLEMS = 20
 
 
 def load_scenario(path) -> Scenario:
     """Load and validate a scenario file; raise :class:`ScenarioError` on any bad input."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}:1:1: scenario file not found") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}:1:1: cannot read scenario file ({exc})") from None
-    try:
-        root = yaml.compose(text, Loader=_UniqueKeyLoader)
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-        problem = exc.problem or exc.context or "invalid YAML"
-        if not problem.startswith("duplicate key"):
-            problem = f"YAML syntax error: {problem}"
-        raise ScenarioError(f"{path}:{line}:{col}: {problem}") from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}:1:1: YAML error: {exc}") from None
-    if data is None:
-        raise ScenarioError(f"{path}:1:1: the scenario file is empty; expected a mapping of "
-                            f"keys such as {', '.join(list(Scenario.model_fields)[:6])}")
+    root, data = read_yaml(path)
+    if root is None:
+        raise ScenarioError(line(f"{path}:1:1", "the scenario file is empty; expected a mapping of keys "
+                                 f"such as {', '.join(list(Scenario.model_fields)[:6])}"))
     if not isinstance(data, dict):
-        mark = root.start_mark
-        raise ScenarioError(f"{path}:{mark.line + 1}:{mark.column + 1}: the top level must be a "
-                            f"mapping of keys; found {type(data).__name__}")
+        raise ScenarioError(line(_position(path, root), "the top level must be a mapping of keys; "
+                                 f"found {type(data).__name__}"))
+    context = {"base_dir": str(path.parent), "check_files": True}
     try:
-        payload = json.dumps(data, default=str)
-        scenario = Scenario.model_validate_json(payload, context={"base_dir": str(path.parent)})
+        scenario = Scenario.model_validate_json(json.dumps(data), context=context)
     except ValidationError as exc:
-        errors = exc.errors()
-        more = f" (+{len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})" if len(errors) > 1 else ""
-        raise ScenarioError(_format_error(path, root, errors[0]) + more) from None
-    except TypeError as exc:  # e.g. a non-string mapping key
-        raise ScenarioError(f"{path}:1:1: unsupported YAML content ({exc})") from None
+        raise ScenarioError("\n".join(_problems(path, root, exc.errors()))) from None
     scenario._source = path
     return scenario
 
@@ -93,38 +62,66 @@ def scenario_error(scenario: Scenario, loc: tuple, message: str) -> ScenarioErro
     """
     path = scenario.source
     if path is None:
-        return ScenarioError(f"<scenario>:1:1: {'.'.join(map(str, loc))}: {message}")
-    root = yaml.compose(path.read_text(encoding="utf-8"), Loader=_UniqueKeyLoader)
+        return ScenarioError(line("<scenario>:1:1", f"{dotted(list(loc))}: {message}"))
+    try:
+        root, _ = read_yaml(path)
+    except ScenarioError:  # the file changed since it was loaded
+        root = None
+    if root is None:
+        return ScenarioError(line(f"{path}:1:1", f"{dotted(list(loc))}: {message}"))
     node, keys, _ = _locate(root, loc)
-    mark = node.start_mark
-    return ScenarioError(f"{path}:{mark.line + 1}:{mark.column + 1}: {'.'.join(keys)}: {message}")
+    return ScenarioError(line(_position(path, node), f"{dotted(keys)}: {message}"))
 
 
-def _locate(root: yaml.Node, loc: tuple) -> tuple[yaml.Node, list[str], bool]:
+# --- validation errors onto the YAML ---------------------------------------------------------
+def _problems(path: Path, root: yaml.Node, errors: list[dict]) -> list[str]:
+    """One located line per distinct problem, at most :data:`MAX_PROBLEMS` of them."""
+    distinct: dict[tuple, dict] = {}
+    for error in errors:  # a union reports one error per member it tried, at the same node
+        node, keys, _ = _locate(root, tuple(error.get("loc", ())))
+        distinct.setdefault((id(node), *map(str, keys)), error)
+    lines = [_format_error(path, root, error) for error in list(distinct.values())[:MAX_PROBLEMS]]
+    if len(distinct) > MAX_PROBLEMS:
+        rest = len(distinct) - MAX_PROBLEMS
+        lines[-1] += f" (+{rest} more problem{'s' if rest > 1 else ''})"
+    return lines
+
+
+_ENTRIES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _entry(node: yaml.MappingNode, key: str):
+    """The (key node, value node) of ``key`` in a mapping node, or None (indexed once)."""
+    if node not in _ENTRIES:
+        _ENTRIES[node] = {k.value: (k, v) for k, v in node.value if isinstance(k, yaml.ScalarNode)}
+    return _ENTRIES[node].get(key)
+
+
+def _locate(root: yaml.Node, loc: tuple) -> tuple[yaml.Node, list, bool]:
     """Deepest YAML node along pydantic's ``loc``; the YAML key path; whether all matched."""
     node, keys, complete = root, [], True
     for part in loc:
         if isinstance(node, yaml.MappingNode):
-            match = next(((k, v) for k, v in node.value if k.value == str(part)), None)
+            match = _entry(node, str(part))
             if match is None:
                 if part in _union_tags():  # a discriminated union's tag in the loc
                     continue
                 complete = False
-                keys.append(str(part))
+                keys.append(part)
                 break
-            keys.append(str(part))
+            keys.append(part)
             node = match[1]
         elif isinstance(node, yaml.SequenceNode) and isinstance(part, int):
             if part >= len(node.value):
                 complete = False
                 break
-            keys.append(str(part))
+            keys.append(part)
             node = node.value[part]
-        elif part in _union_tags():
-            continue
+        elif isinstance(part, str) and (part in _union_tags() or isinstance(node, yaml.ScalarNode)):
+            continue  # a union's tag, or the name of the union member that was tried
         else:
             complete = False
-            keys.append(str(part))
+            keys.append(part)
             break
     return node, keys, complete
 
@@ -132,11 +129,8 @@ def _locate(root: yaml.Node, loc: tuple) -> tuple[yaml.Node, list[str], bool]:
 def _key_node(root: yaml.Node, loc: tuple) -> yaml.Node | None:
     """The key node of the last element of ``loc`` (for an unknown key)."""
     parent, _, _ = _locate(root, loc[:-1])
-    if isinstance(parent, yaml.MappingNode):
-        for k, _ in parent.value:
-            if k.value == str(loc[-1]):
-                return k
-    return None
+    match = _entry(parent, str(loc[-1])) if isinstance(parent, yaml.MappingNode) else None
+    return match[0] if match else None
 
 
 def _format_error(path: Path, root: yaml.Node, error: dict) -> str:
@@ -144,17 +138,14 @@ def _format_error(path: Path, root: yaml.Node, error: dict) -> str:
     kind = error.get("type", "")
     node, keys, complete = _locate(root, loc)
     if kind == "extra_forbidden":
-        key_node = _key_node(root, loc)
-        node = key_node or node
+        node = _key_node(root, loc) or node
         allowed = _allowed_keys(loc[:-1])
         hint = _did_you_mean(str(loc[-1]), allowed)
-        where = _position(path, node)
         choices = f"; allowed keys: {', '.join(allowed)}" if allowed and not hint else ""
-        return f"{where}: {'.'.join(keys)}: unknown key{hint}{choices}"
-    where = _position(path, node)
-    dotted = ".".join(keys) or "<top level>"
+        return line(_position(path, node), f"{dotted(keys)}: unknown key{hint}{choices}")
+    where, path_text = _position(path, node), dotted(keys)
     if kind == "missing":
-        return f"{where}: {dotted}: required key is missing"
+        return line(where, f"{path_text}: required key is missing")
     if kind in ("union_tag_invalid", "union_tag_not_found"):
         if complete and isinstance(node, yaml.MappingNode):
             node = next((v for k, v in node.value if k.value == "kind"), node)
@@ -162,26 +153,28 @@ def _format_error(path: Path, root: yaml.Node, error: dict) -> str:
         ctx = error.get("ctx", {})
         expected = [t.strip(" '\"") for t in str(ctx.get("expected_tags", "")).split(",")]
         expected = [t for t in expected if t]
-        found = ctx.get("tag")
         if kind == "union_tag_not_found":
-            return (f"{where}: {dotted}: missing 'kind' (one of {', '.join(expected)})")
+            return line(where, f"{path_text}: missing 'kind' (one of {', '.join(expected)})")
+        found = ctx.get("tag")
         hint = _did_you_mean(str(found), expected)
-        return (f"{where}: {dotted}.kind: unknown kind {found!r}{hint}; expected one of "
-                f"{', '.join(expected)}")
+        return line(where, f"{path_text}.kind: unknown kind {shown(found)}{hint}; expected one of "
+                            f"{', '.join(expected)}")
     found = error.get("input")
-    message = error.get("msg", "invalid value")
-    message = re.sub(r"^Value error, ", "", message)
+    message = re.sub(r"^Value error, ", "", error.get("msg", "invalid value"))
+    if kind == "value_error" and (inner := re.match(r"^([\w.]+): (.+)$", message, re.S)):
+        sub = [int(p) if p.isdigit() else p for p in inner[1].split(".")]
+        sub_node, _, _ = _locate(root, loc + tuple(sub))
+        if sub_node is not node:  # the validator named a key below its model, and it is there
+            return line(_position(path, sub_node), f"{dotted(keys + sub)}: {inner[2]}")
+    if kind == "finite_number":
+        message = "must be finite"
     hint = ""
     if isinstance(found, bool) and ("integer" in message or "number" in message or "string" in message):
         hint = " (YAML reads yes/no/on/off/true/false as booleans)"
-    if isinstance(found, (dict, list)):
-        found_text = type(found).__name__
-    else:
-        found_text = repr(found)
+    found_text = type(found).__name__ if isinstance(found, (dict, list)) else shown(found)
     if kind == "literal_error":
-        expected = re.findall(r"'([^']*)'", message)
-        hint = _did_you_mean(str(found), expected) + hint
-    return f"{where}: {dotted}: {message}; found {found_text}{hint}"
+        hint = _did_you_mean(str(found), re.findall(r"'([^']*)'", message)) + hint
+    return line(where, f"{path_text}: {message}; found {found_text}{hint}")
 
 
 def _position(path: Path, node: yaml.Node) -> str:
@@ -190,36 +183,13 @@ def _position(path: Path, node: yaml.Node) -> str:
 
 
 def _did_you_mean(word: str, choices: list[str]) -> str:
+    if len(word) > MAX_SHOWN:
+        return ""
     close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 # --- walking the models along a loc (for did-you-mean) --------------------------------------
-def _union_members(annotation) -> list:
-    origin = typing.get_origin(annotation)
-    if origin is Annotated:
-        return _union_members(typing.get_args(annotation)[0])
-    if origin in (Union, types.UnionType):
-        return [m for a in typing.get_args(annotation) for m in _union_members(a)]
-    return [annotation]
-
-
-def _tag_of(model) -> str | None:
-    field = getattr(model, "model_fields", {}).get("kind")
-    if field is None:
-        return None
-    args = typing.get_args(field.annotation)
-    return str(args[0]) if args else None
-
-
-def _iter_models(annotation):
-    for member in _union_members(annotation):
-        if _is_model(member):
-            yield member
-        for arg in typing.get_args(member):
-            yield from _iter_models(arg)
-
-
 _TAGS: set[str] | None = None
 
 
@@ -241,36 +211,32 @@ def _union_tags() -> set[str]:
             if model in seen:
                 continue
             seen.add(model)
-            tag = _tag_of(model)
+            tag = tag_of(model)
             if tag:
                 tags.add(tag)
             for field in model.model_fields.values():
-                stack.extend(_iter_models(field.annotation))
+                stack.extend(iter_models(field.annotation))
         _TAGS = tags
     return _TAGS
-
-
-def _is_model(obj) -> bool:
-    return isinstance(obj, type) and issubclass(obj, StrictModel)
 
 
 def _allowed_keys(loc: tuple) -> list[str]:
     """Field names of the model at ``loc`` (following union tags and list indices)."""
     candidates: list = [Scenario]
     for part in loc:
-        tagged = [c for c in candidates if _is_model(c) and _tag_of(c) == part]
+        tagged = [c for c in candidates if is_model(c) and tag_of(c) == part]
         if tagged:  # pydantic puts a discriminated union's tag into the loc
             candidates = tagged
             continue
         following: list = []
         for cand in candidates:
-            if _is_model(cand) and part in cand.model_fields:
-                following += _union_members(cand.model_fields[part].annotation)
+            if is_model(cand) and part in cand.model_fields:
+                following += union_members(cand.model_fields[part].annotation)
             elif typing.get_origin(cand) in (list, tuple) and isinstance(part, int):
-                following += [m for a in typing.get_args(cand)[:1] for m in _union_members(a)]
+                following += [m for a in typing.get_args(cand)[:1] for m in union_members(a)]
         candidates = following
     keys: list[str] = []
     for cand in candidates:
-        if _is_model(cand):
+        if is_model(cand):
             keys.extend(k for k in cand.model_fields if k not in keys)
     return keys

@@ -29,7 +29,7 @@ from pydantic.fields import FieldInfo
 from pydantic_core import to_jsonable_python
 
 from toolbox.scenario import Scenario
-from toolbox.scenario_loading import _is_model, _iter_models, _tag_of, _union_members
+from toolbox.schema import is_model, iter_models, tag_of, union_members
 
 README_MARKERS = ("<!-- reference:start -->", "<!-- reference:end -->")
 
@@ -47,7 +47,7 @@ def models() -> list[type[BaseModel]]:
         seen.add(model)
         order.append(model)
         for field in model.model_fields.values():
-            queue.extend(m for m in _iter_models(field.annotation) if m not in seen)
+            queue.extend(m for m in iter_models(field.annotation) if m not in seen)
     return order
 
 
@@ -103,11 +103,11 @@ def _one_line(text: str) -> str:
 
 
 def _type_text(annotation) -> str:
-    members = _union_members(annotation)
+    members = union_members(annotation)
     parts = []
     for m in members:
-        if _is_model(m):
-            tag = _tag_of(m)
+        if is_model(m):
+            tag = tag_of(m)
             parts.append(f"`{m.__name__}`" + (f" (kind `{tag}`)" if tag else ""))
         elif m is type(None):
             parts.append("null")
@@ -163,7 +163,7 @@ def _label(model: BaseModel) -> tuple[str, str]:
     name = getattr(model, "name", None)
     if isinstance(name, str):
         return "name", name
-    tag = _tag_of(type(model))
+    tag = tag_of(type(model))
     return ("kind", tag) if tag else ("", type(model).__name__)
 
 

@@ -1,18 +1,28 @@
-"""The one strict base model of every scenario section.
+"""The one strict base model of every scenario section, and walking the models' types.
 
 ``extra="forbid"`` turns a misspelt key into an error instead of a silently dropped value;
-``strict=True`` keeps ``yes`` from becoming ``1``; ``frozen=True`` makes a loaded scenario
+``strict=True`` keeps ``yes`` from becoming ``1``; ``allow_inf_nan=False`` rejects ``.inf``,
+``1e400`` and ``.nan`` in every float field; ``frozen=True`` makes a loaded scenario
 immutable, so that its hash (the evaluation store's key) cannot drift after loading;
 ``use_attribute_docstrings=True`` makes the docstring under a field its ``description`` (unless
 it has one), which the README's field reference prints. Domain sections
 (``toolbox/manipulation/config.py``, ``toolbox/navigation/config.py``) derive from
 :class:`StrictModel` too.
+
+:func:`png_size` reads an image file's header for validators of referenced files.
+:func:`union_members`, :func:`iter_models` and :func:`tag_of` take a field's annotation apart
+(unions, ``Annotated``, lists) for the loader's did-you-mean and the field reference.
 """
 
 from __future__ import annotations
 
+import os
+import stat
+import types
+import typing
+import warnings
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Union
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationInfo
 
@@ -20,18 +30,83 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationInfo
 class StrictModel(BaseModel):
     """Closed, strict and frozen pydantic model."""
 
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True,
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False,
                               use_attribute_docstrings=True)
 
 
+def check_files(info: ValidationInfo) -> bool:
+    """Whether validators should read referenced files (``load_scenario`` asks for it).
+
+    A model built in code only checks that its files exist; a scenario file's load also
+    checks what they contain, so that a bad map fails at its key instead of mid-run.
+    """
+    return bool((info.context or {}).get("check_files"))
+
+
 def _existing_file(value: str, info: ValidationInfo) -> str:
-    """Resolve ``value`` against the scenario file's folder and require that it exists."""
+    """Resolve ``value`` against the scenario file's folder and require a regular file there."""
     base = (info.context or {}).get("base_dir")
-    path = Path(value) if Path(value).is_absolute() or base is None else Path(base) / value
-    if not path.is_file():
-        raise ValueError(f"file not found: {path}")
+    try:
+        path = Path(value) if Path(value).is_absolute() or base is None else Path(base) / value
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        raise ValueError(f"file not found: {path}") from None
+    except (OSError, ValueError) as error:  # a symlink loop, a name too long, a NUL in it
+        raise ValueError(f"cannot read {value!r}: {getattr(error, 'strerror', None) or error}") from None
+    if not stat.S_ISREG(mode):
+        raise ValueError(f"not a regular file: {path}")
     return str(path.resolve())
 
 
 ExistingFile = Annotated[str, AfterValidator(_existing_file)]
-"""A path to a file that must exist; relative paths are relative to the scenario file."""
+"""A path to a regular file that must exist; relative paths are relative to the scenario file."""
+
+
+def png_size(path: str) -> tuple[int, int]:
+    """Width and height of a PNG file from its header, before any pixel is decoded.
+
+    Raises ``ValueError`` with a one-line reason for anything PIL cannot open as a PNG
+    (another format, a truncated header, a decompression bomb).
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with warnings.catch_warnings(action="ignore", category=Image.DecompressionBombWarning):
+            with Image.open(path, formats=["PNG"]) as image:
+                return image.size
+    except (Image.DecompressionBombError, OSError, SyntaxError, ValueError, EOFError) as error:
+        reason = "not a PNG image" if isinstance(error, UnidentifiedImageError) else str(error)
+        raise ValueError(f"cannot read the image: {reason}") from None
+
+
+# --- walking the models' annotations ---------------------------------------------------------
+def is_model(obj) -> bool:
+    return isinstance(obj, type) and issubclass(obj, StrictModel)
+
+
+def union_members(annotation) -> list:
+    """The members of a (possibly ``Annotated``) union; ``[annotation]`` for anything else."""
+    origin = typing.get_origin(annotation)
+    if origin is Annotated:
+        return union_members(typing.get_args(annotation)[0])
+    if origin in (Union, types.UnionType):
+        return [m for a in typing.get_args(annotation) for m in union_members(a)]
+    return [annotation]
+
+
+def tag_of(model) -> str | None:
+    """The ``kind`` literal of a tagged model (None for untagged ones)."""
+    field = getattr(model, "model_fields", {}).get("kind")
+    if field is None:
+        return None
+    args = typing.get_args(field.annotation)
+    return str(args[0]) if args else None
+
+
+def iter_models(annotation):
+    """Every model an annotation can hold, inside unions and lists too."""
+    for member in union_members(annotation):
+        if is_model(member):
+            yield member
+        for arg in typing.get_args(member):
+            yield from iter_models(arg)

@@ -12,9 +12,8 @@ maps of the splits, goal fields, start/goal placement), :mod:`~toolbox.navigatio
 (:class:`NavigationDomain`, the pipeline's view) and, for the report,
 :mod:`~toolbox.navigation.pictures`, :mod:`~toolbox.navigation.recording` (a meshcat replay)
 and :mod:`~toolbox.navigation.report_assets`.
+
+Entry point: :class:`toolbox.navigation.domain.NavigationDomain`; scenario section:
+:class:`toolbox.navigation.config.NavigationConfig`. This package file imports nothing, so
+that loading a scenario does not import the domain (scipy, scikit-image, the map code).
 """
-
-from toolbox.navigation.config import NavigationConfig
-from toolbox.navigation.domain import BUILTIN_POLICIES, NavigationDomain, RoverState
-
-__all__ = ["BUILTIN_POLICIES", "NavigationConfig", "NavigationDomain", "RoverState"]

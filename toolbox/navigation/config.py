@@ -7,18 +7,19 @@ grass/brush/woods, then 10% water, five 2 m roads and 25 buildings painted over 
 ends up 14% road, 29% grass, 17% brush, 26% woods, 8% water, 5% buildings), costs 1/3/10/30
 per metre; there the oracle was 34% cheaper than Green–Kelly at N = 30 over 580 runs.
 
-Paths to map files are plain strings: the scenario loader checks that they exist and
-:mod:`toolbox.navigation.terrain` raises :class:`~toolbox.navigation.terrain.MapFileError`
-naming the file when one cannot be read.
+Map files must exist. As a scenario file loads (context ``check_files``) they must also be
+PNGs of one size, 16 to 4096 pixels a side (read from the headers before any pixel is
+decoded), and :mod:`toolbox.navigation.terrain` then decodes them as the domain will, so a
+colour missing from the legend or an all-lethal map is an error at its key.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, ClassVar, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationInfo, model_validator
 
-from toolbox.schema import ExistingFile, StrictModel
+from toolbox.schema import ExistingFile, StrictModel, check_files, png_size
 
 Channel = Annotated[int, Field(ge=0, le=255)]
 RGB = tuple[Channel, Channel, Channel]
@@ -144,6 +145,36 @@ class ProceduralMap(StrictModel):
     """Held-out maps for split ``test`` and the closed loop."""
 
 
+MAP_SIDE_PIXELS = (16, 4096)
+"""Smallest and largest side of a map image, as ``ProceduralMap.size_cells``."""
+
+
+class _MapFiles(StrictModel):
+    """Map files whose PNG headers are checked as a scenario file loads."""
+
+    map_key: ClassVar[str]
+    """The field of the map image beside ``overhead_png``."""
+
+    @model_validator(mode="after")
+    def _pngs_of_one_size(self, info: ValidationInfo) -> _MapFiles:
+        if not check_files(info):
+            return self
+        low, high = MAP_SIDE_PIXELS
+        sizes = {}
+        for name in ("overhead_png", self.map_key):
+            try:
+                width, height = sizes[name] = png_size(getattr(self, name))
+            except ValueError as error:
+                raise ValueError(f"{name}: {error}") from None
+            if not low <= min(width, height) <= max(width, height) <= high:
+                raise ValueError(f"{name}: map of {width}x{height} pixels; each side must have {low} "
+                                 f"to {high} pixels")
+        if sizes[self.map_key] != sizes["overhead_png"]:
+            raise ValueError(f"{self.map_key}: size %dx%d does not match overhead_png (%dx%d)"
+                             % (*sizes[self.map_key], *sizes["overhead_png"]))
+        return self
+
+
 class LegendEntry(StrictModel):
     """A class-map colour and the terrain class it stands for."""
 
@@ -151,10 +182,11 @@ class LegendEntry(StrictModel):
     terrain: str
 
 
-class ClassMapFiles(StrictModel):
+class ClassMapFiles(_MapFiles):
     """A real site: overhead colour PNG plus a class-map PNG whose colours are in ``legend``."""
 
     kind: Literal["class_map_files"] = "class_map_files"
+    map_key: ClassVar[str] = "class_map_png"
     overhead_png: ExistingFile
     class_map_png: ExistingFile
     legend: list[LegendEntry] = Field(min_length=1)
@@ -163,7 +195,7 @@ class ClassMapFiles(StrictModel):
     """The rightmost ``test_fraction`` of the columns holds test starts and goals."""
 
 
-class CostMapFiles(StrictModel):
+class CostMapFiles(_MapFiles):
     """A real site: overhead colour PNG plus a grey cost-map PNG.
 
     A grey value ``v`` costs ``cost_per_m_at_0 + v / 255 * (cost_per_m_at_255 - cost_per_m_at_0)``
@@ -171,6 +203,7 @@ class CostMapFiles(StrictModel):
     """
 
     kind: Literal["cost_map_files"] = "cost_map_files"
+    map_key: ClassVar[str] = "cost_map_png"
     overhead_png: ExistingFile
     cost_map_png: ExistingFile
     cost_per_m_at_0: float = Field(1.0, gt=0.0)
@@ -333,4 +366,26 @@ class NavigationConfig(StrictModel):
         for where, name in used:
             if name not in names:
                 raise ValueError(f"{where}: unknown terrain class {name!r}; choose from {names}")
+        return self
+
+    @model_validator(mode="after")
+    def _map_files_decode(self, info: ValidationInfo) -> NavigationConfig:
+        """Decode the map files as the domain will (as a scenario file loads)."""
+        source = self.map
+        if isinstance(source, ProceduralMap) or not check_files(info):
+            return self
+        from toolbox.navigation import terrain  # it imports this module
+
+        second = source.map_key
+        try:
+            if isinstance(source, ClassMapFiles):
+                terrain.load_class_map_files(source, self.terrain_classes)
+            else:
+                terrain.load_cost_map_files(source)
+        except terrain.MapFileError as error:  # its message starts with the file's path
+            text = str(error)
+            for key in (second, "overhead_png"):
+                if text.startswith(prefix := f"{getattr(source, key)}: "):
+                    raise ValueError(f"map.{key}: {text[len(prefix):]}") from None
+            raise ValueError(f"map.{second}: {text}") from None
         return self
