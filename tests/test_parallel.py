@@ -1,13 +1,17 @@
 """The executors: in-process runs at submission and delivers exceptions through the future;
 a pool of N spawned workers with one BLAS thread each, the parent's environment restored."""
 
+import ctypes
 import os
-from concurrent.futures import ProcessPoolExecutor
+import signal
+import sys
+import threading
 
 import pytest
 
 from toolbox import parallel
-from toolbox.parallel import InProcessExecutor, default_workers, make_executor
+from toolbox.parallel import (InProcessExecutor, WorkerPool, completed, default_workers,
+                              make_executor)
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -22,6 +26,17 @@ def worker_facts(value: int) -> dict:
 
 def fail(message: str) -> None:
     raise ValueError(message)
+
+
+def guards() -> dict:
+    """What ends this worker with its parent: the parent-death signal and the watching thread."""
+    death_signal = None
+    if sys.platform.startswith("linux"):
+        value = ctypes.c_int(-1)
+        ctypes.CDLL(None).prctl(2, ctypes.byref(value), 0, 0, 0)  # PR_GET_PDEATHSIG
+        death_signal = value.value
+    return {"signal": death_signal, "threads": [t.name for t in threading.enumerate()],
+            "parent": os.getppid()}
 
 
 def test_in_process_executor_runs_at_submission_and_returns_through_the_future():
@@ -77,7 +92,7 @@ def test_two_workers_are_spawned_processes_with_one_thread_each(monkeypatch):
     monkeypatch.setenv("MKL_NUM_THREADS", "5")
     monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     with make_executor(2) as executor:
-        assert isinstance(executor, ProcessPoolExecutor) and executor._max_workers == 2
+        assert isinstance(executor, WorkerPool) and executor._max_workers == 2
         facts = [f.result(timeout=120) for f in [executor.submit(worker_facts, i) for i in range(6)]]
         with pytest.raises(ValueError, match="in a worker"):
             executor.submit(fail, "in a worker").result(timeout=120)
@@ -101,3 +116,40 @@ def test_environment_is_restored_when_the_run_fails(monkeypatch):
             assert os.environ["OMP_NUM_THREADS"] == "1"
             raise KeyError("boom")
     assert os.environ["OMP_NUM_THREADS"] == "3" and "MKL_NUM_THREADS" not in os.environ
+
+
+def test_pool_workers_are_bound_to_the_process_that_started_them():
+    with make_executor(2) as executor:
+        facts = executor.submit(guards).result(timeout=120)
+    assert facts["parent"] == os.getpid() and "watch-parent" in facts["threads"]
+    if sys.platform.startswith("linux"):
+        assert facts["signal"] == signal.SIGKILL
+    assert "watch-parent" not in [t.name for t in threading.enumerate()]  # only in the workers
+
+
+def test_completed_hands_each_result_back_before_the_next_in_process_task_starts():
+    events = []
+
+    def task(i):
+        events.append(f"run {i}")
+        return i
+
+    for result in completed(InProcessExecutor(), [(task, i) for i in range(3)], window=1):
+        events.append(f"got {result}")
+    assert events == ["run 0", "got 0", "run 1", "got 1", "run 2", "got 2"]
+
+
+def test_a_task_error_comes_after_the_results_delivered_with_it_and_stops_the_rest():
+    ran = []
+
+    def task(i):
+        ran.append(i)
+        if i == 1:
+            raise ValueError("bad environment 1")
+        return i
+
+    got = []
+    with pytest.raises(ValueError, match="^bad environment 1$"):  # the task's own error, as raised
+        for result in completed(InProcessExecutor(), [(task, i) for i in range(6)], window=3):
+            got.append(result)
+    assert sorted(got) == [0, 2] and ran == [0, 1, 2]

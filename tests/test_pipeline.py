@@ -239,3 +239,19 @@ def test_domain_that_cannot_be_built_is_a_located_error(tmp_path):
     bad = _cli([path, "--out", tmp_path / "r"], tmp_path)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     assert "pipe.yaml:7:3: domain: n_groups (13) must be <= n_actions (12)" in bad.stderr
+
+
+def test_a_second_run_on_the_same_folder_stops_at_once(tmp_path):
+    scenario, out = write(tmp_path, delay=0.2), tmp_path / "r"
+    first = subprocess.Popen([sys.executable, "-m", "toolbox.run", str(scenario), "--out", str(out),
+                              "--workers", "1"], cwd=tmp_path, stderr=subprocess.DEVNULL)
+    lock, deadline = out / "store.sqlite.lock", time.time() + 60
+    while not (lock.exists() and lock.read_text().strip() == str(first.pid)) and time.time() < deadline:
+        time.sleep(0.05)
+    started = time.time()
+    second = _cli([scenario, "--out", out, "--workers", "1"], tmp_path)
+    first.kill()
+    first.wait()
+    assert second.returncode == 2 and time.time() - started < 10
+    assert second.stderr == (f"{out}: another run (pid {first.pid}) is writing this folder; "
+                             "wait for it to end or use another output folder\n")

@@ -1,6 +1,7 @@
 """The evaluation store: exact round trips, float32 features, WAL readers beside a writer,
-reopening, and keys that keep scenarios apart."""
+reopening, keys that keep scenarios apart, and the lock that lets one run write a folder."""
 
+import os
 import sqlite3
 import subprocess
 import sys
@@ -11,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from toolbox.store import FEATURE_DTYPE, EnvironmentRecord, Store, as_stored
+from toolbox.store import FEATURE_DTYPE, LOCK_NAME, EnvironmentRecord, RunLock, Store, as_stored
 
 ROOT = Path(__file__).resolve().parents[1]
 IDS = ("a0", "a1", "a2", "ref")
@@ -185,3 +186,34 @@ def test_another_process_reads_and_writes_while_the_store_is_open(tmp_path):
         # the other process's commit is visible to this open connection
         assert store.have("k", "test", ("a0",)) == {9}
         assert store.get("k", "test", 9).cost[0] == _record(1).cost.sum()
+
+
+_TRY_LOCK = textwrap.dedent("""
+    import sys
+    from toolbox.store import RunLock, StoreLocked
+
+    try:
+        with RunLock(sys.argv[1]):
+            print("got it")
+    except StoreLocked as exc:
+        print(exc)
+""")
+
+
+def _other_process_tries(out: Path) -> str:
+    done = subprocess.run([sys.executable, "-c", _TRY_LOCK, str(out)], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip()
+
+
+def test_run_lock_is_reentrant_in_its_process_and_exclusive_against_others(tmp_path):
+    out = tmp_path / "new" / "folder"  # created on first use
+    with RunLock(out):
+        with RunLock(out):  # the CLI and the pipeline may both take it
+            assert (out / LOCK_NAME).read_text() == f"{os.getpid()}\n"
+        assert f"another run (pid {os.getpid()}) is writing this folder" in _other_process_tries(out)
+        with RunLock(tmp_path / "elsewhere"):  # another folder is another lock
+            assert (tmp_path / "elsewhere" / LOCK_NAME).read_text() == f"{os.getpid()}\n"
+    assert (out / LOCK_NAME).read_text() == ""
+    assert _other_process_tries(out) == "got it"

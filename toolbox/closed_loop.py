@@ -13,7 +13,7 @@ import dataclasses
 import logging
 import time
 from collections.abc import Mapping
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import Executor
 
 import numpy as np
 
@@ -22,7 +22,7 @@ from toolbox import scenario as sc
 from toolbox.dataset import Dataset, dataset_from_records
 from toolbox.evaluation import domain_for, evaluated_record
 from toolbox.methods import FittedMethod, MethodPolicy
-from toolbox.parallel import completed, window
+from toolbox.parallel import Tasks, completed, window
 from toolbox.progress import bar
 from toolbox.store import EnvironmentRecord, as_stored
 
@@ -70,7 +70,8 @@ class ClosedLoop:
         chunk = max(1, min(RECORDED_RUNS, -(-n_runs // max(1, 2 * window(executor)))))
         self.chunks = [list(range(i, min(i + chunk, n_runs))) for i in range(0, n_runs, chunk)]
         self._scenario_json = scenario.model_dump_json()
-        self._futures: list = []
+        self._tasks = Tasks(executor)
+        self._submitted = 0
         self._names: list[str] = []
         self._start = time.perf_counter()
         self.wall_s = 0.0
@@ -79,22 +80,21 @@ class ClosedLoop:
                method_budgets: Mapping[str, list[int] | None] | None = None) -> None:
         self._names += list(policies)
         for c in self.chunks:
-            self._futures.append(self.executor.submit(
-                closed_loop_task, self._scenario_json, "test", c, dict(policies), self.budgets,
-                c[0] < RECORDED_RUNS, builtins, method_budgets))
+            self._tasks.add(f"closed-loop runs {c[0]}-{c[-1]}", closed_loop_task, self._scenario_json,
+                            "test", c, dict(policies), self.budgets, c[0] < RECORDED_RUNS, builtins,
+                            method_budgets)
+            self._submitted += 1
 
     def cancel(self) -> None:
-        for future in self._futures:
-            future.cancel()
+        self._tasks.cancel()
 
     def collect(self) -> dict[str, dict]:
         runs: dict[int, dict[int, dict]] = {n: {} for n in self.budgets}
         header: dict[int, dict] = {}
         methods: dict[int, list[str]] = {n: [] for n in self.budgets}
-        total = self.n_runs * len(self._futures) // max(1, len(self.chunks))  # runs x method groups
+        total = self.n_runs * self._submitted // max(1, len(self.chunks))  # runs x method groups
         with bar(total=total, desc="closed-loop runs", unit="run") as shown:
-            for future in as_completed(self._futures):
-                part = future.result()
+            for part in self._tasks.as_completed():
                 for n, chunk in part.items():
                     header.setdefault(n, {k: v for k, v in chunk.items() if k not in ("runs", "methods")})
                     methods[n] += [m for m in chunk["methods"] if m not in methods[n]]
@@ -200,7 +200,9 @@ def run_dagger(scenario: sc.Scenario, method: FittedMethod, train: Dataset, exec
         t0 = time.perf_counter()
         policy = method.policy()
         tasks = ((dagger_task, scenario_json, c, policy, scenario.slots, data.action_ids) for c in chunks)
-        parts = sorted(completed(executor, tasks, window(executor)), key=lambda part: part[0])
+        parts = sorted(completed(executor, tasks, window(executor),
+                                 describe=lambda task: f"DAgger runs {task[2][0]}-{task[2][-1]}"),
+                       key=lambda part: part[0])
         records = [record for _, part in parts for record in part]
         added = dataset_from_records("train", records, data.action_ids, data.n_library)
         rollout_s = time.perf_counter() - t0

@@ -37,7 +37,7 @@ from toolbox.model import save_bundle
 from toolbox.methods import FittedMethod, build_method, objective_of, uses_success
 from toolbox.progress import bar
 from toolbox.results import offline_results, write_results
-from toolbox.store import Store
+from toolbox.store import RunLock, Store
 
 __all__ = ["EvaluationError", "build_domain", "evaluate_methods", "prepare", "run"]
 
@@ -57,28 +57,30 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
     run_date = datetime.now(timezone.utc).isoformat(timespec="seconds")
     domain = prepare(scenario) if domain is None else domain
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    key = evaluation_key(scenario, domain)
-    with contextlib.ExitStack() as stack:
-        if executor is None:
-            executor = stack.enter_context(make_executor(workers or scenario.evaluation.workers, scheduler))
-        with Store(out_dir / "store.sqlite") as store:
-            datasets, stats = collect(scenario, domain, store, key, executor, fresh, progress)
-        train, test = datasets["train"], datasets["test"]
-        fitted: list[FittedMethod] = []
-        results = evaluate_methods(scenario, domain, train, test, executor, fitted)
-    results["assets"] = _domain_assets(scenario, domain, out_dir, key, datasets, results, fitted)
-    results["model"] = save_bundle(out_dir / "model", scenario, domain, fitted,
-                                   results["objective"]["normalizer"])
-    times = np.concatenate([train.time_s.ravel(), test.time_s.ravel()])
-    results["evaluation"] = {
-        "key": key, "evaluated": stats.evaluated, "reused": stats.reused, "wall_s": stats.wall_s,
-        "compute_s_per_action": {"median": float(np.median(times)),
-                                 "p90": float(np.percentile(times, 90)), "total": float(times.sum())},
-    }
-    results["run_date"] = run_date
-    results["total_wall_s"] = time.perf_counter() - t_start
-    write_results(out_dir, results)
+    with RunLock(out_dir):  # one run writes a folder at a time; creates it
+        key = evaluation_key(scenario, domain)
+        with contextlib.ExitStack() as stack:
+            if executor is None:
+                executor = stack.enter_context(make_executor(
+                    workers or scenario.evaluation.workers, scheduler,
+                    lost_worker_timeout_s=scenario.evaluation.lost_worker_timeout_s))
+            with Store(out_dir / "store.sqlite") as store:
+                datasets, stats = collect(scenario, domain, store, key, executor, fresh, progress)
+            train, test = datasets["train"], datasets["test"]
+            fitted: list[FittedMethod] = []
+            results = evaluate_methods(scenario, domain, train, test, executor, fitted)
+        results["assets"] = _domain_assets(scenario, domain, out_dir, key, datasets, results, fitted)
+        results["model"] = save_bundle(out_dir / "model", scenario, domain, fitted,
+                                       results["objective"]["normalizer"])
+        times = np.concatenate([train.time_s.ravel(), test.time_s.ravel()])
+        results["evaluation"] = {
+            "key": key, "evaluated": stats.evaluated, "reused": stats.reused, "wall_s": stats.wall_s,
+            "compute_s_per_action": {"median": float(np.median(times)),
+                                     "p90": float(np.percentile(times, 90)), "total": float(times.sum())},
+        }
+        results["run_date"] = run_date
+        results["total_wall_s"] = time.perf_counter() - t_start
+        write_results(out_dir, results)
     return results
 
 

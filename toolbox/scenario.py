@@ -122,6 +122,9 @@ class EvaluationSettings(StrictModel):
         "visits, add them to its training data and refit (domains with policy_states: the rover)")
     dagger_runs: int = Field(100, ge=1, le=100_000,
                              description="training start/goal pairs rolled out per DAgger round")
+    lost_worker_timeout_s: float = Field(
+        120.0, gt=0, le=86_400, description="with a Dask scheduler: seconds the run waits while "
+        "no worker is connected before it stops with an error")
 
 
 class ReportSettings(StrictModel):

@@ -10,13 +10,19 @@ re-evaluates nothing, while changing the clutter changes the key and re-evaluate
 The database runs in WAL mode and every environment is committed in its own transaction:
 ``kill -9`` mid-run loses at most the environments in flight, and a rerun computes only
 those. A row is written only once its environment is complete.
+
+One run at a time writes an output folder: :class:`RunLock` holds an exclusive lock on
+``DIR/store.sqlite.lock`` for the run; a second run stops at once with :class:`StoreLocked`.
 """
 
 from __future__ import annotations
 
+import fcntl
 import io
 import json
+import os
 import sqlite3
+import threading
 import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -153,3 +159,58 @@ class Store:
         if key is None:
             return self._db.execute("SELECT COUNT(*) FROM environments").fetchone()[0]
         return self._db.execute("SELECT COUNT(*) FROM environments WHERE key=?", (key,)).fetchone()[0]
+
+
+LOCK_NAME = "store.sqlite.lock"
+
+
+class StoreLocked(RuntimeError):
+    """Another run is writing the same output folder."""
+
+
+class RunLock:
+    """The right of one run to write an output folder, for as long as the ``with`` block lasts.
+
+    An ``flock`` on ``DIR/store.sqlite.lock``, which holds the pid of the run that has it. The
+    kernel drops the lock when that process ends, however it ends (``kill -9`` included), so
+    a stale file never blocks a later run. A second process gets :class:`StoreLocked` at
+    once; within one process the lock is re-entrant (a run may take it at several levels).
+    """
+
+    _held: dict[str, list[int]] = {}  # real path of the lock file -> [descriptor, depth]
+    _guard = threading.Lock()
+
+    def __init__(self, out_dir: str | Path):
+        self.out_dir = Path(out_dir)
+        self.path = self.out_dir / LOCK_NAME
+
+    def __enter__(self) -> "RunLock":
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        key = os.path.realpath(self.path)
+        with self._guard:
+            held = self._held.get(key)
+            if held is not None:
+                held[1] += 1
+                return self
+            fd = os.open(key, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+                os.close(fd)
+                raise StoreLocked(f"{self.out_dir}: another run (pid {holder}) is writing this "
+                                  "folder; wait for it to end or use another output folder") from None
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            self._held[key] = [fd, 1]
+        return self
+
+    def __exit__(self, *exc) -> None:
+        key = os.path.realpath(self.path)
+        with self._guard:
+            held = self._held[key]
+            held[1] -= 1
+            if held[1] == 0:
+                del self._held[key]
+                os.ftruncate(held[0], 0)
+                os.close(held[0])  # closing the last descriptor releases the lock
