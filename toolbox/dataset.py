@@ -62,6 +62,18 @@ class Dataset:
                 f"{size:.2g} numbers")
         return co.context_action_features(self.X, n_actions)
 
+    def rows(self, index: np.ndarray) -> "Dataset":
+        """The environments ``index`` of this split (the same columns)."""
+        index = np.asarray(index, dtype=np.intp)
+
+        def pick(a):
+            return None if a is None else a[index]
+
+        return Dataset(split=self.split, action_ids=self.action_ids, n_library=self.n_library,
+                       cost=self.cost[index], success=self.success[index], time_s=self.time_s[index],
+                       status=tuple(self.status[i] for i in index), X=pick(self.X), F=pick(self.F),
+                       info=tuple(self.info[i] for i in index))
+
     def concat(self, other: "Dataset") -> "Dataset":
         """This split's environments followed by ``other``'s (the same columns)."""
         if other.action_ids != self.action_ids:

@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Annotated, Any, ClassVar, Literal, Union
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from toolbox.schema import StrictModel
 
@@ -278,9 +278,37 @@ class ReferenceMethod(_Method):
         return ConstantList(context.references[self.action], context.n_slots), "none"
 
 
+Candidate = Annotated[
+    Union[ConSeqOptClassifierMethod, ConSeqOptRegressorMethod, SCPMethod, SortFirstSlotMethod,
+          StaticGreedyMethod, SuccessRateMethod],
+    Field(discriminator="kind"),
+]
+
+
+class CrossValidatedMethod(_Method):
+    """One of several candidate methods, chosen by K-fold cross-validation on the training
+    environments (the mean objective over slots 1..N of held-out lists); the chosen one is
+    refitted on all of them. With static greedy among the candidates it falls back to the
+    fixed list where the context does not pay."""
+
+    kind: Literal["cross_validated"]
+    candidates: list[Candidate] = Field(min_length=2)
+    """The methods compared; names default to their kinds and must be distinct."""
+    folds: int = Field(5, ge=2, le=20)
+    """Folds over the training environments (consecutive blocks)."""
+    role: ClassVar[str] = "learned"
+
+    @model_validator(mode="after")
+    def _distinct_candidates(self):
+        names = [c.display_name for c in self.candidates]
+        if len(set(names)) != len(names):
+            raise ValueError(f"candidates: give each candidate a distinct 'name'; found {names}")
+        return self
+
+
 Method = Annotated[
     Union[ConSeqOptClassifierMethod, ConSeqOptRegressorMethod, SCPMethod, SortFirstSlotMethod,
           StaticGreedyMethod, SuccessRateMethod, RandomOrderMethod, OracleMethod,
-          ReferenceMethod],
+          ReferenceMethod, CrossValidatedMethod],
     Field(discriminator="kind"),
 ]

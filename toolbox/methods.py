@@ -58,6 +58,7 @@ class FittedMethod:
     dagger: list = dataclasses.field(default_factory=list)  # one entry per DAgger round
     closed_loop_slots: list[int] | None = None  # budgets it drives a closed loop at (None: all)
     all_columns: bool = False  # reads the outcomes of every column (library and references)
+    selection: dict = dataclasses.field(default_factory=dict)  # a cross-validated choice, if any
 
     def outcomes(self, data: Dataset) -> np.ndarray:
         if self.all_columns:
@@ -157,6 +158,8 @@ def method_random_state(random_seed: int, index: int) -> int:
 
 def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> FittedMethod:
     """An unfitted method from its scenario entry (``methods[index]``)."""
+    if spec.kind == "cross_validated":
+        return _cross_validated(spec, index, scenario, data)
     references = {a: j for j, a in enumerate(data.action_ids) if j >= data.n_library}
     context = BuildContext(n_slots=scenario.slots, objective=objective_of(scenario),
                            random_state=method_random_state(scenario.random_seed, index),
@@ -175,6 +178,53 @@ def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> Fitt
                         drives_closed_loop=spec.drives_closed_loop,
                         closed_loop_slots=spec.closed_loop_slots,
                         all_columns=spec.role in ("oracle", "reference") and getattr(spec, "actions", "all") == "all")
+
+
+def _cross_validated(spec, index: int, scenario: sc.Scenario, data: Dataset) -> "CrossValidated":
+    makers = {c.display_name: (lambda c=c: build_method(c, index, scenario, data)) for c in spec.candidates}
+    first = next(iter(makers.values()))()
+    success = uses_success(scenario)
+    objective = objective_of(scenario).prepare(data.success if success else data.cost)
+    return CrossValidated(spec.display_name, spec.kind, spec.role, first.estimator, first.features,
+                          success_outcomes=success, n_fit=first.n_fit, n_predict=first.n_predict,
+                          drives_closed_loop=first.drives_closed_loop,
+                          closed_loop_slots=spec.closed_loop_slots, make=makers, folds=spec.folds,
+                          objective=objective)
+
+
+@dataclass
+class CrossValidated(FittedMethod):
+    """A method that picks one of its candidates by K-fold cross-validation on the training
+    environments (mean objective of the held-out lists over slots 1..N), then refits the
+    chosen one on all of them and predicts, and drives a closed loop, as that one."""
+
+    make: dict = dataclasses.field(default_factory=dict)  # candidate name -> unfitted FittedMethod
+    folds: int = 5
+    objective: object = None  # prepared on the whole training split
+
+    def fit(self, data: Dataset) -> "CrossValidated":
+        from toolbox.conseqopt import slot_curves
+
+        t0 = time.perf_counter()
+        blocks = [b for b in np.array_split(np.arange(data.n), min(self.folds, data.n)) if b.size]
+        scores: dict[str, list[float]] = {name: [] for name in self.make}
+        for block in blocks:
+            train, held = data.rows(np.setdiff1d(np.arange(data.n), block)), data.rows(block)
+            outcomes = held.success if self.success_outcomes else held.cost
+            for name, make in self.make.items():
+                lists = make().fit(train).predict(held)
+                scores[name].append(float(slot_curves(lists, outcomes, self.objective,
+                                                      held.success).value.mean()))
+        means = {name: float(np.mean(s)) for name, s in scores.items()}
+        chosen = max(means, key=lambda name: (means[name], -list(means).index(name)))
+        best = self.make[chosen]().fit(data)
+        self.estimator, self.features = best.estimator, best.features
+        self.n_predict, self.drives_closed_loop = best.n_predict, best.drives_closed_loop
+        self.selection = {"folds": len(blocks), "chosen": chosen, "chosen_kind": best.kind,
+                          "candidates": {name: {"mean_value": means[name], "per_fold": scores[name]}
+                                         for name in self.make}}
+        self.fit_s = time.perf_counter() - t0
+        return self
 
 
 def fit_method(method: FittedMethod, data: Dataset) -> FittedMethod:

@@ -150,6 +150,7 @@ def offline_results(scenario: sc.Scenario, train: Dataset, test: Dataset, object
             "in_scenario": m.name in {s.display_name for s in scenario.methods},
             "fit_s": m.fit_s,
             **({"dagger": m.dagger} if m.dagger else {}),
+            **({"selection": m.selection} if m.selection else {}),
             "predict_ms_per_query": latency_ms(m, test),
             "slots": summary,
             "gap_to_oracle": {"mean": np.atleast_1d(gap).tolist(), "low": np.atleast_1d(low).tolist(),
