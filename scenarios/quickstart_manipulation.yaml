@@ -15,6 +15,14 @@ domain:
   fallback: {enabled: true}
 methods:
   - {kind: conseqopt_regressor, name: ConSeqOpt regression}
+  - {kind: conseqopt_regressor, name: ConSeqOpt regression (extra trees), estimator: {kind: extra_trees}}
+  - kind: cross_validated
+    name: ConSeqOpt regression (cross-validated)
+    candidates:
+      - {kind: conseqopt_regressor, name: ridge}
+      - {kind: conseqopt_regressor, name: extra trees, estimator: {kind: extra_trees}}
+      - {kind: conseqopt_regressor, name: gradient boosting, estimator: {kind: gradient_boosting}}
+      - {kind: static_greedy, name: static greedy}
   - {kind: conseqopt_classifier, name: ConSeqOpt classification}
   - {kind: scp, name: SCP}
   - {kind: sort_first_slot, name: sort by first regressor}
@@ -23,7 +31,8 @@ methods:
   - {kind: random_order, name: random order}
   - {kind: reference, action: straight_line, name: No Seed (straight line)}
   - {kind: reference, action: rrt_connect, name: RRTConnect fallback}
-  - {kind: oracle, name: oracle (best of 30)}
+  - {kind: oracle, actions: library, name: oracle (best of 30)}
+  - {kind: oracle, name: oracle (best of everything)}
 report:
   recordings: 3
   fallback_action: rrt_connect
