@@ -3,10 +3,15 @@
 For each optimizer (numpy CHOMP and Drake KinematicTrajectoryOptimization + SNOPT with its
 plain default configuration) this samples scenes from the default scene distribution (or a
 scenario's manipulation section), optimizes the straight line and all library seeds in each,
-judges every result by the dense check, and prints:
+certifies and post-processes every result, and prints:
 
 - seeds per second on the given number of worker processes (wall clock, with and without
-  scene sampling), median and p90 time per seed, dense-checked success rate;
+  scene sampling), median and p90 time per seed (optimization, certificate, post-processing),
+  certified success rate;
+- the oracle (best certified library seed per scene) by the execution-time proxy and by
+  TOPPRA, raw and post-processed; how often a wall-clock safety net fired (should be 0);
+- with ``--independent-check 0.005``: how many successes a freshly built checker with zero
+  padding, sampling every 0.005 rad, finds in collision (must be 0);
 - the dataset figures the paper-size study is tuned for: straight-line failure rate, the
   fraction of scenes some library seed solves, the most successful single seed's success
   rate, and how often the most frequent best seed is the best one; per scene family too.
@@ -41,8 +46,22 @@ def _domain(config_json: str):
     return _DOMAIN[1]
 
 
-def _evaluate_scene(task: tuple[str, int, int, bool]) -> dict:
-    config_json, entropy, index, with_fallback = task
+def _scalar(evaluation, name: str) -> float:
+    value = evaluation.arrays.get(name)
+    return float(value[0]) if value is not None else float("nan")
+
+
+def _independent(scene, evaluations, step_rad: float) -> list[bool]:
+    """For each successful evaluation: does a fresh checker at ``step_rad`` find a collision?"""
+    from toolbox.manipulation.collision import independent_check
+
+    sdf = scene.to_sdf()
+    return [independent_check(sdf, e.arrays["trajectory"], step_rad) is not None
+            for e in evaluations if e.success]
+
+
+def _evaluate_scene(task: tuple[str, int, int, bool, float]) -> dict:
+    config_json, entropy, index, with_fallback, independent_step = task
     domain = _domain(config_json)
     t0 = time.perf_counter()
     scene = domain.environment("test", index, np.random.SeedSequence(entropy, spawn_key=(1, index)))
@@ -55,14 +74,25 @@ def _evaluate_scene(task: tuple[str, int, int, bool]) -> dict:
     t1 = time.perf_counter()
     domain.features(scene)
     t_features = time.perf_counter() - t1
+    checked = evaluations + ([fallback] if fallback is not None else [])
+    t2 = time.perf_counter()
+    independent = _independent(scene, checked, independent_step) if independent_step else []
     return {
         "family": scene.family,
         "success": [e.success for e in evaluations],
         "cost": [e.cost for e in evaluations],
         "time_s": [e.time_s for e in evaluations],
+        "proxy_raw_s": [_scalar(e, "proxy_raw_s") for e in evaluations],
+        "toppra_s": [_scalar(e, "toppra_s") for e in evaluations],
+        "toppra_raw_s": [_scalar(e, "toppra_raw_s") for e in evaluations],
         "scene_s": t_scene,
         "features_s": t_features,
-        "fallback": None if fallback is None else (fallback.success, fallback.time_s, fallback.cost),
+        "fallback": None if fallback is None else (
+            fallback.success, fallback.time_s, fallback.cost, _scalar(fallback, "proxy_raw_s"),
+            _scalar(fallback, "toppra_s")),
+        "independent": independent,
+        "independent_s": time.perf_counter() - t2,
+        "safety_nets": sum("safety net" in e.status for e in checked),
     }
 
 
@@ -83,11 +113,18 @@ def _dataset_figures(success: np.ndarray, cost: np.ndarray) -> dict:
     }
 
 
+def _oracle(success: np.ndarray, values: np.ndarray) -> float:
+    """Mean over scenes solved by some library seed of the best library value."""
+    lib = np.where(success[:, 1:], values[:, 1:], np.inf)
+    best = lib.min(axis=1)
+    return float(np.mean(best[np.isfinite(best)])) if np.isfinite(best).any() else float("nan")
+
+
 def run(optimizer: dict, n_scenes: int, workers: int, base: dict, entropy: int,
-        with_fallback: bool = False) -> dict:
+        with_fallback: bool = False, independent_step: float = 0.0) -> dict:
     config = {**base, "optimizer": optimizer}
     config_json = json.dumps(config)
-    tasks = [(config_json, entropy, i, with_fallback) for i in range(n_scenes)]
+    tasks = [(config_json, entropy, i, with_fallback, independent_step) for i in range(n_scenes)]
     t0 = time.perf_counter()
     if workers > 1:
         with mp.get_context("fork").Pool(workers) as pool:
@@ -115,9 +152,21 @@ def run(optimizer: dict, n_scenes: int, workers: int, base: dict, entropy: int,
             if success[i, j]:
                 break
         latency.append(spent)
+    values = {k: np.array([r[k] for r in rows]) for k in ("proxy_raw_s", "toppra_s", "toppra_raw_s")}
+    independent = [c for r in rows for c in r["independent"]]
+    quality = {
+        "oracle_proxy_s": _oracle(success, cost),
+        "oracle_proxy_raw_s": _oracle(success, values["proxy_raw_s"]),
+        "oracle_toppra_s": _oracle(success, values["toppra_s"]),
+        "oracle_toppra_raw_s": _oracle(success, values["toppra_raw_s"]),
+        "independently_checked": len(independent),
+        "false_successes": int(sum(independent)),
+        "safety_nets_fired": int(sum(r["safety_nets"] for r in rows)),
+    }
     fallback = [r["fallback"] for r in rows if r["fallback"] is not None]
     fallback_figures = {}
-    fallback_s = float(sum(f[1] for f in fallback))
+    # time outside the seeds (fallback planning, independent checks) comes out of seeds/s
+    fallback_s = float(sum(f[1] for f in fallback)) + float(sum(r["independent_s"] for r in rows))
     if fallback:
         ok = np.array([f[0] for f in fallback])
         plan_s = np.array([f[1] for f in fallback])
@@ -127,9 +176,15 @@ def run(optimizer: dict, n_scenes: int, workers: int, base: dict, entropy: int,
             "fallback_median_plan_s": float(np.median(plan_s)),
             "fallback_mean_plan_plus_execution_s": float(np.mean(plan_s[ok] + execution[ok]))
             if ok.any() else float("nan"),
+            "fallback_mean_proxy_s": float(np.mean(execution[ok])) if ok.any() else float("nan"),
+            "fallback_mean_proxy_raw_s": float(np.mean([f[3] for f in fallback if f[0]]))
+            if ok.any() else float("nan"),
+            "fallback_mean_toppra_s": float(np.mean([f[4] for f in fallback if f[0]]))
+            if ok.any() else float("nan"),
         }
     return {
         **fallback_figures,
+        **quality,
         "optimizer": optimizer["kind"],
         "settings": {k: v for k, v in optimizer.items() if k != "kind"},
         "scenes": n_scenes,
@@ -165,15 +220,24 @@ def _print(result: dict) -> None:
     print(f"  query latency, features + 3 most successful seeds in order until one succeeds "
           f"(no prediction): median {result['median_query_latency_n3_ms']:.0f} ms; that fixed "
           f"list fails in {result['query_failures_n3']:.2f} of the scenes")
-    print(f"  dense-checked success {result['success_rate']:.3f}; straight-line failure "
+    print(f"  certified success {result['success_rate']:.3f}; straight-line failure "
           f"{result['straight_line_failure']:.2f}; some seed succeeds "
           f"{result['some_seed_succeeds']:.2f}; best single seed succeeds "
           f"{result['best_single_seed_success']:.2f}; most frequent best seed "
           f"{result['most_frequent_best_share']:.2f}")
+    print(f"  oracle (best certified library seed, scenes some seed solves): proxy "
+          f"{result['oracle_proxy_s']:.2f} s post-processed vs {result['oracle_proxy_raw_s']:.2f} s "
+          f"raw; TOPPRA {result['oracle_toppra_s']:.2f} s vs {result['oracle_toppra_raw_s']:.2f} s raw; "
+          f"wall-clock safety nets fired: {result['safety_nets_fired']}")
+    if result["independently_checked"]:
+        print(f"  independent check (fresh plant, zero padding): {result['false_successes']} of "
+              f"{result['independently_checked']} successes collide")
     if "fallback_success" in result:
         print(f"  fallback (OMPL RRTConnect, its time taken out of seeds/s): success "
               f"{result['fallback_success']:.2f}, median plan {result['fallback_median_plan_s']:.2f} s, "
-              f"mean plan+execution when solved {result['fallback_mean_plan_plus_execution_s']:.2f} s")
+              f"mean plan+execution when solved {result['fallback_mean_plan_plus_execution_s']:.2f} s; "
+              f"proxy {result['fallback_mean_proxy_s']:.2f} s post-processed vs "
+              f"{result['fallback_mean_proxy_raw_s']:.2f} s raw, TOPPRA {result['fallback_mean_toppra_s']:.2f} s")
     for family, f in result["families"].items():
         print(f"    {family:12s} n={f['scenes']:3d} SL fail {f['straight_line_failure']:.2f}  "
               f"some seed {f['some_seed_succeeds']:.2f}  best seed {f['best_single_seed_success']:.2f}"
@@ -195,6 +259,9 @@ def main() -> None:
                         help="JSON overrides of the KinematicTrajectoryOptimization settings")
     parser.add_argument("--fallback", action="store_true",
                         help="also run the OMPL fallback on every CHOMP scene (slows the run)")
+    parser.add_argument("--independent-check", type=float, default=0.0, metavar="STEP_RAD",
+                        help="re-check every success on a fresh plant and checker (zero "
+                             "padding) sampling each edge at STEP_RAD, e.g. 0.005; 0 skips it")
     parser.add_argument("--json", help="also write the figures to this file")
     args = parser.parse_args()
     base = json.loads(args.config)
@@ -206,7 +273,8 @@ def main() -> None:
         runs.append(({**json.loads(args.trajopt), "kind": "kinematic_trajopt"}, args.trajopt_scenes))
     for optimizer, n in runs:
         result = run(optimizer, n, args.workers, base, args.seed,
-                     with_fallback=args.fallback and optimizer["kind"] == "chomp")
+                     with_fallback=args.fallback and optimizer["kind"] == "chomp",
+                     independent_step=args.independent_check)
         _print(result)
         results.append(result)
     if args.json:

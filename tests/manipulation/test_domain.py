@@ -1,12 +1,17 @@
 """ManipulationDomain against the pipeline's contract (toolbox.domain)."""
 
 import json
+import os
 import pickle
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from toolbox.domain import Domain, Evaluation, Features
+from toolbox.manipulation.certify import certify
+from toolbox.manipulation.collision import execution_time_s, independent_check
 from toolbox.manipulation.config import ManipulationConfig
 from toolbox.manipulation.domain import ManipulationDomain
 
@@ -32,29 +37,71 @@ def test_domain_protocol(domain):
     assert json.loads(json.dumps(key)) == key
 
 
-def test_evaluate_returns_dense_checked_trajectories(domain, scene):
+def test_evaluate_returns_certified_post_processed_trajectories(domain, scene):
     ids = domain.reference_ids() + domain.action_ids()
     evaluations = domain.evaluate(scene, ids)
     assert len(evaluations) == len(ids)
-    for ev in evaluations:
+    for action, ev in zip(ids, evaluations):
         assert isinstance(ev, Evaluation)
         traj = ev.arrays["trajectory"]
         assert traj.dtype == np.float32 and traj.shape[1] == 7
-        if not ev.status.startswith(("rrtconnect", "direct edge")):
-            assert traj.shape == (24, 7)
         np.testing.assert_allclose(traj[0], scene.q_start, atol=1e-6)
         np.testing.assert_allclose(traj[-1], scene.q_goal, atol=1e-6)
         assert ev.time_s > 0 and np.isfinite(ev.cost)
+        assert {"toppra_s", "toppra_raw_s", "proxy_raw_s"} <= set(ev.arrays)
         if ev.success:
-            assert ev.status.endswith("collision-free")
+            assert "certified" in ev.status and "shortcuts" in ev.status
             assert ev.cost < domain.config.failure_penalty_s
+            # the cost is the proxy of the post-processed path, never more than the raw one's
+            assert ev.cost == pytest.approx(execution_time_s(traj.astype(float)), rel=1e-5)
+            assert ev.cost <= ev.arrays["proxy_raw_s"][0] + 1e-6
+            assert ev.arrays["toppra_s"][0] > 0 and ev.arrays["toppra_raw_s"][0] > 0
+            # the stored trajectory passes a fresh certificate, and an independent check: a
+            # freshly built plant and checker, zero padding, every 0.005 rad
+            assert certify(domain.scene_model(scene), traj.astype(float)).success
+            assert independent_check(scene.to_sdf(), traj, 0.005) is None, action
         else:
             assert ev.cost == domain.config.failure_penalty_s
+            assert np.isnan(ev.arrays["toppra_s"][0])
+    assert any(ev.success for ev in evaluations)
     # the same scene rebuilt from plain data in a fresh domain gives the same outcome
     fresh = ManipulationDomain(domain.config, random_seed=3)
-    again = fresh.evaluate(scene, ids[:1])[0]
-    assert again.success == evaluations[0].success
-    assert again.cost == pytest.approx(evaluations[0].cost)
+    again = fresh.evaluate(scene, ids[:2])
+    for a, b in zip(again, evaluations[:2]):
+        assert (a.success, a.cost, a.status) == (b.success, b.cost, b.status)
+
+
+def _busy_cores():
+    """One busy-looping process per core, to load the machine."""
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+            for _ in range(os.cpu_count() or 2)]
+
+
+def test_outcomes_do_not_depend_on_machine_load():
+    """A small evaluation (library, straight line and RRTConnect) run twice, once on a
+    machine loaded by a busy loop on every core: identical costs, successes and statuses."""
+    config = ManipulationConfig.model_validate_json(
+        '{"seeds": {"n_left": 2, "n_right": 2, "n_waypoints": 24}}')
+
+    def run():
+        domain = ManipulationDomain(config, random_seed=5)
+        scenes = [domain.environment("test", i, np.random.SeedSequence(5, spawn_key=(1, i)))
+                  for i in range(2)]
+        ids = domain.reference_ids() + domain.action_ids()
+        return [[(e.cost, e.success, e.status, repr(float(e.arrays["toppra_s"][0])))
+                 for e in domain.evaluate(s, ids)] for s in scenes], [s.q_goal for s in scenes]
+
+    quiet, goals = run()
+    hogs = _busy_cores()
+    try:
+        loaded, loaded_goals = run()
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
+    np.testing.assert_array_equal(np.array(goals), np.array(loaded_goals))
+    assert quiet == loaded
+    assert any(ok for scene in quiet for _, ok, _, _ in scene)
 
 
 def test_scene_is_plain_data(domain, scene):
@@ -79,11 +126,11 @@ def test_unknown_action_is_an_error(domain, scene):
 def test_trajopt_failure_is_data_not_an_exception(scene):
     config = ManipulationConfig.model_validate_json(
         '{"seeds": {"n_left": 1, "n_right": 0, "n_waypoints": 16},'
-        ' "optimizer": {"kind": "kinematic_trajopt", "max_iterations": 1, "time_limit_s": 0.05}}')
+        ' "optimizer": {"kind": "kinematic_trajopt", "max_iterations": 1}}')
     domain = ManipulationDomain(config, random_seed=3)
     (ev,) = domain.evaluate(scene, ["left_00"])
-    assert ev.status.startswith("snopt ")
-    assert ev.arrays["trajectory"].shape == (16, 7)
+    assert ev.status.startswith("snopt ") and "safety net" not in ev.status
+    assert ev.arrays["trajectory"].shape[1] == 7
 
 
 def test_seeds_are_named_the_straight_line_and_the_library(domain, scene):

@@ -1,13 +1,14 @@
-"""Both optimizers on the known scene, the dense check, execution time.
+"""Both optimizers on the known scene, the sampled dense check, execution time.
 
 Known answer (Drake style): the straight line hits the box; a constrained solve from the same
-seed avoids it, and the independent dense check confirms it.
+seed avoids it, and the certificate confirms it.
 """
 
 import numpy as np
 import pytest
 
 from toolbox.manipulation import chomp, trajopt
+from toolbox.manipulation.certify import certify
 from toolbox.manipulation.collision import dense_check, execution_time_s
 from toolbox.manipulation.config import ChompConfig, KinematicTrajoptConfig
 from toolbox.manipulation.seeds import straight_line
@@ -23,7 +24,7 @@ def _assert_physical(trajectory, scene, kin, model):
     np.testing.assert_allclose(trajectory[0], scene.q_start, atol=1e-6)
     np.testing.assert_allclose(trajectory[-1], scene.q_goal, atol=1e-6)
     assert np.all(trajectory >= kin.q_lower) and np.all(trajectory <= kin.q_upper)
-    check = dense_check(model, trajectory, kin.q_lower, kin.q_upper)
+    check = certify(model, trajectory)
     assert check.success, check.status
 
 
@@ -57,15 +58,24 @@ def test_dense_check_sees_a_collision_between_waypoints(known_scene, line, kin):
 
 def test_chomp_avoids_the_box_the_straight_line_hits(known_scene, line, kin):
     scene, model = known_scene
-    result = chomp.optimize(line.waypoints, kin, scene.box_set(),
-                            ChompConfig(max_iterations=60, time_limit_s=5.0))
+    result = chomp.optimize(line.waypoints, kin, scene.box_set(), ChompConfig(max_iterations=60))
     assert result.trajectory.shape == line.waypoints.shape
     _assert_physical(result.trajectory, scene, kin, model)
 
 
+def test_chomp_stops_on_iterations_and_names_its_safety_net(known_scene, line, kin):
+    scene, _ = known_scene
+    budget = chomp.optimize(line.waypoints, kin, scene.box_set(),
+                            ChompConfig(max_iterations=3, early_stop=False))
+    assert budget.iterations == 3 and budget.status == "iteration limit"
+    netted = chomp.optimize(line.waypoints, kin, scene.box_set(),
+                            ChompConfig(max_iterations=50, early_stop=False, time_limit_s=1e-9))
+    assert netted.iterations == 1 and "safety net fired" in netted.status
+
+
 def test_kinematic_trajopt_avoids_the_box_the_straight_line_hits(known_scene, line, kin):
     scene, model = known_scene
-    config = KinematicTrajoptConfig(max_iterations=300, time_limit_s=5.0)
+    config = KinematicTrajoptConfig(max_iterations=300)
     result = trajopt.optimize(line.waypoints, model, config, n_waypoints=40)
     assert result.trajectory.shape == (40, 7)
     assert result.status.startswith("snopt ")
@@ -108,3 +118,13 @@ def test_dense_check_sees_self_collision(kin):
     assert model.checker.CheckConfigCollisionFree(start)
     result = dense_check(model, np.stack([start, folded]), kin.q_lower, kin.q_upper)
     assert not result.success and result.status.startswith("collision")
+
+
+def test_kinematic_trajopt_names_its_safety_net(known_scene, line, kin):
+    """SNOPT ignores its own "Time limit" option; the callback net stops the solve instead."""
+    scene, model = known_scene
+    result = trajopt.optimize(line.waypoints, model, KinematicTrajoptConfig(time_limit_s=1e-3),
+                              n_waypoints=20)
+    assert "safety net fired" in result.status and not result.solver_success
+    assert result.time_s < 1.0 and result.trajectory.shape == (20, 7)
+    np.testing.assert_allclose(result.trajectory[[0, -1]], [scene.q_start, scene.q_goal])

@@ -12,7 +12,9 @@ Kinematics are the batched numpy forward kinematics of
 tests). Obstacle gradients use ``Jᵀv`` without forming J: for a revolute joint with axis z at
 o, ``(z × (p − o))·v = z·(p × v) − z·(o × v)``, summed over the spheres the joint moves.
 
-The result is a trajectory; whether it succeeded is for the dense check to say.
+CHOMP stops on its iteration budget (or once clear, see ``early_stop``); its time limit is a
+safety net that names itself in the status when it fires. The result is a trajectory; whether
+it succeeded is for :func:`toolbox.manipulation.certify.certify` to say.
 """
 
 from __future__ import annotations
@@ -170,7 +172,7 @@ def optimize(
             step *= config.max_step_rad / biggest
         xi = np.clip(xi - step, lo, hi)
         if time.perf_counter() - t0 > config.time_limit_s:
-            status = "time limit"
+            status = "time limit (wall-clock safety net fired: result depends on load)"
             break
     full = np.vstack([q_start, xi, q_goal])
     return ChompResult(full, iterations, time.perf_counter() - t0, status,

@@ -1,9 +1,10 @@
-"""Success as the paper's planner sees it: an independent dense check, and execution time.
+"""Sampled collision checks and the paper's execution time.
 
-Success is decided here and only here: every edge of the final trajectory is checked at
-``dense_check_step_rad`` with Drake's ``SceneGraphCollisionChecker`` (environment and self
-collision), and every waypoint must lie within the joint limits. The optimizer's own opinion
-of its result is never consulted.
+Success is *not* decided here but by :func:`toolbox.manipulation.certify.certify` (every edge
+proven free). :func:`dense_check` samples each edge at the checker's ``edge_step_size`` with
+Drake's ``SceneGraphCollisionChecker`` (environment and self collision): a quick test that can
+step over a thin contact. :func:`independent_check` is the same kind of check on a separately
+built plant at a fine step, for checking certified results from outside.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from toolbox.manipulation.robot import SceneModel
 
 @dataclass(frozen=True)
 class DenseCheck:
-    """Outcome of the dense check of one trajectory."""
+    """Outcome of the sampled check of one trajectory."""
 
     collision_free: bool
     within_limits: bool
@@ -71,6 +72,22 @@ def dense_check(
             first_bad = i
             break
     return DenseCheck(first_bad is None, within, first_bad, time.perf_counter() - t0)
+
+
+def independent_check(scene_sdf: str | None, trajectory: np.ndarray,
+                      step_rad: float = 0.005) -> int | None:
+    """Check every edge of a trajectory on a freshly built plant and checker (zero padding,
+    samples every ``step_rad``); returns the first colliding edge, or None when all are free."""
+    from toolbox.manipulation.robot import build_scene_model
+
+    checker = build_scene_model(scene_sdf, step_rad).checker
+    traj = np.asarray(trajectory, dtype=float)
+    if len(traj) == 1:
+        return None if checker.CheckConfigCollisionFree(traj[0]) else 0
+    for i in range(len(traj) - 1):
+        if not checker.CheckEdgeCollisionFree(traj[i], traj[i + 1]):
+            return i
+    return None
 
 
 def execution_time_s(trajectory: np.ndarray, max_speed_rad_s: float = 1.0) -> float:

@@ -7,8 +7,9 @@ times in seconds; the unit is part of each field name.
 
 Scene structure families are mixed with weights (``obstacles.families``), each a variant chosen
 by its ``kind``. Only structures that block the route over the top of the target make the
-straight-line seed fail under a decent local optimizer (see ``FACTS.md``, "What makes seeds
-matter"), and the route that works should change from scene to scene: a tall wall with a door
+straight-line seed fail under a decent local optimizer (measured on ~50 scenes per family:
+CHOMP lifts the arm over anything it can reach over), and the route that works should change
+from scene to scene: a tall wall with a door
 at a random lateral offset, a tall wall whose open end lies on a random side, a cabinet whose
 roof closes the space above the target and whose opening faces a random side, and plain
 clutter near the target (the easy scenes).
@@ -206,6 +207,7 @@ class RejectionConfig(StrictModel):
     """SNOPT major iterations of the pre-grasp IK: the limit meant to bind, so that a scene
     does not depend on the machine's load; the time limit is only a safety net."""
     ik_time_limit_s: float = Field(default=1.0, gt=0.0)
+    """Wall-clock safety net of one IK solve (2–4 ms here); a warning is logged if it fires."""
     ik_position_tolerance_m: float = Field(default=0.002, gt=0.0)
     ik_angle_tolerance_rad: float = Field(default=0.05, ge=0.0)
     ik_min_distance_m: float = Field(default=0.01, ge=0.0)
@@ -241,8 +243,9 @@ class ChompConfig(StrictModel):
 
     kind: Literal["chomp"] = "chomp"
     max_iterations: int = Field(default=20, ge=1)
-    time_limit_s: float = Field(default=0.5, gt=0.0)
-    """A safety net (20 iterations take 20–60 ms here): when it binds, results depend on load."""
+    time_limit_s: float = Field(default=10.0, gt=0.0)
+    """A wall-clock safety net only (20 iterations take 20–60 ms here): the iteration budget
+    binds; when the net fires the status says so (results then depend on load)."""
     step_size: float = Field(default=0.05, gt=0.0)
     """Scale of the covariant step A⁻¹∇ (A⁻¹ unnormalized)."""
     smoothness_weight: float = Field(default=0.05, ge=0.0)
@@ -253,7 +256,7 @@ class ChompConfig(StrictModel):
     """Largest change of any waypoint in one iteration."""
     early_stop: bool = True
     """Stop once every sphere clears every box by ``early_stop_clearance_m`` at the waypoints
-    and at the edge midpoints (CHOMP's own model; the dense check still decides success)."""
+    and at the edge midpoints (CHOMP's own model; the certificate still decides success)."""
     early_stop_clearance_m: float = Field(default=0.015, ge=0.0)
 
 
@@ -262,12 +265,13 @@ class KinematicTrajoptConfig(StrictModel):
 
     kind: Literal["kinematic_trajopt"] = "kinematic_trajopt"
     max_iterations: int = Field(default=100, ge=1)
-    """SNOPT major iterations: the limit that really bounds the time (SNOPT checks its time
-    limit only between major iterations; 200 let single solves run to ~6 s here)."""
+    """SNOPT major iterations: the limit that bounds the time (200 let single solves run to
+    ~6 s here)."""
     max_minor_iterations: int = Field(default=2000, ge=1)
-    time_limit_s: float = Field(default=2.0, gt=0.0)
-    """A safety net: when it binds, results depend on the machine's load (0.5 s bound about
-    half the solves here, see the benchmark's median)."""
+    """SNOPT minor iterations (all major iterations together)."""
+    time_limit_s: float = Field(default=30.0, gt=0.0)
+    """A wall-clock safety net only: the iteration limits bind; when it fires the status says
+    so (results then depend on the machine's load)."""
     num_control_points: int = Field(default=10, ge=4)
     spline_order: int = Field(default=4, ge=2)
     num_collision_samples: int = Field(default=25, ge=2)
@@ -281,16 +285,71 @@ Optimizer = Annotated[ChompConfig | KinematicTrajoptConfig, Field(discriminator=
 
 
 class FallbackConfig(StrictModel):
-    """The complete planner behind the list: OMPL RRTConnect + simplification (reference
-    action ``rrt_connect``), evaluated on every scene when ``enabled``."""
+    """The complete planner behind the list: OMPL RRTConnect with proven edges (reference
+    action ``rrt_connect``), evaluated on every scene when ``enabled``; its path goes through
+    the same post-processing and certificate as every other result."""
 
     enabled: bool = True
-    time_limit_s: float = Field(default=2.0, gt=0.0)
-    simplify_time_s: float = Field(default=0.5, ge=0.0)
+    max_queries: int = Field(default=20000, ge=1)
+    """Budget of collision queries (state checks plus edge-proof queries) after which the
+    planner gives up: the limit that binds, so that a plan does not depend on load (a failing
+    plan takes about 2.4 s on one quiet core here)."""
+    edge_queries: int = Field(default=400, ge=1)
+    """Queries one motion's proof may use; a motion that needs more counts as invalid."""
+    time_limit_s: float = Field(default=60.0, gt=0.0)
+    """A wall-clock safety net; the status says so when it fires (results then depend on load)."""
     range_rad: float | None = Field(default=None, gt=0.0)
     """RRTConnect's extension step; None keeps OMPL's (a fifth of the space's extent, ~2.7 rad),
     which solved more cabinet scenes here than 0.2–1.0 rad."""
-    planner_seed: int = Field(default=1, ge=1)
+
+
+class CertificationConfig(StrictModel):
+    """How success is proven (``certify.py``): every edge of a final trajectory is covered by
+    clearance balls from the checker's signed distances and the arm's motion bound."""
+
+    margin_m: float = Field(default=1e-4, gt=0.0)
+    """Distance every robot body keeps from everything (and from itself) on a certified edge:
+    a safety margin for the distance query's numerical error."""
+    min_step_rad: float = Field(default=1e-4, gt=0.0)
+    """Shortest sub-edge (largest joint change) the proof splits to; an edge with a part that
+    cannot be covered at this step is not certified (it passes closer than about
+    ``margin_m`` + motion bound x ``min_step_rad``)."""
+    max_influence_m: float = Field(default=0.3, gt=0.0)
+    """Largest distance asked of the checker per query (more reports more pairs, slower)."""
+    max_queries: int = Field(default=20000, ge=1)
+    """Distance queries one trajectory's certificate may use; beyond: not certified."""
+    limit_tolerance_rad: float = Field(default=1e-6, ge=0.0)
+    """Joint-limit tolerance at the waypoints."""
+
+
+class PostprocessConfig(StrictModel):
+    """The one post-processing stage of every certified trajectory (``postprocess.py``):
+    certified shortcuts, then TOPPRA timing (recorded; the cost stays the 1 rad/s proxy)."""
+
+    shortcut: bool = True
+    shortcut_attempts: int = Field(default=30, ge=0)
+    """Random shortcut attempts per trajectory (a fixed count: no clock involved)."""
+    shortcut_min_gain_rad: float = Field(default=1e-3, ge=0.0)
+    """A shortcut is tried only if it saves at least this much proxy length (rad)."""
+    shortcut_snap_rad: float = Field(default=0.01, ge=0.0)
+    """A shortcut end this close (proxy length, rad) to a vertex starts at the vertex."""
+    shortcut_edge_queries: int = Field(default=60, ge=1)
+    """Distance queries one shortcut edge may use before it is given up."""
+    shortcut_max_queries: int = Field(default=1000, ge=1)
+    """Distance queries all shortcuts of one trajectory may use."""
+    toppra: bool = True
+    """Time both the raw and the post-processed path with TOPPRA."""
+    acceleration_limit_rad_s2: float = Field(default=10.0, gt=0.0)
+    """Joint acceleration limit where the robot model has none (the arm's URDF has none)."""
+    blend_fraction: float = Field(default=0.45, gt=0.0, lt=0.5)
+    """Largest corner blend as a fraction of the shorter neighbouring edge."""
+    toppra_max_err_rad: float = Field(default=0.01, gt=0.0)
+    """TOPPRA grid (``CalcGridPoints``): largest interpolation error. With the two below and a
+    point in every blend's middle, durations came out 2–9% longer than on a 2000-point grid."""
+    toppra_max_seg_rad: float = Field(default=0.5, gt=0.0)
+    """TOPPRA grid: largest gap between grid points (path parameter, rad)."""
+    toppra_min_points: int = Field(default=8, ge=2)
+    """TOPPRA grid: fewest grid points."""
 
 
 class ManipulationConfig(RangeModel):
@@ -309,6 +368,11 @@ class ManipulationConfig(RangeModel):
     seeds: SeedLibraryConfig = SeedLibraryConfig()
     optimizer: Optimizer = ChompConfig()
     dense_check_step_rad: float = Field(default=0.02, gt=0.0)
+    """Edge step of the checker's sampled edge check (``collision.dense_check``): a quick
+    test only; success is decided by ``certification``."""
+    certification: CertificationConfig = CertificationConfig()
+    postprocess: PostprocessConfig = PostprocessConfig()
     failure_penalty_s: float = Field(default=40.0, ge=0.0)
     fallback: FallbackConfig = FallbackConfig()
     max_speed_rad_s: float = Field(default=1.0, gt=0.0)
+    """Joint speed of the paper's execution-time proxy (the cost)."""

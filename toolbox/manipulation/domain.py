@@ -2,7 +2,11 @@
 
 An environment is a :class:`~toolbox.manipulation.scenes.Scene` (plain data, it pickles).
 Evaluating an action optimizes its seed with the configured local optimizer (numpy CHOMP or
-Drake's KinematicTrajectoryOptimization) and judges the result with the dense check only.
+Drake's KinematicTrajectoryOptimization), or plans with the RRTConnect fallback, and judges
+the result in one way for all (:meth:`ManipulationDomain.judge`): certified, post-processed
+(certified shortcuts, TOPPRA timing) and certified again. An evaluation's ``arrays`` hold the
+final trajectory and, as one-element arrays, ``toppra_s`` / ``toppra_raw_s`` (TOPPRA durations
+of the final and the raw path) and ``proxy_raw_s`` (the raw path's proxy; NaN on failure).
 The Drake objects of a scene (plant, checker) are built inside the process that needs them
 and cached there for the few scenes it is working on.
 """
@@ -18,9 +22,11 @@ import numpy as np
 
 from toolbox.domain import Evaluation, Features
 from toolbox.manipulation import chomp, trajopt
-from toolbox.manipulation.collision import dense_check, execution_time_s
+from toolbox.manipulation.certify import Certifier, certify
+from toolbox.manipulation.collision import execution_time_s
 from toolbox.manipulation.config import ChompConfig, ManipulationConfig
 from toolbox.manipulation.features import clearance, context_features, seed_features
+from toolbox.manipulation.postprocess import postprocess, stream_seed
 from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_model
 from toolbox.manipulation.scenes import Scene, sample_scene
 from toolbox.manipulation.seeds import (
@@ -35,7 +41,7 @@ from toolbox.manipulation.seeds import (
 #: reference action id of the complete planner (OMPL RRTConnect), see fallback.py
 FALLBACK = "rrt_connect"
 #: bump when a change in this folder changes evaluations or features
-DOMAIN_VERSION = 1
+DOMAIN_VERSION = 2
 _MODEL_CACHE_SIZE = 4
 
 
@@ -111,54 +117,77 @@ class ManipulationDomain:
             self._models.move_to_end(key)
         return model
 
+    def certifier(self, environment: Scene) -> Certifier:
+        """A fresh certifier for one evaluation in this scene (its proofs are per evaluation)."""
+        return Certifier(self.scene_model(environment), self.config.certification)
+
     def evaluate_seed(self, environment: Scene, seed: Seed) -> Evaluation:
-        """Optimize one seed and judge the result by the dense check only."""
+        """Optimize one seed; certify, post-process and certify the result again."""
         t0 = time.perf_counter()
-        model = self.scene_model(environment)
+        certifier = self.certifier(environment)
         opt = self.config.optimizer
         try:
             if isinstance(opt, ChompConfig):
                 result = chomp.optimize(seed.waypoints, self._kin, environment.box_set(), opt)
                 trajectory, opt_status = result.trajectory, f"chomp {result.status} ({result.iterations} it)"
             else:
-                result = trajopt.optimize(seed.waypoints, model, opt, self.config.seeds.n_waypoints)
+                result = trajopt.optimize(seed.waypoints, certifier.model, opt,
+                                          self.config.seeds.n_waypoints)
                 trajectory, opt_status = result.trajectory, result.status
         except RuntimeError as error:  # a solver that throws is a failed optimization
-            elapsed = time.perf_counter() - t0
-            return Evaluation(self.config.failure_penalty_s, False, elapsed,
-                              f"optimizer error: {error}",
-                              {"trajectory": seed.waypoints.astype(np.float32)})
-        # check the least clear edges first: a colliding result is then rejected at once
-        mids = 0.5 * (trajectory[1:] + trajectory[:-1])
-        order = np.argsort(clearance(self._kin, mids, environment.box_set()))
-        check = dense_check(model, trajectory, self._kin.q_lower, self._kin.q_upper,
-                            edge_order=order)
-        elapsed = time.perf_counter() - t0
-        cost = (execution_time_s(trajectory, self.config.max_speed_rad_s) if check.success
-                else self.config.failure_penalty_s)
-        return Evaluation(
-            cost=float(cost),
-            success=check.success,
-            time_s=elapsed,
-            status=f"{opt_status}; {check.status}",
-            arrays={"trajectory": np.asarray(trajectory, dtype=np.float32)},
-        )
+            return self._failure(seed.waypoints, f"optimizer error: {error}", t0)
+        return self.judge(environment, seed.action_id, certifier, trajectory, opt_status, t0)
 
     def evaluate_fallback(self, environment: Scene) -> Evaluation:
-        """OMPL RRTConnect + simplification from start to goal, dense-checked.
+        """OMPL RRTConnect from start to goal, then the same judgement as every seed.
 
-        ``cost`` is the execution time of its path (the penalty if it fails); ``time_s`` the
-        planning time: their sum is the measured cost of falling back.
+        ``cost`` is the execution time of its post-processed path (the penalty if it fails);
+        ``time_s`` the planning and post-processing time: their sum is the measured cost of
+        falling back.
         """
         from toolbox.manipulation import fallback  # the one file that imports ompl
 
-        model = self.scene_model(environment)
-        result = fallback.plan(model, environment.q_start, environment.q_goal,
+        t0 = time.perf_counter()
+        certifier = self.certifier(environment)
+        seed = stream_seed(self.random_seed, environment.key, FALLBACK).generate_state(1)[0]
+        result = fallback.plan(certifier, environment.q_start, environment.q_goal,
                                self._kin.q_lower, self._kin.q_upper, self.config.fallback,
-                               self.config.dense_check_step_rad, self.config.max_speed_rad_s)
-        cost = result.execution_time_s if result.success else self.config.failure_penalty_s
-        return Evaluation(float(cost), result.success, result.plan_time_s, result.status,
-                          {"trajectory": result.trajectory.astype(np.float32)})
+                               seed=int(seed) % (2**31 - 1) + 1)
+        if not result.success:
+            return self._failure(result.trajectory, result.status, t0)
+        return self.judge(environment, FALLBACK, certifier, result.trajectory, result.status, t0)
+
+    def judge(self, environment: Scene, action_id: str, certifier: Certifier,
+              trajectory: np.ndarray, status: str, t0: float) -> Evaluation:
+        """The one judgement of every planner's result: certify it, post-process it (certified
+        shortcuts, TOPPRA timing), certify the final trajectory; cost = its proxy time."""
+        trajectory = np.asarray(trajectory, dtype=float)
+        # least clear edges first: a colliding result is then rejected after a query or two
+        mids = 0.5 * (trajectory[1:] + trajectory[:-1])
+        order = np.argsort(clearance(self._kin, mids, environment.box_set()))
+        raw = certify(certifier, trajectory, edge_order=order)
+        if not raw.success:
+            return self._failure(trajectory, f"{status}; {raw.status}", t0)
+        post = postprocess(certifier, trajectory,
+                           stream_seed(self.random_seed, environment.key, action_id),
+                           self.config.postprocess, self.config.max_speed_rad_s)
+        final_traj, final = post.trajectory, certify(certifier, post.trajectory)
+        note = f"{post.shortcuts} shortcuts"
+        if not (np.isfinite(post.toppra_s) and np.isfinite(post.toppra_raw_s)):
+            note += "; TOPPRA found no parameterization"
+        if not final.success:  # cannot happen with proven shortcuts; keep the raw path then
+            final_traj, note = trajectory, f"post-processed path {final.status}: raw kept"
+        cost = execution_time_s(final_traj, self.config.max_speed_rad_s)
+        arrays = {"trajectory": final_traj.astype(np.float32), **post.arrays()}
+        return Evaluation(float(cost), True, time.perf_counter() - t0,
+                          f"{status}; certified ({raw.queries} queries); {note}", arrays)
+
+    def _failure(self, trajectory: np.ndarray, status: str, t0: float) -> Evaluation:
+        nan = np.array([np.nan])
+        arrays = {"trajectory": np.asarray(trajectory, dtype=np.float32),
+                  "toppra_s": nan, "toppra_raw_s": nan, "proxy_raw_s": nan}
+        return Evaluation(self.config.failure_penalty_s, False, time.perf_counter() - t0,
+                          status, arrays)
 
     # -- internals -------------------------------------------------------------------------
 

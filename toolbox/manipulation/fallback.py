@@ -1,18 +1,25 @@
-"""The complete-planner fallback, run for real: OMPL RRTConnect + path simplification in 7-D.
+"""The complete-planner fallback, run for real: OMPL RRTConnect in 7-D, with proven edges.
 
-This is the only file that imports ``ompl``. Validity is Drake's ``SceneGraphCollisionChecker``
-(environment and self collision) of the scene; the motion-validation resolution follows the
-dense check's step. The planned path is judged like every other result, by the dense check.
-When every seed of a list fails, the paper charges a 40 s penalty; this measures what the
-fallback really costs instead: planning time plus the execution time of its result.
+This is the only file that imports ``ompl``. A state is valid when Drake's
+``SceneGraphCollisionChecker`` finds it free (environment and self collision); a motion is
+valid only when :meth:`~toolbox.manipulation.certify.Certifier.prove_edge` proves it free, so
+the planner cannot step over a thin contact the way a sampled motion check can. OMPL's own
+simplifier is not used: the found path goes through the shared post-processing
+(:mod:`toolbox.manipulation.postprocess`) and the final :func:`~toolbox.manipulation.certify.certify`,
+like every other planner's result. When every seed of a list fails, the paper charges a 40 s
+penalty; this measures what the fallback really costs instead.
 
-OMPL seeds its random numbers once per process (``planner_seed``, before the first plan), so
-a rerun reproduces a fallback plan only when the process plans the same scenes in the same
-order.
+Deterministic: OMPL draws every planner's and sampler's seed from one process-wide seed
+generator, which ``RNG.setSeed`` re-seeds (OMPL logs an error about it after the first plan,
+silenced here); seeding it from the environment right before each plan makes the plan depend
+on the environment only, not on what the process planned before. The planner stops on a
+budget of collision queries (state checks plus edge-proof queries), counted in Python and
+handed to OMPL as a ``PlannerTerminationCondition``; the wall-clock limit is a safety net
+that names itself in the status when it fires.
 
 OMPL 2.0.1 (nanobind) notes: no ``ScopedState`` (``space.allocState()`` and ``state[i]``),
-``setStateValidityChecker`` takes a plain Python callable, ``setStateValidityCheckingResolution``
-is a fraction of the space's maximum extent, and ``copyFromReals`` before ``setup`` segfaults.
+``setStateValidityChecker`` takes a plain Python callable, ``ob.MotionValidator`` can be
+subclassed in Python, ``copyFromReals`` before ``setup`` segfaults.
 """
 
 from __future__ import annotations
@@ -25,50 +32,62 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from toolbox.manipulation.collision import dense_check, execution_time_s
+from toolbox.manipulation.certify import Certifier
 from toolbox.manipulation.config import FallbackConfig
-from toolbox.manipulation.robot import SceneModel
 
 ou.setLogLevel(ou.LogLevel.LOG_WARN)
-_SEEDED = False
 
 
-def _seed_once(seed: int) -> None:
-    """OMPL has one process-wide seed that may be set only before the first sample."""
-    global _SEEDED
-    if not _SEEDED:
-        ou.RNG.setSeed(seed)
-        _SEEDED = True
+def seed_ompl(seed: int) -> None:
+    """Re-seed OMPL's seed generator (planners and samplers made afterwards follow it)."""
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)  # "random number generation already started"
+    try:
+        ou.RNG.setSeed(int(seed))
+    finally:
+        ou.setLogLevel(ou.LogLevel.LOG_WARN)
 
 
 @dataclass(frozen=True)
 class FallbackResult:
     trajectory: np.ndarray  # (n, 7); just [start, goal] when no path was found
-    success: bool  # dense-checked
-    plan_time_s: float  # planning + simplification
-    execution_time_s: float  # of the result (the penalty is the caller's business)
+    success: bool  # every edge proven (the final certificate is the caller's)
+    plan_time_s: float
     status: str
+    queries: int  # collision queries spent (state checks + edge-proof queries)
+
+
+class _ProvenMotion(ob.MotionValidator):
+    """OMPL motion check = an edge proof; counts the queries it spends."""
+
+    def __init__(self, info, certifier: Certifier, counter: dict, edge_queries: int) -> None:
+        super().__init__(info)
+        self._certifier, self._counter, self._edge_queries = certifier, counter, edge_queries
+
+    def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 (OMPL's name)
+        qa = np.array([s1[i] for i in range(7)])
+        qb = np.array([s2[i] for i in range(7)])
+        proof = self._certifier.prove_edge(qa, qb, budget=self._edge_queries)
+        self._counter["queries"] += proof.queries
+        return proof.proven
 
 
 def plan(
-    model: SceneModel,
+    certifier: Certifier,
     q_start: np.ndarray,
     q_goal: np.ndarray,
     q_lower: np.ndarray,
     q_upper: np.ndarray,
     config: FallbackConfig,
-    check_step_rad: float,
-    max_speed_rad_s: float = 1.0,
+    seed: int,
 ) -> FallbackResult:
-    """Plan start → goal with RRTConnect, simplify, densify, dense-check."""
+    """Plan start → goal with RRTConnect (OMPL seeded with ``seed``) under the query budget."""
     t0 = time.perf_counter()
-    if model.checker.CheckEdgeCollisionFree(q_start, q_goal):  # the trivial plan first
-        waypoints = np.stack([q_start, q_goal])
-        check = dense_check(model, waypoints, q_lower, q_upper)
-        return FallbackResult(waypoints, check.success, time.perf_counter() - t0,
-                              execution_time_s(waypoints, max_speed_rad_s),
-                              f"direct edge; {check.status}")
-    _seed_once(config.planner_seed)
+    direct = certifier.prove_edge(q_start, q_goal, budget=config.edge_queries)
+    if direct.proven:  # the trivial plan first
+        return FallbackResult(np.stack([q_start, q_goal]), True, time.perf_counter() - t0,
+                              "direct edge", direct.queries)
+    counter = {"queries": direct.queries, "safety_net": False}
+    seed_ompl(seed)
     space = ob.RealVectorStateSpace(7)
     bounds = ob.RealVectorBounds(7)
     for i in range(7):
@@ -76,36 +95,45 @@ def plan(
         bounds.setHigh(i, float(q_upper[i]))
     space.setBounds(bounds)
     setup = og.SimpleSetup(space)
-    checker = model.checker
+    checker = certifier.model.checker
 
     def valid(state) -> bool:
+        counter["queries"] += 1
         return bool(checker.CheckConfigCollisionFree(np.array([state[i] for i in range(7)])))
 
     setup.setStateValidityChecker(valid)
+    info = setup.getSpaceInformation()
+    motion = _ProvenMotion(info, certifier, counter, config.edge_queries)
+    info.setMotionValidator(motion)
     start, goal = space.allocState(), space.allocState()
     for i in range(7):
         start[i] = float(q_start[i])
         goal[i] = float(q_goal[i])
     setup.setStartAndGoalStates(start, goal)
-    info = setup.getSpaceInformation()
-    info.setStateValidityCheckingResolution(check_step_rad / space.getMaximumExtent())
     planner = og.RRTConnect(info)
     if config.range_rad is not None:
         planner.setRange(config.range_rad)
     setup.setPlanner(planner)
     setup.setup()
-    solved = setup.solve(config.time_limit_s)
+
+    def stop() -> bool:
+        if counter["queries"] >= config.max_queries:
+            return True
+        if time.perf_counter() - t0 > config.time_limit_s:
+            counter["safety_net"] = True
+            return True
+        return False
+
+    solved = setup.solve(ob.PlannerTerminationCondition(stop))
+    spent = f"{counter['queries']} queries"
+    if counter["safety_net"]:
+        spent += "; wall-clock safety net fired: result depends on load"
     if not setup.haveExactSolutionPath():
-        elapsed = time.perf_counter() - t0
-        return FallbackResult(np.stack([q_start, q_goal]), False, elapsed, 0.0,
-                              f"rrtconnect: {solved}")
-    setup.simplifySolution(config.simplify_time_s)
-    path = setup.getSolutionPath()
-    states = path.getStates()
+        return FallbackResult(np.stack([q_start, q_goal]), False, time.perf_counter() - t0,
+                              f"rrtconnect: {solved} ({spent})", counter["queries"])
+    states = setup.getSolutionPath().getStates()
     waypoints = np.array([[s[i] for i in range(7)] for s in states])
     waypoints[0], waypoints[-1] = q_start, q_goal
-    elapsed = time.perf_counter() - t0
-    check = dense_check(model, waypoints, q_lower, q_upper)
-    return FallbackResult(waypoints, check.success, elapsed,
-                          execution_time_s(waypoints, max_speed_rad_s),
-                          f"rrtconnect solved, {len(waypoints)} waypoints; {check.status}")
+    return FallbackResult(waypoints, True, time.perf_counter() - t0,
+                          f"rrtconnect solved, {len(waypoints)} waypoints ({spent})",
+                          counter["queries"])

@@ -13,6 +13,7 @@ Structures are laid out in the target's frame: ``u`` points from the robot base 
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 
@@ -30,6 +31,7 @@ from toolbox.manipulation.config import (
     WallEndFamily,
 )
 from toolbox.manipulation.features import clearance
+from toolbox.manipulation.trajopt import SafetyNetFired, safety_net
 from toolbox.manipulation.robot import (
     ARM_URL,
     SceneModel,
@@ -287,8 +289,13 @@ def solve_pregrasp_ik(
         prog.AddQuadraticErrorCost(np.eye(7), q_nominal, q)
         options = SolverOptions()
         options.SetOption(SnoptSolver.id(), "Major iterations limit", rules.ik_max_iterations)
-        options.SetOption(SnoptSolver.id(), "Time limit", rules.ik_time_limit_s)
-        result = SnoptSolver().Solve(prog, guess, options)
+        try:
+            with safety_net(prog, rules.ik_time_limit_s):
+                result = SnoptSolver().Solve(prog, guess, options)
+        except SafetyNetFired as fired:
+            logging.getLogger(__name__).warning("pre-grasp IK: %s", fired)
+            status = f"ik stopped: {fired}"
+            continue
         if not result.is_success():
             status = f"ik failed: {result.get_solution_result().name}"
             continue

@@ -3,15 +3,19 @@
 The path is a B-spline; costs are duration and path length; constraints are the fixed start
 and goal, position and velocity bounds, a duration range and
 ``MinimumDistanceLowerBoundConstraint`` at interior sample points (on the end points it makes
-the problem infeasible when the goal is close to the target). SNOPT always runs with an
-iteration limit and a time limit (without them some solves here ran 12–35 s).
+the problem infeasible when the goal is close to the target). SNOPT stops on its major and
+minor iteration limits, which do not depend on the machine's load (without them some solves
+here ran 12–35 s); a wall-clock safety net (:func:`safety_net`) names itself in the status when
+it fires.
 
-The result is sampled into waypoints; whether it succeeded is for the dense check to say
-(it may collide between the collision samples).
+The result is sampled into waypoints; whether it succeeded is for
+:func:`toolbox.manipulation.certify.certify` to say (it may collide between the collision
+samples).
 """
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass
 
@@ -25,6 +29,38 @@ from pydrake.trajectories import BsplineTrajectory
 from toolbox.manipulation.collision import execution_time_s
 from toolbox.manipulation.config import KinematicTrajoptConfig
 from toolbox.manipulation.robot import SceneModel
+
+
+
+class SafetyNetFired(Exception):
+    """A solve outlasted its wall-clock safety net (its result would depend on load)."""
+
+
+@contextlib.contextmanager
+def safety_net(prog, seconds: float):
+    """Abort ``prog``'s solve once it has run ``seconds`` (raises :class:`SafetyNetFired`).
+
+    SNOPT 7.4 in Drake's wheel ignores its "Time limit" option (measured: a 0.05 s limit did
+    not stop a 0.5 s solve), so the net is a visualization callback, which SNOPT calls at every
+    evaluation of the costs and constraints; an exception there ends the solve.
+    """
+    deadline = time.perf_counter() + seconds
+    message = (f"wall-clock safety net fired after {seconds:g} s "
+               "(the result would depend on the machine's load)")
+
+    def check(_values) -> None:
+        if time.perf_counter() > deadline:
+            raise SafetyNetFired(message)
+
+    binding = prog.AddVisualizationCallback(check, prog.decision_variables())
+    try:
+        yield
+    except RuntimeError as error:  # how an exception inside the solve comes back
+        if message in str(error):
+            raise SafetyNetFired(message) from None
+        raise
+    finally:
+        prog.RemoveVisualizationCallback(binding)
 
 
 @dataclass(frozen=True)
@@ -88,17 +124,20 @@ def optimize(
     options = SolverOptions()
     snopt = SnoptSolver.id()
     options.SetOption(snopt, "Major iterations limit", config.max_iterations)
-    options.SetOption(snopt, "Time limit", config.time_limit_s)
-    # minor iterations too: one major iteration alone can otherwise outlast the time limit
+    # minor iterations too: one major iteration alone can otherwise run for seconds
     options.SetOption(snopt, "Iterations limit", config.max_minor_iterations)
-    result = SnoptSolver().Solve(prog, None, options)
+    try:
+        with safety_net(prog, config.time_limit_s):
+            result = SnoptSolver().Solve(prog, None, options)
+    except SafetyNetFired as fired:
+        guess = _seed_spline(seed, config, duration0)
+        times = np.linspace(guess.start_time(), guess.end_time(), n_waypoints)
+        waypoints = np.array([guess.value(t).ravel() for t in times])
+        waypoints[0], waypoints[-1] = q_start, q_goal
+        return TrajoptResult(waypoints, time.perf_counter() - t0, f"snopt stopped: {fired}", False)
     traj = trajopt.ReconstructTrajectory(result)
     times = np.linspace(traj.start_time(), traj.end_time(), n_waypoints)
     waypoints = np.array([traj.value(t).ravel() for t in times])
     waypoints[0], waypoints[-1] = q_start, q_goal  # the spline is clamped there to tolerance
-    return TrajoptResult(
-        waypoints,
-        time.perf_counter() - t0,
-        f"snopt {result.get_solution_result().name}",
-        bool(result.is_success()),
-    )
+    status = f"snopt {result.get_solution_result().name}"
+    return TrajoptResult(waypoints, time.perf_counter() - t0, status, bool(result.is_success()))
