@@ -84,6 +84,10 @@ class ManipulationDomain:
         return [self.evaluate_fallback(environment) if a == FALLBACK
                 else self.evaluate_seed(environment, seeds.by_id(a)) for a in action_ids]
 
+    def environment_group(self, environment: Scene) -> str:
+        """Scenes of one family share their structure: comparisons are also made per family."""
+        return environment.family
+
     def features(self, environment: Scene) -> Features:
         seeds = self.seeds(environment)
         boxes = environment.box_set()
