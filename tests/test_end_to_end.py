@@ -92,7 +92,8 @@ def test_navigation_end_to_end(tmp_path):
         [r["results"]["oracle"] for r in closed["5"]["runs"]]
     pictures = {a["path"] for a in results["assets"] if a["kind"] == "image"}
     assert {"pictures/overhead.png", "pictures/cost.png", "pictures/textons.png"} <= pictures
-    assert (out / "recordings" / "rover_test_000.html").exists()
+    recordings = [a for a in results["assets"] if a["kind"] == "recording"]
+    assert len(recordings) == 1 and (out / recordings[0]["path"]).exists()
     assert "Closed loop" in html
     json.loads((out / "results.json").read_text())
 

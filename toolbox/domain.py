@@ -11,7 +11,8 @@ object; a worker process builds its own domain once from the plain scenario
 
 Every domain has the methods of :class:`Domain`. The optional capabilities are declared here
 as protocols and checked with ``isinstance``: :class:`BatchedEvaluation`,
-:class:`ClosedLoopDomain`, :class:`PolicyStatesDomain`, :class:`GroupedDomain`, and
+:class:`ClosedLoopDomain`, :class:`PolicyStatesDomain`, :class:`GroupedDomain`,
+:class:`ReportWording`, and
 environments that carry
 :class:`HasInfo`. A domain's report assets and live viewer are entries of its registration
 (:mod:`toolbox.registry`). :func:`toolbox.domain_check.check_domain` checks the contract.
@@ -105,6 +106,14 @@ class GroupedDomain(Protocol):
 
     def environment_group(self, environment: Any) -> str:
         """The group of ``environment`` (a short name)."""
+
+
+@runtime_checkable
+class ReportWording(Protocol):
+    """How a report names a domain's cost: ``cost_label`` (e.g. "execution time") and
+    ``cost_unit`` (e.g. "s")."""
+
+    report_wording: Mapping[str, str]
 
 
 @runtime_checkable

@@ -29,7 +29,8 @@ from toolbox import registry
 from toolbox import scenario as sc
 from toolbox.closed_loop import ClosedLoop, run_dagger
 from toolbox.dataset import Dataset
-from toolbox.domain import ClosedLoopDomain, Domain, PolicyStatesDomain, ReportContext
+from toolbox.domain import (ClosedLoopDomain, Domain, PolicyStatesDomain, ReportContext,
+                            ReportWording)
 from toolbox.evaluation import (EvaluationError, build_domain, collect, environment_seed,
                                 evaluation_key)
 from toolbox.method_specs import OracleMethod, StaticGreedyMethod
@@ -140,6 +141,8 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
         results = offline_results(scenario, train, test, objective, outcomes_test, fitted,
                                   scenario.report.confidence, scenario.report.bootstrap_resamples,
                                   train.n_library - scenario.new_actions)
+        if isinstance(domain, ReportWording):
+            results["report_wording"] = dict(domain.report_wording)
         if loop is not None:
             results["closed_loop"] = loop.collect()
             results["closed_loop_info"] = dict(domain.closed_loop_info)

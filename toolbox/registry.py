@@ -134,6 +134,7 @@ register("manipulation", config="toolbox.manipulation.config:ManipulationConfig"
 register("navigation", config="toolbox.navigation.config:NavigationConfig",
          domain="toolbox.navigation.domain:NavigationDomain",
          assets="toolbox.navigation.report_assets:report_assets",
+         viewer="toolbox.navigation.recording:serve_environment",
          description="a grid rover on terrain cost maps")
 register("synthetic", config="toolbox.synthetic.config:SyntheticConfig",
          domain="toolbox.synthetic.domain:SyntheticDomain",

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from toolbox.closed_loop import summarize_closed_loop
 from toolbox.domain import ReportContext
 from toolbox.navigation.domain import NavigationDomain
 from toolbox.navigation.pictures import cost_image
@@ -43,7 +44,9 @@ def _context(tmp_path, domain, n_recordings: int) -> ReportContext:
 
 def test_report_assets_draw_the_terrain_the_runs_and_the_chosen_paths(tmp_path, domain):
     closed = domain.closed_loop("test", [0, 1, 2], {"learned": lambda f, n: np.arange(n)}, 5)
-    results = {"closed_loop": {"5": closed}, "sizes": {"slots": 5}}
+    closed["summary"] = summarize_closed_loop(closed, "green_kelly", resamples=100)
+    results = {"closed_loop": {"5": closed}, "sizes": {"slots": 5}, "closed_loop_info": domain.closed_loop_info,
+               "methods": {"learned": {"kind": "conseqopt_regressor", "role": "learned"}}}
     assets = report_assets(domain, _context(tmp_path, domain, n_recordings=0), results)
     paths = [a["path"] for a in assets]
     assert paths == ["pictures/overhead.png", "pictures/cost.png", "pictures/textons.png",
@@ -54,8 +57,13 @@ def test_report_assets_draw_the_terrain_the_runs_and_the_chosen_paths(tmp_path, 
     overhead = Image.open(tmp_path / "pictures" / "overhead.png")
     assert overhead.size == (terrain.shape[1] * scale, terrain.shape[0] * scale)
     assert Image.open(tmp_path / "pictures" / "chosen_conseqopt.png").size == (420, 420)
-    runs = assets[3]["caption"]
-    assert runs.startswith("Closed-loop runs on test map 0 at N = 5") and "green_kelly rgb(0, 0, 0)" in runs
+    runs = assets[3]
+    assert runs["caption"] == "Closed-loop runs on test map 0 at N = 5 (circle: start, square: goal)."
+    # a legend in display names and the report's colours; random order is not drawn
+    assert runs["legend"] == [{"label": "learned", "colour": "#1f77b4"}, {"label": "Green–Kelly", "colour": "#000000"},
+                              {"label": "oracle (whole library)", "colour": "#7f7f7f"}]
+    drawn = np.asarray(Image.open(tmp_path / "pictures" / "runs.png").convert("RGB")).reshape(-1, 3)
+    assert (drawn == [31, 119, 180]).all(axis=1).any() and not (drawn == [227, 119, 194]).all(axis=1).any()
     assert assets[4]["caption"].startswith("The 5 trajectories learned costs from test state 0")
     assert {a["section"] for a in assets} == {"Terrain, runs and chosen trajectories"}
 

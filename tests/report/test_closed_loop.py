@@ -48,3 +48,17 @@ def test_results_without_info_render_in_neutral_words():
     assert closed_loop_info(_results(None))["baseline"] == "walk_straight"
     assert closed_loop_section({"closed_loop": {}}, {}) == ""
 
+
+
+def test_tables_compare_with_the_fixed_list_paired_over_runs_and_name_the_baseline():
+    costs = {"learned": [10.0, 30.0, 50.0], "fixed": [20.0, 30.0, 70.0], "walk_straight": [40.0, 40.0, 40.0]}
+    runs = [{"results": {m: {"traversal_cost": c[i]} for m, c in costs.items()}} for i in range(3)]
+    summary = _summary(list(costs), "walk_straight")
+    results = {"methods": {"learned": {"kind": "conseqopt_regressor", "role": "learned"},
+                           "fixed": {"kind": "static_greedy", "role": "baseline"}},
+               "closed_loop": {"3": {"summary": summary, "runs": runs}}, "closed_loop_info": INFO}
+    page = closed_loop_section(results, {"learned": "#1f77b4", "fixed": "#ff7f0e"})
+    assert "<th>vs fixed</th>" in page
+    cells = dict(re.findall(r"<tr><td>([^<]+)</td>(.*?)</tr>", page))
+    assert f"{100 * (90 / 120 - 1):+.1f}% [" in cells["learned"]  # paired: mean 30 against 40
+    assert "<td>fixed list</td>" in cells["fixed"] and cells["Straight walker"].count("<td>baseline</td>") == 2

@@ -3,6 +3,7 @@ table, and the numbers on the page are the numbers in the results."""
 
 import html
 import json
+import os
 import re
 from decimal import Decimal
 from html.parser import HTMLParser
@@ -38,16 +39,14 @@ def run(tmp_path_factory):
 
 
 class _Page(HTMLParser):
-    """Tables (under their last heading) as rows of cell texts, and the headline cards."""
+    """Tables (under their last heading) as rows of cell texts."""
 
     def __init__(self):
         super().__init__()
         self.tables: list[tuple[str, list[list[str]]]] = []
-        self.cards: list[dict[str, str]] = []
-        self.heading, self._text, self._cell, self._card_part = "", None, None, None
+        self.heading, self._text, self._cell = "", None, None
 
     def handle_starttag(self, tag, attrs):
-        cls = dict(attrs).get("class")
         if tag in ("h2", "h3"):
             self._text = []
         elif tag == "table":
@@ -56,10 +55,8 @@ class _Page(HTMLParser):
             self.tables[-1][1].append([])
         elif tag in ("td", "th"):
             self._cell = []
-        elif tag == "div" and cls == "card":
-            self.cards.append({})
-        elif tag == "div" and cls in ("l", "v", "d"):
-            self._card_part = (cls, [])
+        elif tag == "br" and self._cell is not None:
+            self._cell.append(" ")
 
     def handle_endtag(self, tag):
         if tag in ("h2", "h3") and self._text is not None:
@@ -67,13 +64,9 @@ class _Page(HTMLParser):
         elif tag in ("td", "th") and self._cell is not None:
             self.tables[-1][1][-1].append(" ".join("".join(self._cell).split()))
             self._cell = None
-        elif tag == "div" and self._card_part is not None:
-            key, parts = self._card_part
-            self.cards[-1][key] = "".join(parts).strip()
-            self._card_part = None
 
     def handle_data(self, data):
-        for sink in (self._text, self._cell, self._card_part and self._card_part[1]):
+        for sink in (self._text, self._cell):
             if sink is not None:
                 sink.append(data)
 
@@ -82,6 +75,16 @@ def _parse(page: str) -> _Page:
     parsed = _Page()
     parsed.feed(page)
     return parsed
+
+
+def _figures(page: str) -> list[tuple[list, dict]]:
+    """(traces, layout) of every plotly figure on the page."""
+    decoder, out = json.JSONDecoder(), []
+    for match in re.finditer(r'Plotly\.newPlot\(\s*"[^"]+",\s*', page):
+        traces, end = decoder.raw_decode(page, match.end())
+        layout, _ = decoder.raw_decode(page, page.index("{", end))
+        out.append((traces, layout))
+    return out
 
 
 def _shows(text: str, value: float) -> bool:
@@ -144,21 +147,82 @@ def test_slot_tables_show_the_results_numbers(run):
     assert checked == n_methods * n_slots * 5 * 3  # failures, best cost, f, regret, gap
 
 
-def test_headline_cards_are_the_last_slot_of_the_learners_and_the_oracle(run):
+def _headline_rows(page: str) -> tuple[list[str], dict[str, list[str]]]:
+    (rows,) = [rows for heading, rows in _parse(page).tables if heading.startswith("Did the learned lists beat")]
+    return rows[0], {row[0].removesuffix(" (fixed list)"): row[1:] for row in rows[1:]}
+
+
+def test_the_first_section_is_the_headline_against_the_fixed_list(run):
     results, _, page = run
-    methods, n = results["methods"], results["sizes"]["slots"]
-    cards = _parse(page).cards
-    expected = ["ConSeqOpt regression", "ConSeqOpt classification (SVM)", "oracle"]
-    assert [c["l"] for c in cards[:3]] == [f"{name} at N={n}" for name in expected]
-    for card, name in zip(cards, expected):
-        slots = methods[name]["slots"]
-        assert _shows(card["v"], slots["best_cost"]["mean"][-1])
-        failures = re.fullmatch(r"(\d+) failures, mean best cost", card["d"])
-        assert failures and int(failures[1]) == slots["failures"]["mean"][-1]
-    reference = results["library"]["test"]["references"]["first_action"]
-    assert cards[3]["l"] == "reference first_action" and len(cards) == 4
-    assert _shows(cards[3]["v"], reference["mean_cost"])
-    assert cards[3]["d"] == f"{reference['failures']} failures, mean cost"
+    n = results["sizes"]["slots"]
+    first = html.unescape(re.search(r"<h2>([^<]+)</h2>", page)[1])
+    assert first == f"Did the learned lists beat the best fixed list ({ODD_NAME})?"
+    assert page.index("class=headline") < page.index("Results per slot")
+    header, rows = _headline_rows(page)
+    paired = results["versus_fixed_list"]["methods"]
+    assert header == ["method", f"failures at N = {n} (of {results['sizes']['test']}) [95% CI]",
+                      f"vs {ODD_NAME} (paired)", f"mean best cost at N = {n} [95% CI]", f"vs {ODD_NAME} (paired)"]
+    assert set(rows) == set(results["methods"])
+    for name, (fails, fails_vs, cost, cost_vs) in rows.items():
+        slots = results["methods"][name]["slots"]
+        for cell, key in ((fails, "failures"), (cost, "best_cost")):
+            for text, which in zip(_interval(cell), ("mean", "low", "high")):
+                assert _shows(text, slots[key][which][-1]), (name, key, which, cell)
+        if name == ODD_NAME:
+            assert fails_vs == cost_vs == "fixed list"
+            continue
+        for cell, key in ((fails_vs, "failures"), (cost_vs, "best_cost")):
+            for text, which in zip(_interval(cell), ("mean", "low", "high")):
+                assert _shows(text, paired[name][key][which][-1]), (name, key, which, cell)
+    best = min((r for r in results["methods"] if results["methods"][r]["role"] == "learned"),
+               key=lambda r: (results["methods"][r]["slots"]["failures"]["mean"][-1],
+                              results["methods"][r]["slots"]["best_cost"]["mean"][-1]))
+    assert f"{best}, the best learned list" in html.unescape(page)
+
+
+def test_without_paired_differences_the_headline_says_so(run):
+    results, out, _ = run
+    unpaired = {k: v for k, v in results.items() if k != "versus_fixed_list"}
+    page = render(unpaired, out)
+    header, rows = _headline_rows(page)
+    assert len(header) == 3 and f"vs {ODD_NAME}" not in " ".join(header)
+    assert "these results carry no paired differences" in page
+    assert set(rows) == set(results["methods"])
+
+
+def test_header_keeps_the_run_date_and_a_short_normalizer(run, tmp_path):
+    results, out, page = run
+    assert f"(normalizer {results['objective']['normalizer']:.4g})" in page
+    long = render({**results, "objective": {**results["objective"], "normalizer": 1296.989417709728}}, out)
+    assert "(normalizer 1297)" in long and "1296.98" not in long
+    dated = {**results, "run_date": "2025-03-04T05:06:07+00:00"}
+    assert "run 2025-03-04 05:06 UTC" in render(dated, out)
+    undated = {k: v for k, v in results.items() if k != "run_date"}
+    (tmp_path / "results.json").write_text("{}")
+    os.utime(tmp_path / "results.json", (1_700_000_000, 1_700_000_000))
+    assert "run 2023-11-14 22:13 UTC" in render(undated, tmp_path)
+    assert " · run " not in render(undated, None)
+
+
+def test_figures_show_the_main_methods_and_hide_the_rest_one_click_away(run):
+    results, _, page = run
+    shown = {n for n, m in results["methods"].items() if m["role"] in ("learned", "oracle")
+             or m["kind"] == "static_greedy"}
+    hidden = set(results["methods"]) - shown
+    assert hidden and shown
+    for name in results["methods"]:
+        item = re.search(rf"<span class='item( off)?' data-method='{re.escape(html.escape(name))}'", page)
+        assert item and bool(item[1]) == (name in hidden), name
+    figures = _figures(page)
+    assert len(figures) >= 6
+    for traces, layout in figures:
+        for trace in traces:
+            group = trace.get("legendgroup")
+            if group in results["methods"]:
+                assert trace.get("visible", True) == (True if group in shown else "legendonly"), group
+        # titles are page text above each figure, clear of plotly's toolbar at the top
+        assert not layout.get("title", {}).get("text") and layout["margin"]["t"] >= 30
+    assert "<div class=figtitle>Failures vs. slots</div>" in page
 
 
 def test_library_and_timing_tables_show_the_results_numbers(run):
@@ -190,6 +254,6 @@ def test_report_from_results_json_is_the_same_page(run):
     results, out, page = run
     stored = json.loads((out / "results.json").read_text(encoding="utf-8"))
     again = render(stored, Path(out), stored.get("assets", ()))
-    # what differs by design: the time of rendering and plotly's random div ids
-    varying = re.compile(r"\d{4}-\d\d-\d\d \d\d:\d\d UTC|[0-9a-f]{8}(?:-[0-9a-f]{4}){3}-[0-9a-f]{12}")
+    # what differs by design: plotly's random div ids (the run's date is the run's)
+    varying = re.compile(r"[0-9a-f]{8}(?:-[0-9a-f]{4}){3}-[0-9a-f]{12}")
     assert varying.sub("", again) == varying.sub("", page)

@@ -48,6 +48,9 @@ _MODEL_CACHE_SIZE = 4
 class ManipulationDomain:
     """7-DOF arm reaching a pre-grasp pose over a target on a cluttered table."""
 
+    report_wording = {"cost_label": "execution time", "cost_unit": "s"}
+    """A seed's cost is the execution time of its final path at ``max_speed_rad_s``."""
+
     def __init__(self, config: ManipulationConfig, random_seed: int) -> None:
         self.config = config
         self.random_seed = random_seed

@@ -1,8 +1,9 @@
 """Pictures of the rover for the report (PNG, drawn with Pillow).
 
 The overhead colour map, the cost map and the texton map of a test map; closed-loop runs of
-every method drawn on the map; and the N trajectories that ConSeqOpt and Green–Kelly choose
-from one rover state (the paper's third figure).
+the main methods drawn on the map (in the report's colours, with a legend); and the N
+trajectories that ConSeqOpt and Green–Kelly choose from one rover state (the paper's third
+figure).
 """
 
 from __future__ import annotations
@@ -14,10 +15,32 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from toolbox.domain import ReportContext
+from toolbox.report import plots
+from toolbox.report.wording import closed_loop_info
 
-METHOD_COLOURS = [(31, 119, 180), (214, 39, 40), (44, 160, 44), (148, 103, 189), (255, 127, 14),
-                  (140, 86, 75), (227, 119, 194), (23, 190, 207)]
-BUILTIN_COLOURS = {"green_kelly": (0, 0, 0), "oracle": (255, 255, 255), "random_order": (255, 0, 255)}
+Colour = tuple[float, float, float, float]
+
+
+def method_colours(results: Mapping, names) -> dict[str, Colour]:
+    """RGBA in [0, 1] of each name: the report's colour of a method, else the colour the
+    domain gives a built-in policy (black for Green–Kelly)."""
+    report = plots.method_colours(list(results.get("methods") or {}))
+    builtin = closed_loop_info(results)["colours"]
+    out = {}
+    for name in names:
+        if name is None:
+            continue
+        code = report.get(name) or builtin.get(name) or "#555555"
+        out[name] = (*(int(code[i:i + 2], 16) / 255.0 for i in (1, 3, 5)), 1.0)
+    return out
+
+
+def _rgb(colour: Colour) -> tuple[int, int, int]:
+    return tuple(round(255 * c) for c in colour[:3])
+
+
+def _hex(colour: Colour) -> str:
+    return "#" + "".join(f"{c:02x}" for c in _rgb(colour))
 
 
 def _scale(shape: tuple[int, int], target: int = 640) -> int:
@@ -56,11 +79,14 @@ def _pixels(terrain, xy: np.ndarray, scale: int) -> list[tuple[float, float]]:
     return [(float(c) * scale + scale / 2, float(r) * scale + scale / 2) for r, c in zip(rows, cols)]
 
 
-def _colour(name: str, index: int) -> tuple[int, int, int]:
-    return BUILTIN_COLOURS.get(name, METHOD_COLOURS[index % len(METHOD_COLOURS)])
+def _main_methods(results: Mapping, closed: Mapping) -> list[str]:
+    """The policies drawn on the runs picture: the learned methods, the fixed list, the
+    baseline and the oracle (the others are in the report's tables)."""
+    shown = plots.shown_methods(results) | {closed_loop_info(results)["baseline"], "oracle"}
+    return [m for m in closed["methods"] if m in shown]
 
 
-def navigation_pictures(domain, context: ReportContext, closed_loop: Mapping | None) -> list[dict]:
+def navigation_pictures(domain, context: ReportContext, results: Mapping) -> list[dict]:
     out_dir = Path(context.out_dir) / "pictures"
     out_dir.mkdir(parents=True, exist_ok=True)
     assets: list[dict] = []
@@ -78,28 +104,31 @@ def navigation_pictures(domain, context: ReportContext, closed_loop: Mapping | N
         {"kind": "image", "section": section, "path": "pictures/textons.png",
          "caption": "Texton map of test map 0 (25 k-means centres of the filter-bank responses)."},
     ]
+    closed_loop = results.get("closed_loop")
     if closed_loop:
         budget = max(closed_loop, key=int)
         runs = [r for r in closed_loop[budget]["runs"] if r["map_index"] == 0][:4]
-        methods = closed_loop[budget]["methods"]
+        methods = _main_methods(results, closed_loop[budget])
+        colours = method_colours(results, methods)
+        names = closed_loop_info(results)["display_names"]
         if runs:
             img = Image.fromarray(terrain.overhead_rgb).resize(
                 (terrain.shape[1] * scale, terrain.shape[0] * scale), Image.NEAREST)
             draw = ImageDraw.Draw(img)
             for run in runs:
-                for k, name in enumerate(methods):
+                for name in methods:
                     path = run["results"][name].get("path_m")
                     if path and len(path) > 1:
-                        draw.line(_pixels(terrain, np.asarray(path), scale), fill=_colour(name, k), width=3)
+                        draw.line(_pixels(terrain, np.asarray(path), scale), fill=_rgb(colours[name]), width=3)
                 (sx, sy), (gx, gy) = (_pixels(terrain, np.array([run["start_pose"][:2]]), scale)[0],
                                       _pixels(terrain, np.array([run["goal_m"]]), scale)[0])
                 draw.ellipse([sx - 6, sy - 6, sx + 6, sy + 6], outline=(255, 255, 255), width=3)
                 draw.rectangle([gx - 6, gy - 6, gx + 6, gy + 6], outline=(255, 255, 0), width=3)
             _save(img, out_dir / "runs.png", 1)
-            legend = ", ".join(f"{n} rgb{_colour(n, k)}" for k, n in enumerate(methods))
             assets.append({"kind": "image", "section": section, "path": "pictures/runs.png",
                            "caption": f"Closed-loop runs on test map 0 at N = {budget} (circle: start, "
-                                      f"square: goal). Colours: {legend}."})
+                                      "square: goal).",
+                           "legend": [{"label": names.get(n, n), "colour": _hex(colours[n])} for n in methods]})
     if context.main_method is not None:
         assets += _chosen_at_one_step(domain, context, terrain, scale, out_dir, section)
     return assets

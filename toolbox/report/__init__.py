@@ -2,8 +2,11 @@
 a domain adds (pictures, meshcat recordings).
 
 The report knows no domain: the page (:mod:`~toolbox.report.html`) is built from
-``results.json`` alone, with its figures (:mod:`~toolbox.report.plots`), tables
-(:mod:`~toolbox.report.tables`) and closed-loop section (:mod:`~toolbox.report.closed_loop`);
+``results.json`` alone: its headline first (:mod:`~toolbox.report.summary`, as HTML in
+:mod:`~toolbox.report.headline`; :func:`~toolbox.report.summary.terminal_summary` is the same
+as text), then its closed-loop section (:mod:`~toolbox.report.closed_loop`), figures
+(:mod:`~toolbox.report.plots`) and tables (:mod:`~toolbox.report.tables`), in the words the
+domain declared (:mod:`~toolbox.report.wording`);
 a domain writes its own pictures and recordings and may draw them in Meshcat with
 :mod:`toolbox.report.meshcat`.
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import html
 from collections.abc import Mapping
 
+from toolbox.report.wording import cost_wording
+
 METRICS = {
     "failures": ("Failures", "environments with no success in the first k", "{:.0f}"),
     "best_cost": ("Mean best cost", "mean over environments of the cheapest of the first k", "{:.3g}"),
@@ -25,7 +27,9 @@ def fmt(value, pattern: str) -> str:
 def slot_table(results: Mapping, slot: int, colors: Mapping[str, str]) -> str:
     """Every method's metrics after the first ``slot + 1`` actions, with 95% CIs."""
     present = [k for k in METRICS if any(k in m["slots"] for m in results["methods"].values())]
-    head = "".join(f"<th>{esc(METRICS[k][0])} [95% CI]</th>" for k in present)
+    axis = cost_wording(results)["axis"]
+    names = {**{k: v[0] for k, v in METRICS.items()}, "best_cost": axis[0].upper() + axis[1:]}
+    head = "".join(f"<th>{esc(names[k])} [95% CI]</th>" for k in present)
     rows = []
     for name, m in results["methods"].items():
         cells = []

@@ -1,0 +1,131 @@
+"""The report's first screen (:mod:`toolbox.report.summary` as HTML): the headline sentences
+and one table of every method in the run's own metric at N, against the best fixed list."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from toolbox.report.summary import (closed_loop_headline, closed_loop_sentences, number,
+                                    offline_headline, offline_sentences, signed, verdict)
+from toolbox.report.tables import esc
+from toolbox.report.wording import closed_loop_info, cost_wording
+
+VERDICT_CLASS = {"better": "better", "worse": "worse", "no measurable difference": "same"}
+
+
+def _marked(sentence: str) -> str:
+    """A sentence with its verdicts coloured."""
+    text = esc(sentence)
+    for word, cls in VERDICT_CLASS.items():
+        text = text.replace(f"({word})", f"(<span class={cls}>{word}</span>)")
+    return f"<p>{text}</p>"
+
+
+def _cell(main: str, ci: str = "", cls: str = "", stacked: bool = False) -> str:
+    attr = f" class={cls}" if cls else ""
+    gap = "<br>" if stacked else " "
+    return f"<td{attr}>{main}" + (f"{gap}<span class=ci>{ci}</span>" if ci else "") + "</td>"
+
+
+def _percent_cell(d: Mapping | None) -> str:
+    if not d:
+        return "<td>–</td>"
+    cls = VERDICT_CLASS[verdict(d["low"], d["high"])]
+    return _cell(f"{d['percent']:+.1f}%", f"[{d['low']:+.1f}, {d['high']:+.1f}]", cls, stacked=True)
+
+
+def _difference_cell(d: Mapping | None, key: str, unit: str) -> str:
+    if not d:
+        return "<td>–</td>"
+    if key == "failures":
+        return _cell(f"{d['mean']:+.0f}", f"[{d['low']:+.0f}, {d['high']:+.0f}]", VERDICT_CLASS[d["verdict"]])
+    return _cell(signed(d["mean"], unit), f"[{signed(d['low'])}, {signed(d['high'])}]",
+                 VERDICT_CLASS[d["verdict"]])
+
+
+def _name(label: str, color: str | None, fixed: bool) -> str:
+    swatch = f"<span class=swatch style='background:{color}'></span>" if color else ""
+    return f"<td>{swatch}{esc(label)}{' <b>(fixed list)</b>' if fixed else ''}</td>"
+
+
+def closed_loop_table(results: Mapping, colors: Mapping[str, str]) -> str:
+    budgets = closed_loop_headline(results)
+    info = closed_loop_info(results)
+    if not budgets:
+        return ""
+    fixed = budgets[0]["fixed"]
+    head = "".join(f"<th colspan={3 if fixed else 2} class=budget>N = {b['n']}</th>" for b in budgets)
+    sub = "".join(f"<th>mean {esc(info['metric'])}<br>[95% CI]</th>"
+                  f"<th>vs {esc(b['baseline_label'])}</th>" + ("<th>vs fixed list</th>" if fixed else "")
+                  for b in budgets)
+    methods = list(dict.fromkeys(r["method"] for b in budgets for r in b["rows"]))
+    rows = []
+    for name in methods:
+        entries = [{r["method"]: r for r in b["rows"]}.get(name) for b in budgets]
+        first = next(e for e in entries if e)
+        cells = [_name(first["label"], colors.get(name), first["fixed"])]
+        for e in entries:
+            if e is None:
+                cells.append("<td>–</td>" * (3 if fixed else 2))
+                continue
+            cells.append(_cell(number(e["mean"]), f"[{number(e['low'])}, {number(e['high'])}]", stacked=True))
+            cells.append("<td>baseline</td>" if e["baseline"] else _percent_cell(e["vs_baseline"]))
+            if fixed:
+                cells.append("<td>fixed list</td>" if e["fixed"] else _percent_cell(e["vs_fixed"]))
+        rows.append(f"<tr{' class=fixed' if first['fixed'] else ''}>{''.join(cells)}</tr>")
+    return (f"<div class=scroll><table><tr><th rowspan=2>method ({budgets[0]['runs']} closed-loop runs;<br>"
+            f"N = {esc(info['budget_label'])})</th>{head}</tr><tr>{sub}</tr>"
+            + "".join(rows) + "</table></div>")
+
+
+def offline_table(results: Mapping, colors: Mapping[str, str]) -> str:
+    h = offline_headline(results)
+    w = cost_wording(results)
+    unit = f" {w['cost_unit']}" if w["cost_unit"] else ""
+    has_failures = any(r["failures"] for r in h["rows"])
+    n, envs = h["n"], h["environments"]
+    vs = f"vs {esc(h['fixed'])} (paired)" if h["paired"] else None
+    head = "<th>method</th>"
+    if has_failures:
+        head += f"<th>failures at N = {n} (of {envs}) [95% CI]</th>" + (f"<th>{vs}</th>" if vs else "")
+    head += f"<th>{esc(w['axis'])} at N = {n} [95% CI]</th>" + (f"<th>{vs}</th>" if vs else "")
+    rows = []
+    for r in h["rows"]:
+        cells = [_name(r["method"], colors.get(r["method"]), r["fixed"])]
+        for key, pattern in (("failures", "{:.0f}"), ("best_cost", None)):
+            if key == "failures" and not has_failures:
+                continue
+            d = r[key]
+            fmt = (lambda v: pattern.format(v)) if pattern else number
+            cells.append(_cell(fmt(d["mean"]), f"[{fmt(d['low'])}, {fmt(d['high'])}]") if d else "<td>–</td>")
+            if vs:
+                cells.append("<td>fixed list</td>" if r["fixed"] else
+                             _difference_cell(r[f"{key}_vs_fixed"], key, unit))
+        rows.append(f"<tr{' class=fixed' if r['fixed'] else ''}>{''.join(cells)}</tr>")
+    return f"<div class=scroll><table><tr>{head}</tr>{''.join(rows)}</table></div>"
+
+
+def headline_section(results: Mapping, colors: Mapping[str, str]) -> str:
+    """The first screen of the report."""
+    closed = results.get("closed_loop")
+    h = offline_headline(results)
+    fixed = f"the best fixed list ({esc(h['fixed'])})" if h["fixed"] else "the baselines"
+    if closed:
+        info = closed_loop_info(results)
+        sentences = "".join(_marked(s) for s in closed_loop_sentences(results))
+        note = (f"Closed loop: every method drives the same runs; mean {esc(info['metric'])} per run "
+                "(failed runs charged their penalty); percentages are paired differences over runs "
+                "with 95% bootstrap CIs: green is better with confidence, red worse, grey no "
+                "measurable difference. The per-state (offline) results follow the closed loop.")
+        table = closed_loop_table(results, colors)
+    else:
+        sentences = "".join(_marked(s) for s in offline_sentences(results))
+        paired = ("differences are paired per test environment (95% bootstrap CI): green is better "
+                  "with confidence, red worse, grey no measurable difference" if h["paired"] else
+                  "these results carry no paired differences: the intervals are each method's own "
+                  "95% bootstrap CI")
+        note = (f"Every method at N = {h['n']}, the list's first N actions on each of the "
+                f"{h['environments']} test environments; {paired}.")
+        table = offline_table(results, colors)
+    return (f"<section class=headline><h2>Did the learned lists beat {fixed}?</h2>{sentences}"
+            f"{table}<p class=ci>{note}</p></section>")
