@@ -1,5 +1,5 @@
-# The arm, small: 40 training and 30 test scenes, 30 seeds each, N = 1..3. A few minutes on
-# 2 cores, report and meshcat recordings included.
+# The arm, small: 40 training and 30 test scenes, 30 seeds each, N = 1..3, report and meshcat
+# recordings included.
 name: quickstart_manipulation
 description: >-
   A 7-DOF arm (iiwa14 kinematics) plans to a pre-grasp pose over a target on a table with

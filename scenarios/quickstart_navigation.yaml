@@ -1,5 +1,5 @@
 # The rover, small: 128 x 128 maps at 0.5 m, 4 training and 4 test maps, a 961-path library,
-# 60 closed-loop test runs at N = 5, 10 and 30. About half a minute on 2 cores (33 s measured).
+# 60 closed-loop test runs at N = 5, 10 and 30.
 name: quickstart_navigation
 description: >-
   Grid rover on procedural terrain (grass, brush, woods, roads, water, buildings). Every step

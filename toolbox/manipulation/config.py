@@ -207,7 +207,7 @@ class RejectionConfig(StrictModel):
     """SNOPT major iterations of the pre-grasp IK: the limit meant to bind, so that a scene
     does not depend on the machine's load; the time limit is only a safety net."""
     ik_time_limit_s: float = Field(default=1.0, gt=0.0)
-    """Wall-clock safety net of one IK solve (2–4 ms here); a warning is logged if it fires."""
+    """Wall-clock safety net of one IK solve (2–4 ms on one core of a 2-core machine); a warning is logged if it fires."""
     ik_position_tolerance_m: float = Field(default=0.002, gt=0.0)
     ik_angle_tolerance_rad: float = Field(default=0.05, ge=0.0)
     ik_min_distance_m: float = Field(default=0.01, ge=0.0)
@@ -236,7 +236,7 @@ class ChompConfig(StrictModel):
     cost on link spheres against analytic box distances. The default optimizer: measured in
     ``benchmarks/seed_evaluation.py`` at ~30-50x the seeds/s of ``kinematic_trajopt``.
 
-    Measured here: 91% of the runs that end collision-free are clear of obstacles within 10
+    Measured on the quickstart scenes: 91% of the runs that end collision-free are clear of obstacles within 10
     iterations and 96% within 20 (60 allowed); more iterations barely change which seeds
     succeed, they only make failing runs slower.
     """
@@ -244,7 +244,7 @@ class ChompConfig(StrictModel):
     kind: Literal["chomp"] = "chomp"
     max_iterations: int = Field(default=20, ge=1)
     time_limit_s: float = Field(default=10.0, gt=0.0)
-    """A wall-clock safety net only (20 iterations take 20–60 ms here): the iteration budget
+    """A wall-clock safety net only (20 iterations take 20–60 ms on one core of a 2-core machine): the iteration budget
     binds; when the net fires the status says so (results then depend on load)."""
     step_size: float = Field(default=0.05, gt=0.0)
     """Scale of the covariant step A⁻¹∇ (A⁻¹ unnormalized)."""
@@ -266,7 +266,7 @@ class KinematicTrajoptConfig(StrictModel):
     kind: Literal["kinematic_trajopt"] = "kinematic_trajopt"
     max_iterations: int = Field(default=100, ge=1)
     """SNOPT major iterations: the limit that bounds the time (200 let single solves run to
-    ~6 s here)."""
+    ~6 s on one core of a 2-core machine)."""
     max_minor_iterations: int = Field(default=2000, ge=1)
     """SNOPT minor iterations (all major iterations together)."""
     time_limit_s: float = Field(default=30.0, gt=0.0)
@@ -293,14 +293,14 @@ class FallbackConfig(StrictModel):
     max_queries: int = Field(default=20000, ge=1)
     """Budget of collision queries (state checks plus edge-proof queries) after which the
     planner gives up: the limit that binds, so that a plan does not depend on load (a failing
-    plan takes about 2.4 s on one quiet core here)."""
+    plan takes about 2.4 s on one quiet core of a 2-core machine)."""
     edge_queries: int = Field(default=400, ge=1)
     """Queries one motion's proof may use; a motion that needs more counts as invalid."""
     time_limit_s: float = Field(default=60.0, gt=0.0)
     """A wall-clock safety net; the status says so when it fires (results then depend on load)."""
     range_rad: float | None = Field(default=None, gt=0.0)
     """RRTConnect's extension step; None keeps OMPL's (a fifth of the space's extent, ~2.7 rad),
-    which solved more cabinet scenes here than 0.2–1.0 rad."""
+    which solved more cabinet scenes of the default families than 0.2–1.0 rad."""
 
 
 class CertificationConfig(StrictModel):
