@@ -129,3 +129,12 @@ def test_plan_command(run):
     bad = subprocess.run([sys.executable, "-m", "toolbox.plan", str(model), "--budget", "0"],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "budget" in bad.stderr
+
+
+def test_a_bundle_shipped_without_some_methods_loads_the_others(run, tmp_path):
+    _, model = run
+    copy = _copy(model, tmp_path)
+    (copy / "SCP.skops").unlink()
+    assert toolbox.load(copy, "ConSeqOpt").name == "ConSeqOpt"
+    with pytest.raises(ValueError, match=r"SCP\.skops: listed in the manifest but missing"):
+        toolbox.load(copy, "SCP")

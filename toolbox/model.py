@@ -226,15 +226,19 @@ def _manifest(folder: Path) -> dict:
     return manifest
 
 
-def _check(folder: Path, manifest: dict) -> None:
+def _check(folder: Path, manifest: dict, names: list[str]) -> None:
+    """Versions must match; the files ``names`` must be there and unchanged."""
     here = versions()
     differ = [f"{k} {v} (this installation: {here.get(k)})" for k, v in manifest["versions"].items()
               if k != "drake" and here.get(k) != v]
     if differ:
         raise ValueError(f"{folder}: the bundle was written with {', '.join(differ)}; retrain with "
                          "python -m toolbox.run on this installation")
-    for name, digest in manifest["files"].items():
+    for name in names:
+        digest = manifest["files"].get(name)
         path = folder / name
+        if digest is None:
+            raise ValueError(f"{path}: not listed in the manifest")
         if Path(name).name != name or not path.is_file():
             raise ValueError(f"{path}: listed in the manifest but missing")
         if _sha256(path) != digest:
@@ -244,14 +248,14 @@ def _check(folder: Path, manifest: dict) -> None:
 def load(folder, method: str | None = None) -> Planner:
     """The planner of one method of a bundle (default: its first learned method).
 
-    Raises ``ValueError`` for a missing or corrupt bundle, a changed file, another toolbox or
-    scikit-learn version, or an unknown method name.
+    Raises ``ValueError`` for a missing or corrupt bundle, a missing or changed file of the
+    method, another toolbox or scikit-learn version, or an unknown method name. Only the
+    method's own file is read and checked: a bundle may be shipped without the others.
     """
     import skops.io as sio
 
     folder = Path(folder)
     manifest = _manifest(folder)
-    _check(folder, manifest)
     entries = {m["name"]: m for m in manifest["methods"]}
     if not entries:
         raise ValueError(f"{folder}: the bundle holds no fitted method")
@@ -260,6 +264,7 @@ def load(folder, method: str | None = None) -> Planner:
                       manifest["methods"][0]["name"])
     if method not in entries:
         raise ValueError(f"The 'method' parameter must be one of {list(entries)}. Got {method!r} instead.")
+    _check(folder, manifest, [entries[method]["file"]])
     path = folder / entries[method]["file"]
     untrusted = sio.get_untrusted_types(file=path)
     refused = [t for t in untrusted if not t.startswith(TRUSTED_PREFIXES)]
