@@ -39,6 +39,9 @@ from toolbox.store import as_stored
 
 BUNDLE_SCHEMA = 1
 MANIFEST = "manifest.json"
+STRICT_VERSIONS = ("toolbox", "scikit-learn")
+"""Versions a bundle must match to load (estimators are objects of these packages); numpy and
+Drake versions are recorded only."""
 TRUSTED_PREFIXES = ("toolbox.conseqopt.", "sklearn.")
 """Types a bundle may contain: the toolbox's learners and scikit-learn's estimators."""
 
@@ -230,7 +233,7 @@ def _check(folder: Path, manifest: dict, names: list[str]) -> None:
     """Versions must match; the files ``names`` must be there and unchanged."""
     here = versions()
     differ = [f"{k} {v} (this installation: {here.get(k)})" for k, v in manifest["versions"].items()
-              if k != "drake" and here.get(k) != v]
+              if k in STRICT_VERSIONS and here.get(k) != v]
     if differ:
         raise ValueError(f"{folder}: the bundle was written with {', '.join(differ)}; retrain with "
                          "python -m toolbox.run on this installation")
