@@ -148,3 +148,23 @@ def test_context_only_policy_is_not_given_per_action_features(tmp_path):
     domain.closed_loop("test", [0], {"probe": probe}, 5, builtins=())
     assert probe.saw_f and not any(probe.saw_f)
     assert probe.budgets == {5}  # the policy is told the budget: it may fill only that prefix
+
+
+@pytest.mark.slow
+def test_two_plain_pool_runs_of_the_arm_give_identical_numbers(tmp_path):
+    """Deterministic budgets, seeded per environment: the fallback planner included, two runs
+    on two worker processes give the same results.json numbers."""
+    from tests.test_pipeline import comparable
+
+    path = tmp_path / "arm.yaml"
+    path.write_text(MANIPULATION.replace("fallback: {enabled: false}", "fallback: {enabled: true}")
+                    .replace("report: {recordings: 1,", "report: {recordings: 0, fallback_action: rrt_connect,"))
+    first = pipeline.run(load_scenario(path), tmp_path / "a", workers=2)
+    second = pipeline.run(load_scenario(path), tmp_path / "b", workers=2)
+    def numbers(results):  # cost_with_fallback adds the fallback's measured compute time
+        for m in results["methods"].values():
+            m["slots"].pop("cost_with_fallback")
+        return {k: v for k, v in comparable(results).items() if k not in ("model", "scenario")}
+
+    assert "rrt_connect" in first["action_ids"]
+    assert numbers(first) == numbers(second)
