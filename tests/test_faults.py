@@ -236,7 +236,11 @@ def test_lost_dask_workers_and_scheduler_are_clear_errors(tmp_path, capfd):
             assert _listening_here() == before  # the client opens no port
             killer = Tasks(executor)
             killer.add("exit 3", os._exit, 3)  # kills a worker twice: more than the 1 failure allowed
-            with pytest.raises(WorkerLost, match=r"^exit 3: Dask lost every worker that ran it \(.+\)$"):
+            # Dask gives up on the task, or (when its nanny restarts the worker slowly) the
+            # lost-worker timeout fires first: either way one clear WorkerLost
+            with pytest.raises(WorkerLost, match=r"^exit 3: (Dask lost every worker that ran it \(.+\)"
+                                                 r"|no Dask worker has been connected to .+ for 2 s "
+                                                 r"\(lost_worker_timeout_s\))$"):
                 next(killer.as_completed())
             _until(lambda: executor.threads() == 1, 60, "Dask worker restarted by its nanny")
             tasks = _sleeping(executor)

@@ -32,6 +32,7 @@ class RidgeSpec(StrictModel):
 
     kind: Literal["ridge"] = "ridge"
     alpha: float = Field(1.0, gt=0)
+    """L2 regularization strength of the ridge regression (on standardized features)."""
 
     def build(self):
         from sklearn.linear_model import Ridge
@@ -46,8 +47,11 @@ class ExtraTreesSpec(StrictModel):
 
     kind: Literal["extra_trees"] = "extra_trees"
     n_estimators: int = Field(100, ge=1, le=2000)
+    """Number of trees."""
     min_samples_leaf: int = Field(5, ge=1)
+    """Fewest training samples a leaf may hold; larger values smooth the predictions."""
     max_features: float = Field(1.0, gt=0, le=1)
+    """Fraction of the features considered at each split (1.0 = all)."""
 
     def build(self):
         from sklearn.ensemble import ExtraTreesRegressor
@@ -61,8 +65,11 @@ class GradientBoostingSpec(StrictModel):
 
     kind: Literal["gradient_boosting"] = "gradient_boosting"
     max_iter: int = Field(100, ge=1, le=5000)
+    """Boosting iterations (one tree each)."""
     learning_rate: float = Field(0.1, gt=0, le=1)
+    """Shrinkage of each tree's contribution."""
     max_leaf_nodes: int = Field(15, ge=2)
+    """Largest number of leaves of each tree."""
 
     def build(self):
         from sklearn.ensemble import HistGradientBoostingRegressor
@@ -80,6 +87,7 @@ class RegressionReductionSpec(StrictModel):
 
     kind: Literal["regression"] = "regression"
     regressor: RegressorSpec = RidgeSpec()
+    """Regressor that predicts each class's cost; the class of smallest predicted cost wins."""
 
     def build(self):
         from toolbox import conseqopt as co
@@ -92,8 +100,11 @@ class SlackSVMSpec(StrictModel):
 
     kind: Literal["slack_svm"] = "slack_svm"
     alpha: float = Field(1e-3, gt=0)
+    """L2 regularization strength; the SGD step is 1 / (alpha (t + t0))."""
     n_epochs: int = Field(5, ge=1, le=1000)
+    """Shuffled passes of stochastic subgradient descent over the training examples."""
     eta0: float = Field(0.5, gt=0)
+    """First SGD step size (it fixes t0 = 1 / (alpha eta0))."""
 
     def build(self):
         from toolbox import conseqopt as co
@@ -142,6 +153,7 @@ class ConSeqOptClassifierMethod(_Method):
 
     kind: Literal["conseqopt_classifier"]
     estimator: CostSensitiveSpec = RegressionReductionSpec()
+    """Cost-sensitive classifier fitted for each slot on the context features X."""
     role: ClassVar[str] = "learned"
 
     def build(self, context: BuildContext) -> tuple[Any, str]:
@@ -156,6 +168,7 @@ class _RegressionMethod(_Method):
     """A method that scores actions by per-action features (F) with a regressor."""
 
     estimator: RegressorSpec = RidgeSpec()
+    """Regressor that scores each action from its per-action features F."""
     predict_with_new_actions: bool = Field(
         False, description="list from the whole library, including the scenario's `new_actions` "
         "it was not trained on (Algorithm 2's claim)")
@@ -169,6 +182,7 @@ class ConSeqOptRegressorMethod(_RegressionMethod):
 
     kind: Literal["conseqopt_regressor"]
     difference: Literal["abs", "signed"] = "abs"
+    """How later slots compare an action's features with earlier picks: element-wise absolute (abs) or signed difference."""
     aggregate: Literal["concat", "min"] = Field(
         "concat", description="later slots see the differences to every earlier pick (concat, "
         "the paper's) or the distance to the nearest (min, fixed size for long lists)")
@@ -188,6 +202,7 @@ class SCPMethod(_RegressionMethod):
 
     kind: Literal["scp"]
     n_rounds: int = Field(3, ge=0, le=50)
+    """Aggregation rounds after round 0: each rolls out the current policy and refits the shared regressor on the grown data."""
     role: ClassVar[str] = "learned"
 
     def build(self, context: BuildContext) -> tuple[Any, str]:
@@ -266,6 +281,7 @@ class ReferenceMethod(_Method):
 
     kind: Literal["reference"]
     action: str = Field(min_length=1)
+    """The domain's reference action listed in every slot (e.g. straight_line)."""
     role: ClassVar[str] = "reference"
     drives_closed_loop: ClassVar[bool] = False  # not a policy
 

@@ -132,7 +132,9 @@ class ReportSettings(StrictModel):
 
     recordings: int = Field(3, ge=0, le=50, description="meshcat recordings of test episodes")
     confidence: float = Field(0.95, gt=0.5, lt=1)
+    """Confidence level of the report's bootstrap confidence intervals."""
     bootstrap_resamples: int = Field(2000, ge=100, le=100_000)
+    """Bootstrap resamples drawn for each confidence interval."""
     fallback_action: str | None = Field(
         None, description="a reference action run when a whole list fails (e.g. rrt_connect): "
         "adds the cost with its measured time (compute + its own cost) in place of the penalty")
@@ -157,7 +159,9 @@ class Scenario(StrictModel):
     methods: list[Method] = Field(min_length=1, description="methods to compare (the oracle is "
                                   "always added for the gap)")
     evaluation: EvaluationSettings = EvaluationSettings()
+    """How the expensive evaluation runs: workers, closed-loop budgets, DAgger rounds."""
     report: ReportSettings = ReportSettings()
+    """What the report contains: recordings, confidence intervals, fallback action."""
 
     _source: Path | None = PrivateAttr(None)
 

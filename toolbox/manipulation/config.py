@@ -62,17 +62,17 @@ class RangeModel(StrictModel):
 class TableConfig(StrictModel):
     """The table in front of the robot; its top surface is at ``top_z_m``."""
 
-    size_m: Vec3 = (0.9, 1.4, 0.05)
-    center_xy_m: Vec2 = (0.72, 0.0)
-    top_z_m: float = 0.0
+    size_m: Vec3 = Field(default=(0.9, 1.4, 0.05), description="Size (x, y, z) of the table box in metres; z is the thickness of its top.")
+    center_xy_m: Vec2 = Field(default=(0.72, 0.0), description="Centre of the table in the world x-y plane (robot base at the origin), in metres.")
+    top_z_m: float = Field(default=0.0, description="Height of the table's top surface in the world frame, in metres; the target and obstacles stand on it.")
 
 
 class TargetConfig(RangeModel):
     """The object to grasp: a box placed uniformly in a region of the table top."""
 
-    size_m: Vec3 = (0.05, 0.05, 0.12)
-    x_range_m: Range = (0.58, 0.75)
-    y_range_m: Range = (-0.3, 0.3)
+    size_m: Vec3 = Field(default=(0.05, 0.05, 0.12), description="Size (x, y, z) of the target box in metres; it stands on the table, turned to face the robot base.")
+    x_range_m: Range = Field(default=(0.58, 0.75), description="Range (low, high) of the target centre's world x, drawn uniformly, in metres.")
+    y_range_m: Range = Field(default=(-0.3, 0.3), description="Range (low, high) of the target centre's world y, drawn uniformly, in metres.")
 
 
 class DoorWallFamily(RangeModel):
@@ -84,15 +84,15 @@ class DoorWallFamily(RangeModel):
     """
 
     kind: Literal["door_wall"] = "door_wall"
-    weight: float = Field(default=1.0, ge=0.0)
-    distance_m: Range = (0.12, 0.20)
-    height_m: Range = (1.3, 1.5)
-    width_m: Range = (1.0, 1.3)
-    thickness_m: float = Field(default=0.05, gt=0.0)
-    door_width_m: Range = (0.30, 0.40)
-    door_height_m: Range = (0.8, 1.5)
-    door_offset_m: Range = (-0.3, 0.3)
-    n_clutter: IntRange = (0, 2)
+    weight: float = Field(default=1.0, ge=0.0, description="Relative weight of this family in the mix of obstacles.families (0 = never drawn).")
+    distance_m: Range = Field(default=(0.12, 0.20), description="Range of the wall's distance in front of the target, towards the robot, in metres.")
+    height_m: Range = Field(default=(1.3, 1.5), description="Range of the wall's height above the table top, in metres.")
+    width_m: Range = Field(default=(1.0, 1.3), description="Range of the wall's total width, centred on the base-target line, in metres.")
+    thickness_m: float = Field(default=0.05, gt=0.0, description="Thickness of the wall and lintel boxes, in metres.")
+    door_width_m: Range = Field(default=(0.30, 0.40), description="Range of the door's width, in metres.")
+    door_height_m: Range = Field(default=(0.8, 1.5), description="Range of the door's height above the table top, in metres; a lintel closes the wall above a lower door.")
+    door_offset_m: Range = Field(default=(-0.3, 0.3), description="Range of the door centre's lateral offset from the base-target line, in metres.")
+    n_clutter: IntRange = Field(default=(0, 2), description="Range (low, high, inclusive) of how many extra obstacles.clutter boxes are added near the target.")
 
 
 class WallEndFamily(RangeModel):
@@ -100,13 +100,13 @@ class WallEndFamily(RangeModel):
     line; its end stays ``end_offset_m`` clear of that line, where the goal posture crosses."""
 
     kind: Literal["wall_end"] = "wall_end"
-    weight: float = Field(default=1.0, ge=0.0)
-    distance_m: Range = (0.12, 0.20)
-    height_m: Range = (1.3, 1.5)
-    width_m: Range = (0.7, 1.0)
-    thickness_m: float = Field(default=0.05, gt=0.0)
-    end_offset_m: Range = (0.10, 0.20)
-    n_clutter: IntRange = (0, 2)
+    weight: float = Field(default=1.0, ge=0.0, description="Relative weight of this family in the mix of obstacles.families (0 = never drawn).")
+    distance_m: Range = Field(default=(0.12, 0.20), description="Range of the wall's distance in front of the target, towards the robot, in metres.")
+    height_m: Range = Field(default=(1.3, 1.5), description="Range of the wall's height above the table top, in metres.")
+    width_m: Range = Field(default=(0.7, 1.0), description="Range of the wall's width, from its end outwards on its side of the base-target line, in metres.")
+    thickness_m: float = Field(default=0.05, gt=0.0, description="Thickness of the wall box, in metres.")
+    end_offset_m: Range = Field(default=(0.10, 0.20), description="Range of the gap between the wall's end and the base-target line, in metres.")
+    n_clutter: IntRange = Field(default=(0, 2), description="Range (low, high, inclusive) of how many extra obstacles.clutter boxes are added near the target.")
 
 
 class RadialWallFamily(RangeModel):
@@ -120,20 +120,20 @@ class RadialWallFamily(RangeModel):
     """
 
     kind: Literal["radial_wall"] = "radial_wall"
-    weight: float = Field(default=1.0, ge=0.0)
-    height_m: Range = (1.3, 1.5)
-    outer_radius_m: Range = (1.0, 1.15)
-    thickness_m: float = Field(default=0.05, gt=0.0)
-    inner_radius_m: Range = (0.15, 0.30)
-    door_probability: float = Field(default=1.0, ge=0.0, le=1.0)
+    weight: float = Field(default=1.0, ge=0.0, description="Relative weight of this family in the mix of obstacles.families (0 = never drawn).")
+    height_m: Range = Field(default=(1.3, 1.5), description="Range of the wall's height above the table top, in metres.")
+    outer_radius_m: Range = Field(default=(1.0, 1.15), description="Range of the distance of the wall's far end from the robot base, in metres.")
+    thickness_m: float = Field(default=0.05, gt=0.0, description="Thickness of the wall and lintel boxes, in metres.")
+    inner_radius_m: Range = Field(default=(0.15, 0.30), description="Range of the distance of the wall's near end from the robot base (the gap near the base), in metres.")
+    door_probability: float = Field(default=1.0, ge=0.0, le=1.0, description="Probability that the wall gets a door (0 = never, 1 = always).")
     door_radius_bands_m: Annotated[tuple[Range, ...], _Tuple] = ((0.45, 0.75),)
     """The door's radius is drawn from one of these bands, chosen uniformly."""
-    door_width_m: Range = (0.28, 0.40)
-    door_height_m: Range = (0.6, 1.5)
+    door_width_m: Range = Field(default=(0.28, 0.40), description="Range of the door's width along the wall, in metres.")
+    door_height_m: Range = Field(default=(0.6, 1.5), description="Range of the door's height above the table top, in metres; a lintel closes the wall above a lower door.")
     azimuth_fraction: Range = (0.45, 0.55)
     """Where the wall stands between the start hand's azimuth (0) and the target's (1)."""
-    min_separation_rad: float = Field(default=0.45, ge=0.0)
-    n_clutter: IntRange = (0, 2)
+    min_separation_rad: float = Field(default=0.45, ge=0.0, description="Smallest azimuth gap between start hand and target, in radians; scenes with a smaller gap are redrawn.")
+    n_clutter: IntRange = Field(default=(0, 2), description="Range (low, high, inclusive) of how many extra obstacles.clutter boxes are added near the target.")
 
 
 class CabinetFamily(RangeModel):
@@ -141,27 +141,27 @@ class CabinetFamily(RangeModel):
     sides and an opening on a side drawn from ``openings``."""
 
     kind: Literal["cabinet"] = "cabinet"
-    weight: float = Field(default=1.0, ge=0.0)
-    inner_width_m: Range = (0.40, 0.55)
-    inner_depth_m: Range = (0.40, 0.55)
-    inner_height_m: Range = (0.60, 0.75)
-    thickness_m: float = Field(default=0.04, gt=0.0)
+    weight: float = Field(default=1.0, ge=0.0, description="Relative weight of this family in the mix of obstacles.families (0 = never drawn).")
+    inner_width_m: Range = Field(default=(0.40, 0.55), description="Range of the cabinet's inner width, across the base-target line, in metres.")
+    inner_depth_m: Range = Field(default=(0.40, 0.55), description="Range of the cabinet's inner depth, along the base-target line, in metres.")
+    inner_height_m: Range = Field(default=(0.60, 0.75), description="Range of the inner height from the table top to the underside of the roof, in metres.")
+    thickness_m: float = Field(default=0.04, gt=0.0, description="Thickness of the roof and wall boxes, in metres.")
     openings: Annotated[tuple[Opening, ...], _Tuple] = ("front",)
     """Side or sides the opening may face (drawn uniformly). With a front wall the goal posture
     has to enter from the side, which the pre-grasp IK rarely finds: such draws are mostly
     rejected and cost sampling time."""
-    n_clutter: IntRange = (0, 1)
+    n_clutter: IntRange = Field(default=(0, 1), description="Range (low, high, inclusive) of how many extra obstacles.clutter boxes are added near the target.")
 
 
 class ClutterFamily(RangeModel):
     """Random boxes on the table near the target (the easy scenes)."""
 
     kind: Literal["clutter"] = "clutter"
-    weight: float = Field(default=1.0, ge=0.0)
-    n_boxes: IntRange = (3, 8)
-    size_m: Range = (0.05, 0.30)
-    height_m: Range = (0.05, 0.45)
-    radius_m: Range = (0.12, 0.40)
+    weight: float = Field(default=1.0, ge=0.0, description="Relative weight of this family in the mix of obstacles.families (0 = never drawn).")
+    n_boxes: IntRange = Field(default=(3, 8), description="Range (low, high, inclusive) of boxes placed; a box not kept off the target in 20 tries is skipped.")
+    size_m: Range = Field(default=(0.05, 0.30), description="Range of each box's side lengths (x and y drawn separately), in metres.")
+    height_m: Range = Field(default=(0.05, 0.45), description="Range of each box's height above the table top, in metres.")
+    radius_m: Range = Field(default=(0.12, 0.40), description="Range of the distance of each box centre from the target centre, in metres.")
 
 
 Family = Annotated[
@@ -173,22 +173,22 @@ Family = Annotated[
 class ClutterBoxes(RangeModel):
     """Size of the extra clutter boxes that a structure family may add near the target."""
 
-    size_m: Range = (0.05, 0.15)
-    height_m: Range = (0.05, 0.25)
-    radius_m: Range = (0.12, 0.30)
+    size_m: Range = Field(default=(0.05, 0.15), description="Range of each box's side lengths (x and y drawn separately), in metres.")
+    height_m: Range = Field(default=(0.05, 0.25), description="Range of each box's height above the table top, in metres.")
+    radius_m: Range = Field(default=(0.12, 0.30), description="Range of the distance of each box centre from the target centre, in metres.")
 
 
 class ObstacleConfig(StrictModel):
     """Obstacle structure families, mixed with their weights."""
 
-    families: Annotated[tuple[Family, ...], _Tuple] = (
+    families: Annotated[tuple[Family, ...], _Tuple] = Field(default=(
         RadialWallFamily(weight=0.75),
         CabinetFamily(weight=0.12),
         DoorWallFamily(weight=0.05),
         WallEndFamily(weight=0.04),
         ClutterFamily(weight=0.04),
-    )
-    clutter: ClutterBoxes = ClutterBoxes()
+    ), description="Structure families, each chosen by its kind; a scene draws one with probability proportional to its weight.")
+    clutter: ClutterBoxes = Field(default=ClutterBoxes(), description="Size of the extra clutter boxes that the families add (their n_clutter).")
 
     @model_validator(mode="after")
     def _some_weight(self) -> ObstacleConfig:
@@ -201,28 +201,28 @@ class RejectionConfig(StrictModel):
     """Rules a sampled scene must pass; a scene that fails is resampled from the next draw of
     its own random stream."""
 
-    max_attempts: int = Field(default=60, ge=1)
-    ik_restarts: int = Field(default=3, ge=1)
+    max_attempts: int = Field(default=60, ge=1, description="Scene draws per drawn family; after 5 families' worth of failed draws sampling stops with an error.")
+    ik_restarts: int = Field(default=3, ge=1, description="Initial guesses of the pre-grasp IK: the nominal posture plus ik_restarts - 1 random perturbations.")
     ik_max_iterations: int = Field(default=100, ge=1)
     """SNOPT major iterations of the pre-grasp IK: the limit meant to bind, so that a scene
     does not depend on the machine's load; the time limit is only a safety net."""
     ik_time_limit_s: float = Field(default=1.0, gt=0.0)
     """Wall-clock safety net of one IK solve (2–4 ms on one core of a 2-core machine); a warning is logged if it fires."""
-    ik_position_tolerance_m: float = Field(default=0.002, gt=0.0)
-    ik_angle_tolerance_rad: float = Field(default=0.05, ge=0.0)
-    ik_min_distance_m: float = Field(default=0.01, ge=0.0)
-    start_clearance_m: float = Field(default=0.02, ge=0.0)
+    ik_position_tolerance_m: float = Field(default=0.002, gt=0.0, description="Allowed deviation of the tool point from the pre-grasp position, per axis, in metres.")
+    ik_angle_tolerance_rad: float = Field(default=0.05, ge=0.0, description="Largest angle between the gripper axis and straight down at the pre-grasp pose, in radians.")
+    ik_min_distance_m: float = Field(default=0.01, ge=0.0, description="Clearance the pre-grasp IK keeps from collisions, in metres; 0 turns the constraint off.")
+    start_clearance_m: float = Field(default=0.02, ge=0.0, description="Smallest clearance of the start posture from the scene's boxes, in metres; a closer start is redrawn.")
 
 
 class SeedLibraryConfig(StrictModel):
     """The library: ``n_left + n_right`` seeds start → left/right posture → exploration point →
     goal. The exploration offsets are drawn once from ``library_seed`` and fixed per seed index."""
 
-    n_left: int = Field(default=15, ge=0)
-    n_right: int = Field(default=15, ge=0)
-    perturbation_scale_rad: float = Field(default=0.6, ge=0.0)
-    library_seed: int = Field(default=20120613, ge=0)
-    n_waypoints: int = Field(default=32, ge=4)
+    n_left: int = Field(default=15, ge=0, description="Seeds that pass through the left-arm posture (the first seed indices).")
+    n_right: int = Field(default=15, ge=0, description="Seeds that pass through the right-arm posture (after the left ones).")
+    perturbation_scale_rad: float = Field(default=0.6, ge=0.0, description="Standard deviation, per joint, of the fixed exploration offsets, in radians.")
+    library_seed: int = Field(default=20120613, ge=0, description="Random seed of the exploration offsets, so seed i means the same in every scene.")
+    n_waypoints: int = Field(default=32, ge=4, description="Waypoints of every seed and of the straight line, spaced evenly along the path.")
 
     @model_validator(mode="after")
     def _some_seed(self) -> SeedLibraryConfig:
@@ -242,14 +242,14 @@ class ChompConfig(StrictModel):
     """
 
     kind: Literal["chomp"] = "chomp"
-    max_iterations: int = Field(default=20, ge=1)
+    max_iterations: int = Field(default=20, ge=1, description="Largest number of CHOMP iterations per seed.")
     time_limit_s: float = Field(default=10.0, gt=0.0)
     """A wall-clock safety net only (20 iterations take 20–60 ms on one core of a 2-core machine): the iteration budget
     binds; when the net fires the status says so (results then depend on load)."""
     step_size: float = Field(default=0.05, gt=0.0)
     """Scale of the covariant step A⁻¹∇ (A⁻¹ unnormalized)."""
-    smoothness_weight: float = Field(default=0.05, ge=0.0)
-    obstacle_weight: float = Field(default=1.0, ge=0.0)
+    smoothness_weight: float = Field(default=0.05, ge=0.0, description="Weight of the smoothness term in CHOMP's gradient.")
+    obstacle_weight: float = Field(default=1.0, ge=0.0, description="Weight of the obstacle-cost term in CHOMP's gradient.")
     epsilon_m: float = Field(default=0.06, gt=0.0)
     """Clearance below which a sphere pays obstacle cost (CHOMP's ε)."""
     max_step_rad: float = Field(default=0.12, gt=0.0)
@@ -257,7 +257,7 @@ class ChompConfig(StrictModel):
     early_stop: bool = True
     """Stop once every sphere clears every box by ``early_stop_clearance_m`` at the waypoints
     and at the edge midpoints (CHOMP's own model; the certificate still decides success)."""
-    early_stop_clearance_m: float = Field(default=0.015, ge=0.0)
+    early_stop_clearance_m: float = Field(default=0.015, ge=0.0, description="Clearance every sphere must keep from every box for early_stop to end a run, in metres.")
 
 
 class KinematicTrajoptConfig(StrictModel):
@@ -272,13 +272,13 @@ class KinematicTrajoptConfig(StrictModel):
     time_limit_s: float = Field(default=30.0, gt=0.0)
     """A wall-clock safety net only: the iteration limits bind; when it fires the status says
     so (results then depend on the machine's load)."""
-    num_control_points: int = Field(default=10, ge=4)
-    spline_order: int = Field(default=4, ge=2)
-    num_collision_samples: int = Field(default=25, ge=2)
-    min_distance_m: float = Field(default=0.03, ge=0.0)
-    influence_distance_m: float = Field(default=0.08, gt=0.0)
-    max_velocity_rad_s: float = Field(default=1.0, gt=0.0)
-    duration_range_s: Range = (0.5, 30.0)
+    num_control_points: int = Field(default=10, ge=4, description="Control points of the optimized B-spline trajectory.")
+    spline_order: int = Field(default=4, ge=2, description="Order of the B-spline (4 = cubic).")
+    num_collision_samples: int = Field(default=25, ge=2, description="Evenly spaced interior path points where the minimum-distance constraint is imposed.")
+    min_distance_m: float = Field(default=0.03, ge=0.0, description="Minimum distance between bodies required at the collision samples, in metres.")
+    influence_distance_m: float = Field(default=0.08, gt=0.0, description="Distance below which body pairs enter the minimum-distance constraint, in metres (above min_distance_m).")
+    max_velocity_rad_s: float = Field(default=1.0, gt=0.0, description="Joint velocity bound, in rad/s; it also sets the initial duration guess.")
+    duration_range_s: Range = Field(default=(0.5, 30.0), description="Allowed (low, high) trajectory duration, in seconds; the initial guess is clipped to it.")
 
 
 Optimizer = Annotated[ChompConfig | KinematicTrajoptConfig, Field(discriminator="kind")]
@@ -289,7 +289,7 @@ class FallbackConfig(StrictModel):
     action ``rrt_connect``), evaluated on every scene when ``enabled``; its path goes through
     the same post-processing and certificate as every other result."""
 
-    enabled: bool = True
+    enabled: bool = Field(default=True, description="Offer the rrt_connect reference action and evaluate it on every scene.")
     max_queries: int = Field(default=20000, ge=1)
     """Budget of collision queries (state checks plus edge-proof queries) after which the
     planner gives up: the limit that binds, so that a plan does not depend on load (a failing
@@ -326,7 +326,7 @@ class PostprocessConfig(StrictModel):
     """The one post-processing stage of every certified trajectory (``postprocess.py``):
     certified shortcuts, then TOPPRA timing (recorded; the cost stays the 1 rad/s proxy)."""
 
-    shortcut: bool = True
+    shortcut: bool = Field(default=True, description="Apply certified random shortcuts; false keeps the raw path (repeated points removed).")
     shortcut_attempts: int = Field(default=30, ge=0)
     """Random shortcut attempts per trajectory (a fixed count: no clock involved)."""
     shortcut_min_gain_rad: float = Field(default=1e-3, ge=0.0)
@@ -356,23 +356,23 @@ class ManipulationConfig(RangeModel):
     """The manipulation domain: 7-DOF arm reaching a pre-grasp pose over a target on a table."""
 
     kind: Literal["manipulation"] = "manipulation"
-    table: TableConfig = TableConfig()
-    target: TargetConfig = TargetConfig()
-    obstacles: ObstacleConfig = ObstacleConfig()
-    start_q_rad: Joints7 = DEFAULT_START_Q
+    table: TableConfig = Field(default=TableConfig(), description="The table the target and obstacles stand on.")
+    target: TargetConfig = Field(default=TargetConfig(), description="The target box and the region of the table it is drawn from.")
+    obstacles: ObstacleConfig = Field(default=ObstacleConfig(), description="Obstacle structure families and the extra clutter they add.")
+    start_q_rad: Joints7 = Field(default=DEFAULT_START_Q, description="Start joint positions of the 7-DOF arm, in radians, before the start yaw and noise are applied.")
     start_yaw_range_rad: Range = (-1.0, 1.0)
     """Joint 1 of the start is drawn from this range (added to ``start_q_rad[0]``)."""
-    start_noise_rad: float = Field(default=0.0, ge=0.0)
-    pregrasp_offset_m: float = Field(default=0.10, ge=0.0)
-    rejection: RejectionConfig = RejectionConfig()
-    seeds: SeedLibraryConfig = SeedLibraryConfig()
-    optimizer: Optimizer = ChompConfig()
+    start_noise_rad: float = Field(default=0.0, ge=0.0, description="Standard deviation of Gaussian noise added to every start joint, in radians; 0 = none.")
+    pregrasp_offset_m: float = Field(default=0.10, ge=0.0, description="Height of the pre-grasp tool point above the target's top, in metres.")
+    rejection: RejectionConfig = Field(default=RejectionConfig(), description="Rules a sampled scene must pass, with the pre-grasp IK settings.")
+    seeds: SeedLibraryConfig = Field(default=SeedLibraryConfig(), description="The seed library: the actions the methods put in order.")
+    optimizer: Optimizer = Field(default=ChompConfig(), description="Local optimizer run from every seed, chosen by its kind (chomp or kinematic_trajopt).")
     dense_check_step_rad: float = Field(default=0.02, gt=0.0)
     """Edge step of the checker's sampled edge check (``collision.dense_check``): a quick
     test only; success is decided by ``certification``."""
-    certification: CertificationConfig = CertificationConfig()
-    postprocess: PostprocessConfig = PostprocessConfig()
-    failure_penalty_s: float = Field(default=40.0, ge=0.0)
-    fallback: FallbackConfig = FallbackConfig()
+    certification: CertificationConfig = Field(default=CertificationConfig(), description="How a trajectory's success is proven.")
+    postprocess: PostprocessConfig = Field(default=PostprocessConfig(), description="Shortcuts and TOPPRA timing of every certified trajectory.")
+    failure_penalty_s: float = Field(default=40.0, ge=0.0, description="Cost of an action that fails, in seconds of the execution-time proxy.")
+    fallback: FallbackConfig = Field(default=FallbackConfig(), description="The complete planner behind the list (reference action rrt_connect).")
     max_speed_rad_s: float = Field(default=1.0, gt=0.0)
     """Joint speed of the paper's execution-time proxy (the cost)."""

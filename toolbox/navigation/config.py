@@ -33,16 +33,17 @@ def _rgb(default: tuple[int, int, int]) -> RGB:
 class TerrainClass(StrictModel):
     """One terrain class: how it looks from above and what it costs to cross."""
 
-    name: str = Field(min_length=1)
+    name: str = Field(min_length=1, description="Name of the class, used by map sources and legends; names must be unique.")
     colour_rgb: RGB = _rgb((128, 128, 128))
-    texture: Literal["noise", "stripes", "speckle"] = "noise"
+    """Base colour (8-bit RGB) of the class in procedural overhead images."""
+    texture: Literal["noise", "stripes", "speckle"] = Field("noise", description="Pattern added to the base colour in procedural overhead images.")
     texture_amplitude: float = Field(25.0, ge=0.0, le=255.0)
     """Peak deviation of the texture from ``colour_rgb``, in 8-bit units."""
     texture_period_m: float = Field(2.0, gt=0.0)
     """Correlation length (noise), stripe period (stripes) or dot spacing (speckle)."""
     cost_per_m: float = Field(1.0, gt=0.0)
     """Mobility cost per metre travelled; ignored when ``lethal``."""
-    lethal: bool = False
+    lethal: bool = Field(False, description="The rover cannot cross this class: its cells cost infinity.")
 
 
 def default_terrain_classes() -> list[TerrainClass]:
@@ -69,7 +70,7 @@ def default_terrain_classes() -> list[TerrainClass]:
 class VegetationConfig(StrictModel):
     """Vegetation regions: one smooth noise field cut at quantiles into classes."""
 
-    classes: list[str] = Field(default_factory=lambda: ["grass", "brush", "woods"], min_length=1)
+    classes: list[str] = Field(default_factory=lambda: ["grass", "brush", "woods"], min_length=1, description="Terrain classes of the vegetation regions, from the lowest noise values up.")
     fractions: list[Annotated[float, Field(ge=0.0)]] = Field(
         default_factory=lambda: [0.40, 0.25, 0.35], min_length=1
     )
@@ -92,10 +93,10 @@ class VegetationConfig(StrictModel):
 class RoadConfig(StrictModel):
     """Roads as smooth polylines between two map edges."""
 
-    terrain: str = "road"
-    count: int = Field(5, ge=0)
-    width_m: float = Field(2.0, gt=0.0)
-    n_control_points: int = Field(5, ge=2)
+    terrain: str = Field("road", description="Terrain class painted along the roads.")
+    count: int = Field(5, ge=0, description="Number of roads.")
+    width_m: float = Field(2.0, gt=0.0, description="Width of each road, in metres.")
+    n_control_points: int = Field(5, ge=2, description="Control points of each road's smooth polyline.")
     wiggle_fraction: float = Field(0.25, ge=0.0, le=1.0)
     """Sideways scatter of the control points, as a fraction of the map size."""
 
@@ -104,19 +105,19 @@ class BlobObstacles(StrictModel):
     """Blobs (ponds, rock fields): the top ``area_fraction`` of a smooth noise field."""
 
     kind: Literal["blobs"] = "blobs"
-    terrain: str = "water"
-    area_fraction: float = Field(0.10, ge=0.0, le=0.9)
-    feature_size_m: float = Field(3.0, gt=0.0)
+    terrain: str = Field("water", description="Terrain class of the blobs.")
+    area_fraction: float = Field(0.10, ge=0.0, le=0.9, description="Fraction of the map area the blobs cover.")
+    feature_size_m: float = Field(3.0, gt=0.0, description="Correlation length of the blobs' noise field, in metres.")
 
 
 class RectangleObstacles(StrictModel):
     """Rotated rectangles (buildings) placed off the roads."""
 
     kind: Literal["rectangles"] = "rectangles"
-    terrain: str = "building"
-    count: int = Field(25, ge=0)
-    side_min_m: float = Field(3.0, gt=0.0)
-    side_max_m: float = Field(10.0, gt=0.0)
+    terrain: str = Field("building", description="Terrain class of the rectangles.")
+    count: int = Field(25, ge=0, description="Rectangles to place; placement gives up after 20 x count attempts.")
+    side_min_m: float = Field(3.0, gt=0.0, description="Smallest side length of a rectangle, in metres.")
+    side_max_m: float = Field(10.0, gt=0.0, description="Largest side length of a rectangle, in metres.")
 
     @model_validator(mode="after")
     def _ordered(self) -> RectangleObstacles:
@@ -132,12 +133,12 @@ class ProceduralMap(StrictModel):
     """Maps generated from a seed: vegetation, then blobs, then roads, then rectangles."""
 
     kind: Literal["procedural"] = "procedural"
-    size_cells: int = Field(256, ge=16, le=4096)
-    cell_size_m: float = Field(0.5, gt=0.0)
-    vegetation: VegetationConfig = Field(default_factory=VegetationConfig)
-    roads: RoadConfig = Field(default_factory=RoadConfig)
+    size_cells: int = Field(256, ge=16, le=4096, description="Side of the square map, in cells.")
+    cell_size_m: float = Field(0.5, gt=0.0, description="Side of one map cell, in metres; library paths are sampled at this step.")
+    vegetation: VegetationConfig = Field(default_factory=VegetationConfig, description="Vegetation regions, which cover the whole map first.")
+    roads: RoadConfig = Field(default_factory=RoadConfig, description="Roads, painted over the vegetation and blobs.")
     obstacles: list[Obstacles] = Field(
-        default_factory=lambda: [BlobObstacles(), RectangleObstacles()]
+        default_factory=lambda: [BlobObstacles(), RectangleObstacles()], description="Obstacles: blobs are painted before the roads, rectangles after them and off the roads."
     )
     n_train_maps: int = Field(8, ge=1)
     """Training maps (environments of split ``train`` come from runs on these)."""
@@ -179,7 +180,8 @@ class LegendEntry(StrictModel):
     """A class-map colour and the terrain class it stands for."""
 
     colour_rgb: RGB = _rgb((0, 0, 0))
-    terrain: str
+    """Colour (8-bit RGB) of the class in the class-map PNG."""
+    terrain: str = Field(description="Terrain class the colour stands for.")
 
 
 class ClassMapFiles(_MapFiles):
@@ -187,10 +189,10 @@ class ClassMapFiles(_MapFiles):
 
     kind: Literal["class_map_files"] = "class_map_files"
     map_key: ClassVar[str] = "class_map_png"
-    overhead_png: ExistingFile
-    class_map_png: ExistingFile
-    legend: list[LegendEntry] = Field(min_length=1)
-    cell_size_m: float = Field(0.5, gt=0.0)
+    overhead_png: ExistingFile = Field(description="Path of the overhead colour PNG the features are computed from.")
+    class_map_png: ExistingFile = Field(description="Path of the class-map PNG (same size) whose colours are looked up in legend.")
+    legend: list[LegendEntry] = Field(min_length=1, description="Class-map colours and the terrain class of each; every colour of the map must be listed.")
+    cell_size_m: float = Field(0.5, gt=0.0, description="Side of one pixel (map cell) on the ground, in metres.")
     test_fraction: float = Field(0.5, gt=0.0, lt=1.0)
     """The rightmost ``test_fraction`` of the columns holds test starts and goals."""
 
@@ -204,13 +206,13 @@ class CostMapFiles(_MapFiles):
 
     kind: Literal["cost_map_files"] = "cost_map_files"
     map_key: ClassVar[str] = "cost_map_png"
-    overhead_png: ExistingFile
-    cost_map_png: ExistingFile
-    cost_per_m_at_0: float = Field(1.0, gt=0.0)
-    cost_per_m_at_255: float = Field(20.0, gt=0.0)
-    lethal_at_or_above: int = Field(255, ge=1, le=256)
-    cell_size_m: float = Field(0.5, gt=0.0)
-    test_fraction: float = Field(0.5, gt=0.0, lt=1.0)
+    overhead_png: ExistingFile = Field(description="Path of the overhead colour PNG the features are computed from.")
+    cost_map_png: ExistingFile = Field(description="Path of the grey cost-map PNG (same size) whose values give the cost per metre.")
+    cost_per_m_at_0: float = Field(1.0, gt=0.0, description="Cost per metre of grey value 0.")
+    cost_per_m_at_255: float = Field(20.0, gt=0.0, description="Cost per metre of grey value 255 (linear in between).")
+    lethal_at_or_above: int = Field(255, ge=1, le=256, description="Grey values at or above this are lethal; 256 = none.")
+    cell_size_m: float = Field(0.5, gt=0.0, description="Side of one pixel (map cell) on the ground, in metres.")
+    test_fraction: float = Field(0.5, gt=0.0, lt=1.0, description="The rightmost test_fraction of the columns holds test starts and goals.")
 
 
 MapSource = Annotated[ProceduralMap | ClassMapFiles | CostMapFiles, Field(discriminator="kind")]
@@ -221,10 +223,10 @@ MapSource = Annotated[ProceduralMap | ClassMapFiles | CostMapFiles, Field(discri
 
 
 class RoverConfig(StrictModel):
-    min_start_goal_distance_m: float = Field(40.0, ge=0.0)
-    max_start_goal_distance_m: float = Field(80.0, gt=0.0)
-    goal_radius_m: float = Field(2.0, gt=0.0)
-    max_steps: int = Field(150, ge=1)
+    min_start_goal_distance_m: float = Field(40.0, ge=0.0, description="Smallest straight-line distance from a start to its goal, in metres.")
+    max_start_goal_distance_m: float = Field(80.0, gt=0.0, description="Largest straight-line distance from a start to its goal, in metres.")
+    goal_radius_m: float = Field(2.0, gt=0.0, description="A run reaches the goal once the rover is within this distance of it, in metres.")
+    max_steps: int = Field(150, ge=1, description="Most planning steps of one run; a run not at the goal by then fails.")
     execute_fraction: float = Field(0.25, gt=0.0, le=1.0)
     """Fraction of the chosen path's length driven before replanning."""
     heading_penalty_m: float = Field(8.0, ge=0.0)
@@ -252,9 +254,9 @@ class LibraryConfig(StrictModel):
     segments). ``n_curvature_levels ** 2`` paths, at least 529 (>= 500).
     """
 
-    length_m: float = Field(10.0, gt=0.0)
-    max_curvature_per_m: float = Field(0.4, gt=0.0)
-    n_curvature_levels: int = Field(31, ge=23, le=101)
+    length_m: float = Field(10.0, gt=0.0, description="Arc length of every library path, in metres (rounded to whole map cells).")
+    max_curvature_per_m: float = Field(0.4, gt=0.0, description="Largest absolute start and end curvature of a path, in 1/m.")
+    n_curvature_levels: int = Field(31, ge=23, le=101, description="Levels, evenly from -max to +max, that k0 and k1 each take.")
 
     @property
     def n_paths(self) -> int:
@@ -262,20 +264,20 @@ class LibraryConfig(StrictModel):
 
 
 class TextonConfig(StrictModel):
-    n_textons: int = Field(25, ge=2, le=256)
+    n_textons: int = Field(25, ge=2, le=256, description="Textons (k-means clusters) of the shared codebook: the length of each histogram.")
     filter_scales_px: list[Annotated[float, Field(gt=0.0)]] = Field(
-        default_factory=lambda: [1.0, 2.0, 4.0], min_length=1
+        default_factory=lambda: [1.0, 2.0, 4.0], min_length=1, description="Gaussian scales (sigma, in pixels) of the filter bank; 6 responses per scale."
     )
     n_fit_pixels: int = Field(20000, ge=100)
     """Pixels sampled from the training maps to fit k-means (once, shared by all maps)."""
-    kmeans_n_init: int = Field(2, ge=1)
+    kmeans_n_init: int = Field(2, ge=1, description="k-means restarts when the codebook is fitted (scikit-learn's n_init).")
 
 
 class PaperFeatures(StrictModel):
     """The paper's features: world-frame texton histogram of the patch around the rover."""
 
     kind: Literal["paper"] = "paper"
-    patch_radius_m: float = Field(10.0, gt=0.0)
+    patch_radius_m: float = Field(10.0, gt=0.0, description="Radius of the patch around the rover whose texton histogram is the feature vector, in metres.")
     per_action: bool = False
     """Also give per-path features F (see :class:`RoverFrameFeatures`)."""
 
@@ -289,7 +291,7 @@ class RoverFrameFeatures(StrictModel):
         default_factory=lambda: [10.0], min_length=1
     )
     """Outer radii of the range bands, increasing."""
-    goal_distance_scale_m: float = Field(50.0, gt=0.0)
+    goal_distance_scale_m: float = Field(50.0, gt=0.0, description="The goal distance feature is the distance over this, capped at 4, in metres.")
     per_action: bool = False
     """Also give per-path features F (n_paths x (n_textons + 2)): the texton histogram of the
     cells under each path, its progress towards the goal (distance gained / length) and the
@@ -310,7 +312,7 @@ class TrainingStatesConfig(StrictModel):
     """Rover states for learning: runs on the maps of a split, visited by these policies."""
 
     visit_policies: list[Literal["oracle", "green_kelly", "random"]] = Field(
-        default_factory=lambda: ["oracle", "green_kelly", "random"], min_length=1
+        default_factory=lambda: ["oracle", "green_kelly", "random"], min_length=1, description="Policies whose runs visit the training states, taken in turn, one per run."
     )
     visit_n_paths: int = Field(30, ge=1)
     """Budget N of the visiting Green–Kelly and random policies."""
@@ -328,8 +330,8 @@ class FailurePenaltyConfig(StrictModel):
       ``run_cost_to_go_factor * cost-to-go`` from where it stopped.
     """
 
-    path_factor: float = Field(1.5, ge=1.0)
-    run_cost_to_go_factor: float = Field(2.0, ge=1.0)
+    path_factor: float = Field(1.5, ge=1.0, description="Factor on max(worst finite path cost, cost-to-go + length x highest mobility cost), charged for a lethal path.")
+    run_cost_to_go_factor: float = Field(2.0, ge=1.0, description="Factor on the cost-to-go from where a failed run stopped, added to what it drove.")
 
 
 class NavigationConfig(StrictModel):
@@ -337,15 +339,15 @@ class NavigationConfig(StrictModel):
 
     kind: Literal["navigation"] = "navigation"
     terrain_classes: list[TerrainClass] = Field(
-        default_factory=default_terrain_classes, min_length=1
+        default_factory=default_terrain_classes, min_length=1, description="Terrain classes: the look and the cost per metre of each."
     )
-    map: MapSource = Field(default_factory=ProceduralMap)
-    rover: RoverConfig = Field(default_factory=RoverConfig)
-    library: LibraryConfig = Field(default_factory=LibraryConfig)
-    textons: TextonConfig = Field(default_factory=TextonConfig)
-    features: FeatureConfig = Field(default_factory=RoverFrameFeatures)
-    training_states: TrainingStatesConfig = Field(default_factory=TrainingStatesConfig)
-    failure_penalty: FailurePenaltyConfig = Field(default_factory=FailurePenaltyConfig)
+    map: MapSource = Field(default_factory=ProceduralMap, description="Where the maps come from, chosen by kind: procedural, class-map files or cost-map files.")
+    rover: RoverConfig = Field(default_factory=RoverConfig, description="Starts, goals and the receding-horizon runs of the rover.")
+    library: LibraryConfig = Field(default_factory=LibraryConfig, description="The mother set of curvature-ramp paths (the actions).")
+    textons: TextonConfig = Field(default_factory=TextonConfig, description="The texton codebook behind the features.")
+    features: FeatureConfig = Field(default_factory=RoverFrameFeatures, description="Context features, chosen by kind (paper or rover_frame).")
+    training_states: TrainingStatesConfig = Field(default_factory=TrainingStatesConfig, description="How the rover states for learning are collected.")
+    failure_penalty: FailurePenaltyConfig = Field(default_factory=FailurePenaltyConfig, description="How failed paths and runs are charged.")
 
     @model_validator(mode="after")
     def _names_resolve(self) -> NavigationConfig:
