@@ -96,6 +96,19 @@ def _chosen(F: np.ndarray, lists: np.ndarray) -> np.ndarray:
     return F[np.arange(F.shape[0])[:, None], lists]
 
 
+def _start_fit(estimator, F, outcomes):
+    """The checks and set-up every per-action learner's ``fit`` starts with: validated ``F`` and
+    ``outcomes``, the slot count, the prepared objective (``objective_``), the base regressor
+    and the random state."""
+    outcomes = check_outcomes(outcomes)
+    F = check_action_features(F, n_env=outcomes.shape[0], n_actions=outcomes.shape[1])
+    n_slots = check_n_slots(estimator.n_slots, outcomes.shape[1], type(estimator).__name__)
+    estimator._check_params()
+    estimator.objective_ = (estimator.objective or default_objective(outcomes)).prepare(outcomes)
+    base = default_regressor() if estimator.estimator is None else estimator.estimator
+    return F, outcomes, n_slots, base, check_random_state(estimator.random_state)
+
+
 def _training_rows(benefit: np.ndarray, max_actions: int | None, rng: np.random.RandomState) -> np.ndarray:
     """Action columns per environment to train a slot on: all, or ``max_actions`` of them at
     random, always including the best (so every environment shows the regressor its target)."""
@@ -265,13 +278,7 @@ class ConSeqOptRegressor(BaseEstimator):
         check_max_train_actions(self.max_train_actions, name)
 
     def fit(self, F, outcomes):
-        outcomes = check_outcomes(outcomes)
-        F = check_action_features(F, n_env=outcomes.shape[0], n_actions=outcomes.shape[1])
-        n_slots = check_n_slots(self.n_slots, outcomes.shape[1], type(self).__name__)
-        self._check_params()
-        self.objective_ = (self.objective or default_objective(outcomes)).prepare(outcomes)
-        base = default_regressor() if self.estimator is None else self.estimator
-        rng = check_random_state(self.random_state)
+        F, outcomes, n_slots, base, rng = _start_fit(self, F, outcomes)
         n = F.shape[0]
         rows = np.arange(n)[:, None]
         lists = _empty_lists(n)

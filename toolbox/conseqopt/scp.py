@@ -8,21 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 from sklearn.base import BaseEstimator
-from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
-from toolbox.conseqopt._validation import (
-    check_action_features,
-    check_max_train_actions,
-    check_n_slots,
-    check_outcomes,
-    check_predict_features,
-    check_predict_slots,
-)
+from toolbox.conseqopt._validation import check_max_train_actions, check_predict_features, check_predict_slots
 from toolbox.conseqopt.cost_sensitive import ConstantScores
-from toolbox.conseqopt.learners import _chosen, _pick, _seeded_clone, _training_rows, default_regressor
+from toolbox.conseqopt.learners import _chosen, _pick, _seeded_clone, _start_fit, _training_rows
 from toolbox.conseqopt.linear import CHUNK, SlotFeatures, compiled_predict, first_block_scores, is_linear
-from toolbox.conseqopt.objectives import default_objective
 
 __all__ = ["SCP"]
 
@@ -106,13 +97,7 @@ class SCP(BaseEstimator):
         return np.concatenate([candidates, nearest, flags], axis=2).reshape(n * m, 2 * d + 2)
 
     def fit(self, F, outcomes):
-        outcomes = check_outcomes(outcomes)
-        F = check_action_features(F, n_env=outcomes.shape[0], n_actions=outcomes.shape[1])
-        n_slots = check_n_slots(self.n_slots, outcomes.shape[1], type(self).__name__)
-        self._check_params()
-        self.objective_ = (self.objective or default_objective(outcomes)).prepare(outcomes)
-        base = default_regressor() if self.estimator is None else self.estimator
-        rng = check_random_state(self.random_state)
+        F, outcomes, n_slots, base, rng = _start_fit(self, F, outcomes)
         self.n_slots_ = n_slots
         self.n_features_in_ = F.shape[2]
         self.n_actions_ = F.shape[1]
