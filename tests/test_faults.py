@@ -242,7 +242,10 @@ def test_lost_dask_workers_and_scheduler_are_clear_errors(tmp_path, capfd):
                                                  r"|no Dask worker has been connected to .+ for 2 s "
                                                  r"\(lost_worker_timeout_s\))$"):
                 next(killer.as_completed())
-            _until(lambda: executor.threads() == 1, 60, "Dask worker restarted by its nanny")
+            _stop(worker)  # a fresh worker (a nanny's restart after os._exit can take long)
+            worker = _dask("worker", address, "--host", "127.0.0.1", "--dashboard-address",
+                           "127.0.0.1:0", "--nworkers", "1", "--nthreads", "1", cwd=tmp_path)
+            _until(lambda: executor.threads() == 1, 60, "a fresh Dask worker")
             tasks = _sleeping(executor)
             _until(lambda: any(executor._client.processing().values()), 30, "a running task")
             _stop(worker)
