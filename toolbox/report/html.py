@@ -23,6 +23,7 @@ from toolbox.report.closed_loop import closed_loop_colours, closed_loop_section
 from toolbox.report.headline import headline_section
 from toolbox.report.plots import (DOTTED_ROLES, anytime_figure, method_colours, role, shown_methods,
                                   slot_figures)
+from toolbox.report.context import headroom_section, selection_section
 from toolbox.report.tables import esc
 from toolbox.report.tables import library_table, new_actions_section, slot_tables, timing_table
 from toolbox.report.wording import closed_loop_info
@@ -186,6 +187,8 @@ hover for the measured compute seconds per query.</p>"""
 {closed}
 {per_slot}
 {new_actions_section(results)}
+{headroom_section(results)}
+{selection_section(results)}
 {_assets(assets)}
 <h2>Tables</h2>{slot_tables(results, colors)}
 <h2>Library</h2>{library_table(results)}
