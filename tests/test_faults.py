@@ -216,19 +216,27 @@ def _stop(proc: subprocess.Popen) -> None:
     proc.wait()
 
 
+def _cluster(tmp_path: Path, name: str):
+    """A scheduler and one worker started with the README's commands on 127.0.0.1."""
+    file = tmp_path / f"{name}.json"
+    scheduler = _dask("scheduler", "--host", "127.0.0.1", "--port", "0", "--dashboard-address",
+                      "127.0.0.1:0", "--scheduler-file", str(file), cwd=tmp_path)
+    _until(file.exists, 60, "scheduler file")
+    address = json.loads(file.read_text())["address"]
+    worker = _dask("worker", address, "--host", "127.0.0.1", "--dashboard-address", "127.0.0.1:0",
+                   "--nworkers", "1", "--nthreads", "1", cwd=tmp_path)
+    return scheduler, worker, address
+
+
 @pytest.mark.slow
 def test_lost_dask_workers_and_scheduler_are_clear_errors(tmp_path, capfd):
     pytest.importorskip("distributed")
-    file = tmp_path / "scheduler.json"
-    # the README's commands, with 127.0.0.1 as the private address
-    scheduler = _dask("scheduler", "--host", "127.0.0.1", "--port", "0", "--dashboard-address",
-                      "127.0.0.1:0", "--scheduler-file", str(file), cwd=tmp_path)
-    worker = None
+    procs = []
     try:
-        _until(file.exists, 60, "scheduler file")
-        address = json.loads(file.read_text())["address"]
-        worker = _dask("worker", address, "--host", "127.0.0.1", "--dashboard-address", "127.0.0.1:0",
-                       "--nworkers", "1", "--nthreads", "1", cwd=tmp_path)
+        # 1. a task that kills its worker: Dask gives up on it, or (when the nanny restarts the
+        # worker slowly) the lost-worker timeout fires first; either way one clear WorkerLost
+        scheduler, worker, address = _cluster(tmp_path, "first")
+        procs += [worker, scheduler]
         before = _listening_here()
         with make_executor(scheduler=address, lost_worker_timeout_s=2) as executor:
             _until(lambda: executor.threads() == 1, 60, "Dask worker")
@@ -236,16 +244,15 @@ def test_lost_dask_workers_and_scheduler_are_clear_errors(tmp_path, capfd):
             assert _listening_here() == before  # the client opens no port
             killer = Tasks(executor)
             killer.add("exit 3", os._exit, 3)  # kills a worker twice: more than the 1 failure allowed
-            # Dask gives up on the task, or (when its nanny restarts the worker slowly) the
-            # lost-worker timeout fires first: either way one clear WorkerLost
             with pytest.raises(WorkerLost, match=r"^exit 3: (Dask lost every worker that ran it \(.+\)"
                                                  r"|no Dask worker has been connected to .+ for 2 s "
                                                  r"\(lost_worker_timeout_s\))$"):
                 next(killer.as_completed())
-            _stop(worker)  # a fresh worker (a nanny's restart after os._exit can take long)
-            worker = _dask("worker", address, "--host", "127.0.0.1", "--dashboard-address",
-                           "127.0.0.1:0", "--nworkers", "1", "--nthreads", "1", cwd=tmp_path)
-            _until(lambda: executor.threads() == 1, 60, "a fresh Dask worker")
+        # 2. every worker lost, then 3. the scheduler lost: on a fresh cluster
+        scheduler, worker, address = _cluster(tmp_path, "second")
+        procs += [worker, scheduler]
+        with make_executor(scheduler=address, lost_worker_timeout_s=2) as executor:
+            _until(lambda: executor.threads() == 1, 60, "Dask worker")
             tasks = _sleeping(executor)
             _until(lambda: any(executor._client.processing().values()), 30, "a running task")
             _stop(worker)
@@ -265,7 +272,6 @@ def test_lost_dask_workers_and_scheduler_are_clear_errors(tmp_path, capfd):
             assert time.perf_counter() - started < 5
         assert time.perf_counter() - started < 10  # and the client closes without waiting
     finally:
-        for proc in (worker, scheduler):
-            if proc is not None:
-                _stop(proc)
+        for proc in procs:
+            _stop(proc)
     assert "CancelledError" not in capfd.readouterr().err
