@@ -11,7 +11,10 @@ by its ``kind``::
 
 The estimator specs (:data:`RegressorSpec`, :data:`CostSensitiveSpec`) are the ``estimator:``
 sections of those entries. Every model is a :class:`~toolbox.schema.StrictModel` and builds
-its own estimator next to its definition (``build``); a method also says what it is
+its own estimator next to its definition: ``build(context) -> (estimator, features)``, an
+unfitted estimator with the common ``fit``/``predict`` shape and what it reads (``"X"``,
+``"F"``, ``"outcomes"`` or ``"none"``); :class:`CrossValidatedMethod` builds its candidates
+instead (:func:`toolbox.methods.build_method`). A method also says what it is
 (``role``: learned, baseline, oracle or reference) and whether it can drive a domain's
 closed loop from features alone (``drives_closed_loop``).
 """
@@ -141,11 +144,6 @@ class _Method(StrictModel):
     @property
     def display_name(self) -> str:
         return self.name or self.kind  # type: ignore[attr-defined]
-
-    def build(self, context: BuildContext) -> tuple[Any, str]:
-        """``(estimator, features)``: an unfitted estimator with the common ``fit``/``predict``
-        shape and what it reads (``"X"``, ``"F"``, ``"outcomes"`` or ``"none"``)."""
-        raise NotImplementedError(f"{type(self).__name__} does not build an estimator")
 
 
 class ConSeqOptClassifierMethod(_Method):

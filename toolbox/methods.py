@@ -20,7 +20,7 @@ from toolbox import conseqopt as co
 from toolbox import scenario as sc
 from toolbox.dataset import Dataset
 from toolbox.domain import SPLITS, Features
-from toolbox.method_specs import BuildContext
+from toolbox.method_specs import BuildContext, CrossValidatedMethod
 
 
 def objective_of(scenario: sc.Scenario) -> co.Objective:
@@ -158,7 +158,7 @@ def method_random_state(random_seed: int, index: int) -> int:
 
 def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> FittedMethod:
     """An unfitted method from its scenario entry (``methods[index]``)."""
-    if spec.kind == "cross_validated":
+    if isinstance(spec, CrossValidatedMethod):  # a choice among candidates, not one estimator
         return _cross_validated(spec, index, scenario, data)
     references = {a: j for j, a in enumerate(data.action_ids) if j >= data.n_library}
     context = BuildContext(n_slots=scenario.slots, objective=objective_of(scenario),
