@@ -23,6 +23,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from toolbox.closed_loop import charge_failures  # noqa: E402
 from toolbox.navigation.config import NavigationConfig, PaperFeatures, ProceduralMap  # noqa: E402
 from toolbox.navigation.cost_to_go import CostToGoGraph  # noqa: E402
 from toolbox.navigation.domain import NavigationDomain  # noqa: E402
@@ -113,6 +114,7 @@ def bench_headroom(domain: NavigationDomain, n_runs: int, slots: list[int]) -> N
     for n_slots in slots:
         start = time.perf_counter()
         result = domain.closed_loop("test", list(range(n_runs)), {}, n_slots, record_paths=False)
+        charge_failures(result)  # as a study charges them: a failure is its run's worst outcome
         elapsed = time.perf_counter() - start
 
         def column(method: str, key: str) -> np.ndarray:

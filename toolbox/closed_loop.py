@@ -3,7 +3,8 @@
 A domain with a closed loop (:class:`toolbox.domain.ClosedLoopDomain`, the rover) drives
 its test runs with every fitted method that acts from features alone, beside its own
 built-in policies, at every budget N. Runs travel to the workers in chunks as plain data;
-results are merged in run order and summarized, per method, against the baseline the
+results are merged in run order, every failure is charged the worst outcome of its run
+(:func:`charge_failures`), and every method is summarized against the baseline the
 domain declares.
 """
 
@@ -57,9 +58,10 @@ class ClosedLoop:
     Each :meth:`submit` queues chunks of runs for a group of methods on the executor: the
     built-in baselines need no fitting, so they start first and run while the main process
     fits; the fitted methods follow as one group (each group recomputes its runs' start/goal
-    pairs and goal fields). :meth:`collect` waits for all of them and merges the runs. A run's
-    result for one method does not depend on which other methods share its task, so the
-    grouping changes no number.
+    pairs and goal fields). :meth:`collect` waits for all of them, merges the runs and then
+    charges failures (:func:`charge_failures`, over every method of the run). A run's result
+    for one method does not depend on which other methods share its task, so the grouping
+    changes no number.
     """
 
     def __init__(self, scenario: sc.Scenario, n_runs: int, executor: Executor, baseline: str,
@@ -110,10 +112,33 @@ class ClosedLoop:
             order = [m for m in self._names if m in methods[n]] + [m for m in methods[n] if m not in self._names]
             merged = {**header[n], "methods": order,
                       "runs": [_ordered_results(runs[n][i], order) for i in sorted(runs[n])]}
+            charge_failures(merged)
             merged["summary"] = summarize_closed_loop(merged, self.baseline, confidence, resamples,
                                                       fixed_list=self.fixed_list)
             out[str(n)] = merged
         return out
+
+
+def charge_failures(runs: Mapping) -> None:
+    """Failing is the worst outcome of a run: in place, on every run (one start and goal pair
+    at one budget) that some method failed, each method that failed is charged the highest
+    charge of any method on that run, finished or not.
+
+    Invariant, on every run: every failed result's ``traversal_cost`` is >= every finished
+    result's (the oracle's included) and >= its own charge (for the rover: driven cost + a
+    factor >= 1 times the cost-to-go from where it stopped), and all failures of the run are
+    charged the same, so no failure is cheaper for having stopped early. The own charge is
+    kept as ``own_cost``. Idempotent: finished results and own charges do not change.
+    """
+    for record in runs["runs"]:
+        results = record["results"]
+        if all(r["success"] for r in results.values()):
+            continue
+        worst = max(float(r.get("own_cost", r["traversal_cost"])) for r in results.values())
+        for name, result in results.items():
+            if not result["success"]:  # a new dict: a result may be shared between budgets
+                own = float(result.get("own_cost", result["traversal_cost"]))
+                results[name] = {**result, "traversal_cost": worst, "own_cost": own}
 
 
 def _ordered_results(record: dict, order: list[str]) -> dict:

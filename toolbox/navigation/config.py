@@ -327,7 +327,9 @@ class FailurePenaltyConfig(StrictModel):
       cannot be reached) costs ``path_factor * max(worst finite path cost from the state,
       cost-to-go from the state + length * highest mobility cost)``.
     * A run that does not reach the goal costs what it drove plus
-      ``run_cost_to_go_factor * cost-to-go`` from where it stopped.
+      ``run_cost_to_go_factor * cost-to-go`` from where it stopped (its own charge). In the
+      closed loop of a study every failure of a start/goal pair is then charged the highest
+      charge of any method on that pair, so it never costs less than a finished run.
     """
 
     path_factor: float = Field(1.5, ge=1.0, description="Factor on max(worst finite path cost, cost-to-go + length x highest mobility cost), charged for a lethal path.")

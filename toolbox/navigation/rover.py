@@ -6,8 +6,10 @@ library for the oracle); the rover costs them from its pose, follows the cheapes
 driven part ends the run there (its cost is charged only up to the crossing). The traversal
 cost is the cost map integrated along the driven samples. A run that hits the step limit, or
 whose candidates are all lethal, is a failure charged what it drove plus
-``run_cost_to_go_factor`` times the cost-to-go from where it stopped: failures are data, never
-dropped.
+``run_cost_to_go_factor`` (>= 1) times the cost-to-go from where it stopped: failures are data,
+never dropped. That is the run's own charge; a study's closed loop then charges every failure
+of a start/goal pair the worst outcome of that pair over all methods, so that failing never
+costs less than finishing (:func:`toolbox.closed_loop.charge_failures`).
 """
 
 from __future__ import annotations
@@ -32,7 +34,8 @@ class RunResult:
     steps: int
     driven_cost: float
     traversal_cost: float
-    """``driven_cost`` for a success; plus the scaled remaining cost-to-go for a failure."""
+    """``driven_cost`` for a success; plus the scaled remaining cost-to-go for a failure (its
+    own charge, before :func:`toolbox.closed_loop.charge_failures`)."""
     remaining_cost_to_go: float
     poses: np.ndarray
     """(steps + 1, 3) pose before each step and the final pose."""
