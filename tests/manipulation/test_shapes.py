@@ -77,6 +77,7 @@ BAD = [
     (lambda: Cylinder("c", (0, 0, 0), True, 1.0), "Cylinder 'c': radius_m must be"),
     (lambda: Sphere("s", (0, 0, 0), 0.0), "Sphere 's': radius_m must be a finite number > 0"),
     (lambda: from_dict({"shape": "cone", "name": "k"}), "Obstacle 'k': unknown shape 'cone'"),
+    (lambda: from_dict({"shape": ["box"], "name": "k"}), "Obstacle 'k': unknown shape ['box']"),
     (lambda: from_dict({"shape": "sphere", "name": "s", "center_m": [0, 0, 0], "radius": 1}),
      "Sphere 's': unknown field 'radius' (did you mean 'radius_m'?)"),
     (lambda: from_dict({"name": "b", "center_m": [0, 0, 0]}), "Box 'b': missing field(s) ['size_m']"),

@@ -180,7 +180,7 @@ def from_dict(data: Mapping) -> Obstacle:
     defaults to "box", so today's box dicts load unchanged."""
     data = dict(data)
     shape = data.pop("shape", "box")
-    if shape not in SHAPES:
+    if not isinstance(shape, str) or shape not in SHAPES:
         raise ValueError(f"Obstacle {data.get('name')!r}: unknown shape {shape!r}; "
                          f"expected one of {sorted(SHAPES)}.")
     cls = SHAPES[shape]
@@ -190,7 +190,7 @@ def from_dict(data: Mapping) -> Obstacle:
             close = difflib.get_close_matches(str(key), fields, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ValueError(f"{cls.__name__} {data.get('name')!r}: unknown field {key!r}{hint}.")
-    required = [n for n, f in cls.__dataclass_fields__.items() 
+    required = [n for n, f in cls.__dataclass_fields__.items()
                 if f.default is MISSING and f.default_factory is MISSING]
     missing = [n for n in required if n not in data]
     if missing:
