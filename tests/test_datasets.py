@@ -247,3 +247,12 @@ def test_the_command_lists_the_datasets(cache):
     assert result.returncode == 0, result.stderr
     assert result.stdout.splitlines()[0] == f"cache: {cache}  (set TOOLBOX_DATA to move it)"
     assert result.stdout.splitlines()[1].startswith("motionbenchmaker: ") and "not fetched" in result.stdout
+
+
+def test_an_unwritable_cache_is_one_line(tmp_path, pin, monkeypatch, capsys):
+    archive = pin(_tar(_sdist()))
+    (tmp_path / "file").write_text("not a folder")
+    monkeypatch.setenv("TOOLBOX_DATA", str(tmp_path / "file" / "cache"))
+    assert main(["fetch", "motionbenchmaker", "--archive", str(archive)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1

@@ -51,10 +51,7 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         print(fetch(args.name, archive=args.archive))
         return 0
-    except DatasetError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except ValueError as exc:  # an unknown dataset name
+    except (DatasetError, ValueError, OSError) as exc:  # also an unknown name, an unwritable cache
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

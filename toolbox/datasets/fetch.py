@@ -155,6 +155,8 @@ def _unpack(entry: Dataset, data: bytes, staging: Path) -> None:
     except (tarfile.TarError, EOFError, OSError, ValueError) as exc:
         if isinstance(exc, DatasetError):
             raise
+        if getattr(exc, "errno", None) is not None:  # the disk, not the archive (gzip's errors have none)
+            raise DatasetError(f"cannot write into {staging} ({exc.strerror or exc})") from None
         raise DatasetError(f"{entry.filename}: corrupt archive ({exc})") from None
     for robot in entry.robots:
         if not (staging / robot).is_dir():
