@@ -48,3 +48,53 @@ evaluation:
   closed_loop_slots: [5, 10, 30]
 report:
   recordings: 1
+  paper:  # the paper beside us (toolbox.paper_claims): ours is read from results.json
+    source: >-
+      Dey, Liu, Hebert, Bagnell: Contextual Sequence Prediction with Application to Control
+      Library Optimization (RSS 2012), Sec. V-B: a rover on an overhead map of Fort Hood, TX,
+      Algorithm 1 with online linear SVMs (slack rescaling) on 25-texton histograms, against
+      Green-Kelly maximum-discrepancy path sets, 580 runs, N = 30
+    claims:
+      - claim: ConSeqOpt with the paper's learner (online SVM per slot) costs less to traverse than Green–Kelly at N = 30
+        paper: 9.6% lower cost of traversal over 580 runs
+        ours:
+          - {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_vs_baseline, n: 30}
+          - {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_success, n: 30}
+          - {method: green_kelly, metric: closed_loop_success, n: 30}
+        checks:
+          - quantity: {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_vs_baseline, n: 30}
+            below: 0
+        verdict: not_reproduced
+        reason: >-
+          On our procedural maps the paper's learner costs more than Green–Kelly, here with
+          rover-frame features and in navigation_paper_world_textons with the paper's own
+          world-frame textons; our maps, rover and texton set are not the paper's.
+      - claim: ConSeqOpt lowers the cost of traversal against Green–Kelly at N = 30
+        paper: 9.6% lower cost of traversal over 580 runs (Algorithm 1, SVM)
+        ours:
+          - {method: ConSeqOpt regression, metric: closed_loop_vs_baseline, n: 30}
+          - {method: ConSeqOpt regression, metric: closed_loop_success, n: 30}
+          - {method: ConSeqOpt regression, metric: closed_loop_cost, n: 30}
+          - {method: green_kelly, metric: closed_loop_cost, n: 30}
+        checks:
+          - quantity: {method: ConSeqOpt regression, metric: closed_loop_vs_baseline, n: 30}
+            below: 0
+        verdict: reproduced
+        reason: >-
+          With Algorithm 2 (ridge regression on per-path features in the rover's frame), not
+          with the paper's learner and features: the claim holds for ConSeqOpt, not for its
+          published configuration.
+      - claim: "Not in the paper: does the context beat the best fixed list learned from the same data?"
+        paper: not measured (the paper compares with Green–Kelly only)
+        ours:
+          - {method: static greedy, metric: closed_loop_vs_baseline, n: 30}
+          - {method: ConSeqOpt regression, metric: closed_loop_vs_fixed, n: 5}
+          - {method: ConSeqOpt regression, metric: closed_loop_vs_fixed, n: 10}
+          - {method: ConSeqOpt regression, metric: closed_loop_vs_fixed, n: 30}
+        checks:
+          - quantity: {method: ConSeqOpt regression, metric: closed_loop_vs_fixed, n: 5}
+            below: 0
+        verdict: not_comparable
+        reason: >-
+          The paper has no such baseline. Here a fixed list also beats Green–Kelly at N = 30,
+          and the learned list beats the fixed list at small N, where the context has room.

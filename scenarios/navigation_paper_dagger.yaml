@@ -39,3 +39,36 @@ evaluation:
   dagger_runs: 150
 report:
   recordings: 1
+  paper:  # the paper beside us (toolbox.paper_claims): ours is read from results.json
+    source: >-
+      Dey, Liu, Hebert, Bagnell: Contextual Sequence Prediction with Application to Control
+      Library Optimization (RSS 2012), Sec. V-B: Algorithm 1 with online linear SVMs on texton
+      histograms against Green-Kelly path sets, 580 runs, N = 30 (the paper runs no DAgger rounds)
+    claims:
+      - claim: ConSeqOpt with the paper's learner (online SVM per slot) costs less to traverse than Green–Kelly at N = 30
+        paper: 9.6% lower cost of traversal over 580 runs
+        ours:
+          - {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_vs_baseline, n: 30}
+          - {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_success, n: 30}
+          - {method: green_kelly, metric: closed_loop_success, n: 30}
+        checks:
+          - quantity: {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_vs_baseline, n: 30}
+            below: 0
+        verdict: not_reproduced
+        reason: >-
+          Two DAgger rounds on the states the SVM itself visits do not bring it below
+          Green–Kelly on our maps; our maps, rover and features are not the paper's.
+      - claim: ConSeqOpt lowers the cost of traversal against Green–Kelly at N = 30
+        paper: 9.6% lower cost of traversal over 580 runs (Algorithm 1, SVM)
+        ours:
+          - {method: ConSeqOpt regression, metric: closed_loop_vs_baseline, n: 30}
+          - {method: ConSeqOpt regression, metric: closed_loop_success, n: 30}
+          - {method: static greedy, metric: closed_loop_vs_baseline, n: 30}
+          - {method: ConSeqOpt regression, metric: closed_loop_vs_fixed, n: 30}
+        checks:
+          - quantity: {method: ConSeqOpt regression, metric: closed_loop_vs_baseline, n: 30}
+            below: 0
+        verdict: reproduced
+        reason: >-
+          With Algorithm 2 (ridge regression on rover-frame per-path features), not with the
+          paper's learner; a fixed list learned from the same data does as well at N = 30.

@@ -29,3 +29,45 @@ methods:
   - {kind: static_greedy, name: static greedy}
 report:
   recordings: 0
+  paper:  # the paper beside us (toolbox.paper_claims): ours is read from results.json
+    source: >-
+      Dey, Liu, Hebert, Bagnell: Contextual Sequence Prediction with Application to Control
+      Library Optimization (RSS 2012), Sec. V-B: Algorithm 1 with online linear SVMs on the
+      texton histogram of the patch around the robot (25 textons), against Green-Kelly path
+      sets, 580 runs, N = 30
+    claims:
+      - claim: ConSeqOpt with the paper's learner and features costs less to traverse than Green–Kelly at N = 30
+        paper: 9.6% lower cost of traversal over 580 runs
+        ours:
+          - {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_vs_baseline, n: 30}
+          - {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_success, n: 30}
+          - {method: green_kelly, metric: closed_loop_success, n: 30}
+        checks:
+          - quantity: {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_vs_baseline, n: 30}
+            below: 0
+        verdict: not_reproduced
+        reason: >-
+          The paper's set-up as closely as we have it (world-frame texton histogram, SVM with
+          slack rescaling) loses to Green–Kelly on our procedural maps, which are not Fort Hood.
+      - claim: Algorithm 1 on texton features, with another cost-sensitive reduction, beats Green–Kelly at N = 30
+        paper: 9.6% lower cost of traversal over 580 runs (with the SVM)
+        ours:
+          - {method: ConSeqOpt (ridge reduction), metric: closed_loop_vs_baseline, n: 30}
+          - {method: ConSeqOpt (ridge reduction), metric: closed_loop_success, n: 30}
+        checks:
+          - quantity: {method: ConSeqOpt (ridge reduction), metric: closed_loop_vs_baseline, n: 30}
+            below: 0
+        verdict: not_reproduced
+        reason: >-
+          A world-frame histogram says little about which path to take from the rover's pose,
+          whatever the reduction.
+      - claim: "Not in the paper: a fixed list learned from the same data against Green–Kelly"
+        paper: not measured (the paper compares with Green–Kelly only)
+        ours:
+          - {method: static greedy, metric: closed_loop_vs_baseline, n: 30}
+          - {method: static greedy, metric: closed_loop_success, n: 30}
+        checks:
+          - quantity: {method: static greedy, metric: closed_loop_vs_baseline, n: 30}
+            below: 0
+        verdict: not_comparable
+        reason: The paper has no such baseline; without context features a fixed order is the learner to beat.

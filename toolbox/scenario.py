@@ -25,6 +25,7 @@ problem. Both modules' names stay importable from here. On the command line::
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import json
 import typing
@@ -52,6 +53,7 @@ from toolbox.method_specs import (
     StaticGreedyMethod,
     SuccessRateMethod,
 )
+from toolbox.paper_claims import CLOSED_LOOP_METRICS, PAIRED_METRICS, PaperComparison
 from toolbox.schema import StrictModel
 
 # --- domains: one of the registered domains' config models (toolbox.registry) ---------------
@@ -138,6 +140,10 @@ class ReportSettings(StrictModel):
     fallback_action: str | None = Field(
         None, description="a reference action run when a whole list fails (e.g. rrt_connect): "
         "adds the cost with its measured time (compute + its own cost) in place of the penalty")
+    paper: PaperComparison | None = Field(
+        None, description="the paper's claims beside ours (toolbox.paper_claims): its figures as "
+        "text, ours named by method, metric and k or n and read from results.json; not part of "
+        "the scenario's hash")
 
 
 # --- the scenario ---------------------------------------------------------------------------
@@ -191,6 +197,46 @@ class Scenario(StrictModel):
                                      f"closed-loop budgets {budgets}; found {n}")
         return self
 
+    @model_validator(mode="after")
+    def _paper_claims_name_our_quantities(self):
+        if self.report.paper is None:
+            return self
+        names = [m.display_name for m in self.methods]
+        fixed = [m.display_name for m in self.methods if m.kind == "static_greedy"]
+        for i, claim in enumerate(self.report.paper.claims):
+            for keys, q in claim.quantities():
+                where = ".".join(["report.paper.claims", str(i), *map(str, keys)])
+                if q.metric in CLOSED_LOOP_METRICS:
+                    problem = self._closed_loop_quantity_problem(q, names)
+                elif q.method not in names:
+                    close = difflib.get_close_matches(q.method, names, n=1)
+                    hint = f" (did you mean {close[0]!r}?)" if close else ""
+                    problem = (f"method: no method {q.method!r} in this scenario{hint}; "
+                               f"methods: {', '.join(names)}")
+                elif q.k > self.slots:
+                    problem = f"k: must be in [1, slots={self.slots}]; found {q.k}"
+                else:
+                    problem = None
+                if problem is None and q.metric in PAIRED_METRICS + ("closed_loop_vs_fixed",) and not fixed:
+                    problem = f"metric: {q.metric} needs a static_greedy method (the best fixed list)"
+                if problem:
+                    raise ValueError(f"{where}.{problem}")
+        return self
+
+    def _closed_loop_quantity_problem(self, q, names: list[str]) -> str | None:
+        """Checks of a closed-loop quantity that need no domain (its built-in policies, such
+        as the rover's green_kelly, are checked against results.json when rendering)."""
+        close = difflib.get_close_matches(q.method, names, n=1, cutoff=0.8)
+        if q.method not in names and close:  # a misspelt method, not a built-in policy
+            return f"method: no method {q.method!r} in this scenario (did you mean {close[0]!r}?)"
+        if q.n not in self.closed_loop_budgets:
+            return f"n: must be one of the closed-loop budgets {self.closed_loop_budgets}; found {q.n}"
+        method = next((m for m in self.methods if m.display_name == q.method), None)
+        if method is not None and method.closed_loop_slots and q.n not in method.closed_loop_slots:
+            return (f"n: {q.method!r} drives the closed loop only at N = "
+                    f"{', '.join(map(str, method.closed_loop_slots))}; found {q.n}")
+        return None
+
     @property
     def closed_loop_budgets(self) -> list[int]:
         """The budgets N of a domain's closed-loop runs (``slots`` unless the scenario lists some)."""
@@ -202,8 +248,11 @@ class Scenario(StrictModel):
         return self._source
 
     def digest(self) -> str:
-        """SHA-256 of the canonical JSON of the whole scenario."""
-        return _digest(self.model_dump(mode="json"))
+        """SHA-256 of the canonical JSON of the whole scenario, without ``report.paper`` (the
+        paper's claims are commentary on a run: adding them keeps the hash of what was run)."""
+        data = self.model_dump(mode="json")
+        data["report"].pop("paper", None)
+        return _digest(data)
 
 
 def _rebuild_domain_union() -> None:

@@ -1,7 +1,16 @@
-"""``python -m toolbox.report DIR``: regenerate DIR/index.html from DIR/results.json.
+"""``python -m toolbox.report DIR [--scenario FILE]``: regenerate DIR/index.html from
+DIR/results.json.
+
+``--scenario FILE`` takes the paper's claims (``report.paper``, :mod:`toolbox.paper_claims`)
+from FILE instead of the scenario recorded in results.json, for results that predate them:
+FILE must be the run's own scenario: its hash (which leaves ``report.paper`` out) equal to
+results.json's, or, when the models gained fields since the run, no value of FILE other than
+its ``report.paper`` different from the scenario results.json recorded. Each warning of the paper table (a written verdict the numbers do not
+support, a quantity results.json does not carry) is printed as one line on stderr.
 
 Exit status 0 with the page's path; 2 with one line when DIR holds no readable, complete
-results file (missing, a folder, not UTF-8, not JSON, or without the keys a report needs).
+results file (missing, a folder, not UTF-8, not JSON, or without the keys a report needs),
+or the located problems of a bad or foreign FILE.
 """
 
 from __future__ import annotations
@@ -12,6 +21,7 @@ import sys
 from pathlib import Path
 
 from toolbox.report.html import write_report
+from toolbox.report.paper import paper_rows, with_claims
 
 REQUIRED = ("schema", "scenario", "sizes", "action_ids", "objective", "methods")
 """Top-level keys every results.json written by ``toolbox.run`` has."""
@@ -38,14 +48,62 @@ def _results(path: Path) -> dict:
     return results
 
 
+def _claims_from(scenario_file: Path, results: dict, path: Path) -> tuple[dict, object]:
+    """``results`` with the paper's claims of ``scenario_file``, if it is the run's scenario."""
+    from toolbox.scenario_loading import load_scenario  # the registry's config models, on demand
+
+    scenario = load_scenario(scenario_file)
+    if scenario.digest() != results["scenario"].get("hash"):
+        here = scenario.model_dump(mode="json")
+        here["report"].pop("paper", None)
+        conflict = _conflict(here, results["scenario"].get("settings") or {}, [])
+        if conflict:
+            raise ValueError(f"{scenario_file}:1:1: not the scenario of {path}: {conflict} "
+                             "(only its report.paper block may differ)")
+    return with_claims(results, scenario.report.paper), scenario
+
+
+def _conflict(here, ran, keys: list) -> str | None:
+    """The first key whose value differs between the two scenarios, ``None`` if none does;
+    keys that only one side has (fields added to the models since the run) are left out."""
+    if isinstance(here, dict) and isinstance(ran, dict):
+        for key in [k for k in here if k in ran]:
+            if (found := _conflict(here[key], ran[key], keys + [key])) is not None:
+                return found
+        return None
+    if isinstance(here, list) and isinstance(ran, list) and len(here) == len(ran):
+        return next((f for i, (a, b) in enumerate(zip(here, ran)) if (f := _conflict(a, b, keys + [i]))), None)
+    if here != ran:
+        return f"{'.'.join(map(str, keys))} is {json.dumps(here)[:60]} here, {json.dumps(ran)[:60]} in the run"
+    return None
+
+
+def _located(scenario, warning: str) -> str:
+    """``FILE:LINE:COL: key: message`` for a warning ``key: message`` of ``scenario``'s claims."""
+    from toolbox.scenario_loading import scenario_error
+
+    key, message = warning.split(": ", 1)
+    loc = tuple(int(p) if p.isdigit() else p for p in key.split("."))
+    return str(scenario_error(scenario, loc, message))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m toolbox.report", description=__doc__.split("\n\n")[0])
     parser.add_argument("directory", type=Path, help="output folder of a run (holds results.json)")
+    parser.add_argument("--scenario", type=Path, metavar="FILE",
+                        help="take the paper's claims (report.paper) from this scenario file, the run's own")
     args = parser.parse_args(argv)
     path = args.directory / "results.json"
     try:
         results = _results(path)
+        scenario = None
+        if args.scenario is not None:
+            results, scenario = _claims_from(args.scenario, results, path)
         page = write_report(args.directory, results)
+        for row in paper_rows(results):
+            for warning in row["warnings"]:
+                line = _located(scenario, warning) if scenario else f"{path}: scenario.settings.{warning}"
+                print(f"warning: {line}", file=sys.stderr)
     except ValueError as exc:
         print(exc, file=sys.stderr)
         return 2

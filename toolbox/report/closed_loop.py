@@ -37,7 +37,8 @@ def closed_loop_colours(results: Mapping, colors: Mapping[str, str]) -> dict[str
 
 def closed_loop_section(results: Mapping, colors: Mapping[str, str]) -> str:
     """The section (empty if the run has no closed loop): a figure of the mean cost against N
-    and one table per budget."""
+    and one table per budget, each method's success rate (runs reaching the goal) beside its
+    cost when the results carry one."""
     closed = results.get("closed_loop")
     if not closed:
         return ""
@@ -55,6 +56,7 @@ def closed_loop_section(results: Mapping, colors: Mapping[str, str]) -> str:
         base = esc(names.get(summary["baseline"], summary["baseline"]))
         fixed = headlines[b]["fixed"]
         vs_fixed = {r["method"]: r["vs_fixed"] for r in headlines[b]["rows"]}
+        success = any(m.get("success_rate") is not None for m in summary["methods"].values())
         rows = []
         for name, m in summary["methods"].items():
             vs = m.get("vs_baseline")
@@ -63,16 +65,21 @@ def closed_loop_section(results: Mapping, colors: Mapping[str, str]) -> str:
             is_base, is_fixed = name == summary["baseline"], name == fixed
             fixed_cell = (f"<td>{'fixed list' if is_fixed else _percent(vs_fixed.get(name))}</td>" if fixed else "")
             rows.append(f"<tr><td>{esc(names.get(name, name))}</td><td>{m['mean_cost']:.1f} <span class=ci>"
-                        f"[{m['low']:.1f}, {m['high']:.1f}]</span></td><td>{m['success_rate']:.1%}</td>"
+                        f"[{m['low']:.1f}, {m['high']:.1f}]</span></td>{_success(m) if success else ''}"
                         f"<td>{'baseline' if is_base else _percent(vs)}</td>{fixed_cell}"
                         f"<td>{fmt(finished, '{:.1f}')}</td><td>{'baseline' if is_base else _percent(vs_all)}</td></tr>")
         fixed_head = f"<th>vs {esc(fixed)}</th>" if fixed else ""
         metric = esc(info["metric"])
         parts.append(f"<h3>N = {b}: {summary['runs']} runs, {summary['finished_by_all']} finished by every "
                      f"method</h3><div class=scroll><table><tr><th>method</th><th>mean {metric}, all runs "
-                     f"[95% CI]</th><th>success</th><th>vs {base}</th>{fixed_head}<th>mean, runs all finished</th>"
+                     f"[95% CI]</th>{'<th>success</th>' if success else ''}<th>vs {base}</th>{fixed_head}<th>mean, runs all finished</th>"
                      f"<th>vs {base}, runs all finished</th></tr>{''.join(rows)}</table></div>")
     return "".join(parts)
+
+
+def _success(m: Mapping) -> str:
+    rate = m.get("success_rate")
+    return "<td>–</td>" if rate is None else f"<td>{rate:.1%}</td>"
 
 
 def _percent(vs: Mapping | None) -> str:
@@ -89,7 +96,11 @@ def _figure(results: Mapping, closed: Mapping, budgets: list[str], colors: Mappi
         ys = [closed[str(b)]["summary"]["methods"][name]["mean_cost"] for b in xs]
         lo = [closed[str(b)]["summary"]["methods"][name]["low"] for b in xs]
         hi = [closed[str(b)]["summary"]["methods"][name]["high"] for b in xs]
+        rates = [closed[str(b)]["summary"]["methods"][name].get("success_rate") for b in xs]
+        hover = [f"N = {x}: mean {info['metric']} {y:.1f}" + ("" if r is None else f", success {r:.1%}")
+                 for x, y, r in zip(xs, ys, rates)]
         fig.add_trace(go.Scatter(x=xs, y=ys, name=info["display_names"].get(name, name), legendgroup=name,
+                                 text=hover, hovertemplate="%{text}<extra>%{fullData.name}</extra>",
                                  mode="lines+markers", visible=True if name in shown else "legendonly",
                                  line=dict(color=colors[name], dash="dot" if name in info["dotted"] else "solid"),
                                  error_y=dict(type="data", symmetric=False,

@@ -54,9 +54,11 @@ def closed_loop_table(results: Mapping, colors: Mapping[str, str]) -> str:
     if not budgets:
         return ""
     fixed = budgets[0]["fixed"]
-    head = "".join(f"<th colspan={3 if fixed else 2} class=budget>N = {b['n']}</th>" for b in budgets)
-    sub = "".join(f"<th>mean {esc(info['metric'])}<br>[95% CI]</th>"
-                  f"<th>vs {esc(b['baseline_label'])}</th>" + ("<th>vs fixed list</th>" if fixed else "")
+    success = any(r.get("success_rate") is not None for b in budgets for r in b["rows"])
+    width = 2 + bool(fixed) + success
+    head = "".join(f"<th colspan={width} class=budget>N = {b['n']}</th>" for b in budgets)
+    sub = "".join(f"<th>mean {esc(info['metric'])}<br>[95% CI]</th>" + ("<th>success</th>" if success else "")
+                  + f"<th>vs {esc(b['baseline_label'])}</th>" + ("<th>vs fixed list</th>" if fixed else "")
                   for b in budgets)
     methods = list(dict.fromkeys(r["method"] for b in budgets for r in b["rows"]))
     rows = []
@@ -66,9 +68,12 @@ def closed_loop_table(results: Mapping, colors: Mapping[str, str]) -> str:
         cells = [_name(first["label"], colors.get(name), first["fixed"])]
         for e in entries:
             if e is None:
-                cells.append("<td>–</td>" * (3 if fixed else 2))
+                cells.append("<td>–</td>" * width)
                 continue
             cells.append(_cell(number(e["mean"]), f"[{number(e['low'])}, {number(e['high'])}]", stacked=True))
+            if success:
+                rate = e.get("success_rate")
+                cells.append("<td>–</td>" if rate is None else f"<td>{rate:.1%}</td>")
             cells.append("<td>baseline</td>" if e["baseline"] else _percent_cell(e["vs_baseline"]))
             if fixed:
                 cells.append("<td>fixed list</td>" if e["fixed"] else _percent_cell(e["vs_fixed"]))
@@ -114,7 +119,8 @@ def headline_section(results: Mapping, colors: Mapping[str, str]) -> str:
         info = closed_loop_info(results)
         sentences = "".join(_marked(s) for s in closed_loop_sentences(results))
         note = (f"Closed loop: every method drives the same runs; mean {esc(info['metric'])} per run "
-                "(failed runs charged their penalty); percentages are paired differences over runs "
+                "(failed runs charged their penalty) beside its success (the share of runs that reach the "
+                "goal); percentages are paired differences over runs "
                 "with 95% bootstrap CIs: green is better with confidence, red worse, grey no "
                 "measurable difference. The per-state (offline) results follow the closed loop.")
         table = closed_loop_table(results, colors)

@@ -2,7 +2,8 @@
 
 The first screen answers the run's question (:mod:`~toolbox.report.summary`): did the learned
 lists beat the best fixed list and the baselines, by how much, with what confidence, at what
-N. Then the closed loop if the domain has one (:mod:`~toolbox.report.closed_loop`), figures in
+N. Then the paper beside us when the scenario names one (:mod:`~toolbox.report.paper`), the
+closed loop if the domain has one (:mod:`~toolbox.report.closed_loop`), figures in
 the style of the paper's Figure 3 (:mod:`~toolbox.report.plots`) under one legend that shows
 or hides a method on every figure, the pictures and meshcat recordings a domain provides
 (``results["assets"]``), and per-slot tables with CIs, library statistics and timings
@@ -24,6 +25,7 @@ from toolbox.report.headline import headline_section
 from toolbox.report.plots import (DOTTED_ROLES, anytime_figure, method_colours, role, shown_methods,
                                   slot_figures)
 from toolbox.report.context import headroom_section, selection_section
+from toolbox.report.paper import paper_section
 from toolbox.report.tables import esc
 from toolbox.report.tables import library_table, new_actions_section, slot_tables, timing_table
 from toolbox.report.wording import closed_loop_info
@@ -39,6 +41,8 @@ h3{font-size:15px;margin:18px 0 6px}
 .headline p{margin:4px 0;font-size:14px;max-width:1100px}
 .headline table{font-size:12.5px;margin-bottom:4px} .headline th{white-space:normal}
 .headline th,.headline td{padding:3px 6px}
+.warn{color:#a3211b;font-weight:600}
+table.paper td{white-space:normal;text-align:left;vertical-align:top;max-width:330px}
 .better{color:#17692b;font-weight:600} .worse{color:#a3211b;font-weight:600} .same{color:#5b6670}
 table{border-collapse:collapse;background:#fff;font-size:13px;margin:6px 0 12px;width:100%}
 th,td{border:1px solid #dde1e6;padding:4px 8px;text-align:right;white-space:nowrap}
@@ -183,6 +187,7 @@ hover for the measured compute seconds per query.</p>"""
 <main>
 {_header(results, out_dir)}
 {headline_section(results, colors)}
+{paper_section(results)}
 {_legend(results, colors)}
 {closed}
 {per_slot}

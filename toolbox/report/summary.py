@@ -127,7 +127,7 @@ def closed_loop_headline(results: Mapping) -> list[dict]:
                          "role": role(method) if method else "builtin",
                          "baseline": name == summary["baseline"], "fixed": name == fixed,
                          "mean": m["mean_cost"], "low": m["low"], "high": m["high"],
-                         "success_rate": m["success_rate"], "vs_baseline": m.get("vs_baseline"),
+                         "success_rate": m.get("success_rate"), "vs_baseline": m.get("vs_baseline"),
                          "vs_fixed": vs_fixed if name != fixed else None})
         learned = [r for r in rows if r["role"] == "learned"]
         best = min(learned, key=lambda r: r["mean"], default=None)
@@ -141,6 +141,10 @@ def headline(results: Mapping) -> dict:
     """Everything the first screen of a report and the end of a run say (plain data)."""
     return {"offline": offline_headline(results), "closed_loop": closed_loop_headline(results),
             "wording": cost_wording(results), "closed_loop_info": closed_loop_info(results)}
+
+
+def _rate(rate: float | None) -> str:
+    return "–" if rate is None else f"{rate:.1%}"
 
 
 def _percent(d: Mapping | None) -> str:
@@ -166,7 +170,8 @@ def closed_loop_sentences(results: Mapping) -> list[str]:
         if best is None:
             continue
         text = (f"N = {b['n']}: {best['label']}, the best learned list, has a mean {info['metric']} of "
-                f"{number(best['mean'])} per run")
+                f"{number(best['mean'])} per run"
+                + ("" if best["success_rate"] is None else f" (success in {best['success_rate']:.1%} of runs)"))
         parts = []
         if best["vs_baseline"]:
             vs = best["vs_baseline"]
@@ -246,7 +251,7 @@ def terminal_summary(results: Mapping) -> str:
         lines.append(f"  {'method':{width}s} {'mean ' + info['metric']:>22s} {'success':>8s} "
                      f"{'vs ' + b['baseline_label']:>26s} {'vs fixed list':>26s}")
         for r in b["rows"]:
-            lines.append(f"  {r['label'][:width]:{width}s} {number(r['mean']):>22s} {r['success_rate']:>8.1%} "
+            lines.append(f"  {r['label'][:width]:{width}s} {number(r['mean']):>22s} {_rate(r['success_rate']):>8s} "
                          f"{'baseline' if r['baseline'] else _percent(r['vs_baseline']):>26s} "
                          f"{'fixed list' if r['fixed'] else _percent(r['vs_fixed']):>26s}")
     h = offline_headline(results)
