@@ -42,7 +42,7 @@ h3{font-size:15px;margin:18px 0 6px}
 .headline table{font-size:12.5px;margin-bottom:4px} .headline th{white-space:normal}
 .headline th,.headline td{padding:3px 6px}
 .warn{color:#a3211b;font-weight:600}
-table.paper td{white-space:normal;text-align:left;vertical-align:top;max-width:330px}
+table.paper td,table.paper th{white-space:normal;text-align:left;vertical-align:top;max-width:330px}
 .better{color:#17692b;font-weight:600} .worse{color:#a3211b;font-weight:600} .same{color:#5b6670}
 table{border-collapse:collapse;background:#fff;font-size:13px;margin:6px 0 12px;width:100%}
 th,td{border:1px solid #dde1e6;padding:4px 8px;text-align:right;white-space:nowrap}
