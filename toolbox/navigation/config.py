@@ -19,6 +19,7 @@ from typing import Annotated, ClassVar, Literal
 
 from pydantic import Field, ValidationInfo, model_validator
 
+from toolbox.navigation.regimes import RegimesConfig, regime_terrains
 from toolbox.schema import ExistingFile, StrictModel, check_files, png_size
 
 Channel = Annotated[int, Field(ge=0, le=255)]
@@ -140,6 +141,7 @@ class ProceduralMap(StrictModel):
     obstacles: list[Obstacles] = Field(
         default_factory=lambda: [BlobObstacles(), RectangleObstacles()], description="Obstacles: blobs are painted before the roads, rectangles after them and off the roads."
     )
+    regimes: RegimesConfig | None = Field(None, description="Regions repainted in terrain regimes (streets, blocks, posts, open), after everything else; null = none.")
     n_train_maps: int = Field(8, ge=1)
     """Training maps (environments of split ``train`` come from runs on these)."""
     n_test_maps: int = Field(8, ge=1)
@@ -364,7 +366,7 @@ class NavigationConfig(StrictModel):
             if self.map.roads.count > 0:
                 used.append(("map.roads.terrain", self.map.roads.terrain))
             used += [(f"map.obstacles.{i}.terrain", o.terrain)
-                     for i, o in enumerate(self.map.obstacles)]
+                     for i, o in enumerate(self.map.obstacles)] + regime_terrains(self.map.regimes)
         elif isinstance(self.map, ClassMapFiles):
             used += [(f"map.legend.{i}.terrain", e.terrain) for i, e in enumerate(self.map.legend)]
         for where, name in used:

@@ -125,6 +125,8 @@ class NavigationDomain:
 
     def evaluation_key(self) -> Mapping[str, Any]:
         config = self.config.model_dump(mode="json")
+        if config["map"].get("regimes", 0) is None:  # maps without regimes keep their old key
+            del config["map"]["regimes"]
         files = {}
         for key in ("overhead_png", "class_map_png", "cost_map_png"):
             if key in config["map"]:  # a map file counts by its content, not where it lies

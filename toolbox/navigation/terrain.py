@@ -24,6 +24,7 @@ from toolbox.navigation.config import (
     RectangleObstacles,
     TerrainClass,
 )
+from toolbox.navigation.regimes import apply_regimes
 
 
 class MapFileError(ValueError):
@@ -206,6 +207,9 @@ def generate_map(config: ProceduralMap, classes: Sequence[TerrainClass],
     class_seed, image_seed = seed.spawn(2)
     names = tuple(c.name for c in classes)
     class_map = generate_class_map(config, names, np.random.default_rng(class_seed))
+    if config.regimes is not None:  # a third stream: the maps without regimes are unchanged
+        class_map = apply_regimes(class_map, config.regimes, config.cell_size_m, names,
+                                  np.random.default_rng(seed.spawn(1)[0]))
     overhead = render_overhead(class_map, classes, config.cell_size_m,
                                np.random.default_rng(image_seed))
     return TerrainMap(overhead_rgb=overhead, cost_per_m=cost_from_classes(class_map, classes),
