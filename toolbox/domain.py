@@ -29,6 +29,16 @@ import numpy as np
 SPLITS = ("train", "test")
 
 
+class ConfigError(ValueError):
+    """Bad input that only the domain can see (a joint the robot file lacks, a problem file
+    that does not parse): ``loc`` is the key path inside the scenario's ``domain`` section,
+    so the run stops with one line located at that key."""
+
+    def __init__(self, loc: tuple, message: str) -> None:
+        super().__init__(message)
+        self.loc = tuple(loc)
+
+
 @dataclass(frozen=True)
 class Evaluation:
     """Outcome of one action on one environment.

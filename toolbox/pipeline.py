@@ -92,7 +92,7 @@ def prepare(scenario: sc.Scenario) -> Domain:
     try:
         domain = build_domain(scenario)
     except ValueError as exc:  # a combination the schema alone cannot rule out
-        raise sc.scenario_error(scenario, ("domain",), str(exc)) from None
+        raise sc.scenario_error(scenario, ("domain", *getattr(exc, "loc", ())), str(exc)) from None
     n_library = len(domain.action_ids())
     if scenario.slots > n_library - scenario.new_actions:
         raise sc.scenario_error(scenario, ("slots",),

@@ -10,7 +10,7 @@ from toolbox.manipulation.boxes import Box, BoxSet, signed_distance, signed_dist
 from toolbox.manipulation.chomp import obstacle_gradient
 from toolbox.manipulation.robot import (
     ROBOTS_DIR,
-    TOOL_FRAME,
+    DEFAULT_ROBOT,
     add_toolbox_packages,
     build_robot_diagram,
     resolve_arm_path,
@@ -34,7 +34,7 @@ def test_arm_loads_with_iiwa14_limits_and_gripper():
     assert plant.num_positions() == 7
     np.testing.assert_allclose(plant.GetPositionUpperLimits(), IIWA14_LIMITS, atol=1e-3)
     np.testing.assert_allclose(plant.GetPositionLowerLimits(), -IIWA14_LIMITS, atol=1e-3)
-    assert plant.HasFrameNamed(TOOL_FRAME, arm)
+    assert plant.HasFrameNamed(DEFAULT_ROBOT.tool_frame, arm)
     # the gripper's fingers are collision geometry
     assert len(plant.GetCollisionGeometriesForBody(plant.GetBodyByName("gripper_base", arm))) == 3
 
@@ -53,7 +53,7 @@ def test_numpy_forward_kinematics_matches_drake(kin):
             X = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(f"iiwa_link_{i}", arm))
             np.testing.assert_allclose(pose[i], X.GetAsMatrix4(), atol=1e-12)
         X_WT = plant.CalcRelativeTransform(context, plant.world_frame(),
-                                           plant.GetFrameByName(TOOL_FRAME, arm))
+                                           plant.GetFrameByName(DEFAULT_ROBOT.tool_frame, arm))
         np.testing.assert_allclose(tool, X_WT.GetAsMatrix4(), atol=1e-12)
 
 

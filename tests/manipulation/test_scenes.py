@@ -8,7 +8,7 @@ import pytest
 from pydantic import ValidationError
 
 from toolbox.manipulation.config import ManipulationConfig, ObstacleConfig
-from toolbox.manipulation.robot import TOOL_FRAME, build_robot_diagram
+from toolbox.manipulation.robot import DEFAULT_ROBOT, build_robot_diagram
 from toolbox.manipulation.features import clearance
 from toolbox.manipulation.scenes import sample_scene
 
@@ -72,7 +72,7 @@ def test_scene_sdf_loads_in_drake_with_every_box(scenes):
     plant = diagram.plant()
     world = plant.GetBodyByName("obstacles")
     assert len(plant.GetCollisionGeometriesForBody(world)) == len(scene.boxes)
-    assert plant.HasFrameNamed(TOOL_FRAME, arm)
+    assert plant.HasFrameNamed(DEFAULT_ROBOT.tool_frame, arm)
 
 
 def test_config_rejects_typos_bad_kinds_and_bad_ranges():

@@ -39,17 +39,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import Box as BoxShape
-from pydrake.geometry import Capsule, Cylinder, Sphere
+from pydrake.geometry import Capsule, Convex, Cylinder, Ellipsoid, Mesh, Sphere
 from pydrake.planning import RobotCollisionType
 
 from toolbox.manipulation.config import CertificationConfig
-from toolbox.manipulation.kinematics import N_JOINTS
+from toolbox.manipulation.kinematics import PRISMATIC
 from toolbox.manipulation.robot import (
-    LINK_NAMES,
+    DEFAULT_ROBOT,
     SceneModel,
     arm_kinematics,
     build_robot_diagram,
 )
+from toolbox.manipulation.robot_config import RobotConfig
 
 _SELF = RobotCollisionType.kSelfCollision
 #: a point this close (rad, ∞-norm) to a proven segment lies on it: the robot moves less than
@@ -69,76 +70,102 @@ def _support(shape, X_LG: np.ndarray) -> tuple[np.ndarray, float]:
         half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
         corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
         return p + (corners * half) @ R.T, 0.0
+    if isinstance(shape, (Mesh, Convex)):  # Drake checks a mesh as its convex hull
+        hull = shape.GetConvexHull()
+        vertices = np.array([hull.vertex(i) for i in range(hull.num_vertices())])
+        return p + vertices @ R.T, 0.0
+    if isinstance(shape, Ellipsoid):
+        half = np.array([shape.a(), shape.b(), shape.c()])
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        return p + (corners * half) @ R.T, 0.0
     raise ValueError(f"no motion bound for collision shape {type(shape).__name__}")
 
 
 @dataclass(frozen=True)
 class MotionBound:
-    """``R[j, k]`` (rows: joints 1..7 as 0..6; columns: links 0..7), metres per radian."""
+    """``R[j, k]`` (rows: joints 1..n as 0..n-1; columns: links 0..n), metres per radian (or
+    per metre of a prismatic joint)."""
 
-    R: np.ndarray  # (7, 8)
+    R: np.ndarray  # (n, n+1)
     support: tuple[tuple[int, np.ndarray, float], ...] = ()  # (link, points in link frame, radius)
 
     @property
     def env(self) -> np.ndarray:
-        """(8, 7): row k gives L = row · |Δ| for link k against the environment."""
-        W = np.zeros((N_JOINTS + 1, N_JOINTS))
-        for k in range(1, N_JOINTS + 1):
+        """(n+1, n): row k gives L = row · |Δ| for link k against the environment."""
+        n = self.R.shape[0]
+        W = np.zeros((n + 1, n))
+        for k in range(1, n + 1):
             W[k, :k] = self.R[:k, k]
         return W
 
     @property
     def self_pairs(self) -> np.ndarray:
-        """(8, 8, 7): [a, b] gives L for links a < b relative to each other (symmetric)."""
-        W = np.zeros((N_JOINTS + 1, N_JOINTS + 1, N_JOINTS))
-        for a in range(N_JOINTS + 1):
-            for b in range(a + 1, N_JOINTS + 1):
+        """(n+1, n+1, n): [a, b] gives L for links a < b relative to each other (symmetric)."""
+        n = self.R.shape[0]
+        W = np.zeros((n + 1, n + 1, n))
+        for a in range(n + 1):
+            for b in range(a + 1, n + 1):
                 W[a, b, a:b] = self.R[a:b, b]  # joints a+1..b are columns a..b-1
                 W[b, a] = W[a, b]
         return W
 
 
-@functools.cache
-def arm_motion_bound() -> MotionBound:
+def _from_axis(points: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Distances of ``points`` (joint frame) from the joint's axis through the frame origin."""
+    if np.array_equal(axis, [0.0, 0.0, 1.0]):
+        return np.hypot(points[..., 0], points[..., 1])
+    along = points @ axis
+    return np.linalg.norm(points - along[..., None] * axis, axis=-1)
+
+
+def arm_motion_bound(robot: RobotConfig = DEFAULT_ROBOT) -> MotionBound:
     """The arm's bound, computed once per process from its plant and kinematic chain."""
-    diagram, arm = build_robot_diagram(None)
+    return _motion_bound(robot.model_dump_json())
+
+
+@functools.cache
+def _motion_bound(robot_json: str) -> MotionBound:
+    from toolbox.manipulation.chain import Chain
+
+    robot = RobotConfig.model_validate_json(robot_json)
+    diagram, arm = build_robot_diagram(None, robot)
     plant = diagram.plant()
-    context = plant.CreateDefaultContext()
+    chain = Chain(plant, arm, robot)
     inspector = diagram.scene_graph().model_inspector()
-    links = [plant.GetBodyByName(name, arm) for name in LINK_NAMES]
-    support: dict[int, list[tuple[np.ndarray, float]]] = {k: [] for k in range(N_JOINTS + 1)}
+    kin = arm_kinematics(robot)
+    n = kin.n_joints
+    support: dict[int, list[tuple[np.ndarray, float]]] = {k: [] for k in range(n + 1)}
     for index in plant.GetBodyIndices(arm):
         body = plant.get_body(index)
-        k = link_of_body(plant, links, body)
-        X_LB = plant.CalcRelativeTransform(context, links[k].body_frame(), body.body_frame())
+        k = chain.link_of[int(index)]
+        X_LB = chain.X_link_body(k, body)
         for geometry in plant.GetCollisionGeometriesForBody(body):
             X_BG = inspector.GetPoseInFrame(geometry).GetAsMatrix4()
-            support[k].append(_support(inspector.GetShape(geometry), X_LB.GetAsMatrix4() @ X_BG))
-    offsets = arm_kinematics().joint_parent_poses[:, :3, 3]  # offsets[i]: joint i+1's origin in link i
-    R = np.zeros((N_JOINTS, N_JOINTS + 1))
-    for k in range(1, N_JOINTS + 1):
+            support[k].append(_support(inspector.GetShape(geometry), X_LB @ X_BG))
+    offsets = kin.joint_parent_poses[:, :3, 3]  # offsets[i]: joint i+1's origin in link i
+    prismatic = kin.joint_kinds == PRISMATIC
+    # how far a prismatic joint can push its link's origin from its joint frame's
+    travel = np.where(prismatic, np.maximum(np.abs(kin.q_lower), np.abs(kin.q_upper)), 0.0)
+    R = np.zeros((n, n + 1))
+    for k in range(1, n + 1):
         if not support[k]:
             continue
-        from_axis = max(float(np.hypot(p[:, 0], p[:, 1]).max()) + r for p, r in support[k])
+        from_axis = max(float(_from_axis(p, kin.joint_axes[k - 1]).max()) + r
+                        for p, r in support[k])
         from_origin = max(float(np.linalg.norm(p, axis=1).max()) + r for p, r in support[k])
         for j in range(1, k + 1):
+            if prismatic[j - 1]:
+                R[j - 1, k] = 1.0  # every point moves as fast as the joint slides
+                continue
             if j == k:
                 R[j - 1, k] = from_axis
                 continue
             # o_{j+1} from axis j, then the chain o_{j+1} .. o_k, then the geometry around o_k
-            chain = float(np.hypot(*offsets[j, :2])) + sum(
+            chain_length = float(_from_axis(offsets[j], kin.joint_axes[j - 1])) + sum(
                 float(np.linalg.norm(offsets[i])) for i in range(j + 1, k))
-            R[j - 1, k] = chain + from_origin
+            chain_length += float(travel[j:k].sum())
+            R[j - 1, k] = chain_length + from_origin
     return MotionBound(R, tuple((k, p, r) for k, items in support.items() for p, r in items))
-
-
-def link_of_body(plant, links, body) -> int:
-    """The link (0..7) a robot body is welded to."""
-    welded = {b.index() for b in plant.GetBodiesWeldedTo(body)} | {body.index()}
-    matches = [k for k, link in enumerate(links) if link.index() in welded]
-    if len(matches) != 1:
-        raise ValueError(f"body {body.name()} is not on exactly one link")
-    return matches[0]
 
 
 _TABLES: dict[int, tuple] = {}
@@ -146,17 +173,16 @@ _TABLES: dict[int, tuple] = {}
 
 def _pair_tables(model: SceneModel) -> tuple[dict, np.ndarray, dict]:
     """Per scene model (cached while it lives): body index -> link, the bound's coefficient
-    rows per pair kind (environment link k -> row k; self pair a < b -> row 8 + 8a + b), and
-    a cache of the kinds of body pairs met so far."""
+    rows per pair kind (environment link k -> row k; self pair a < b -> row n+1 + (n+1)a + b),
+    and a cache of the kinds of body pairs met so far."""
     key = id(model.plant)
     entry = _TABLES.get(key)
     if entry is None or entry[0] is not model.plant:
-        bound = arm_motion_bound()
-        plant = model.plant
-        links = [plant.GetBodyByName(name, model.arm) for name in LINK_NAMES]
-        link = {int(i): link_of_body(plant, links, plant.get_body(i))
-                for i in plant.GetBodyIndices(model.arm)}
-        W = np.concatenate([bound.env, bound.self_pairs.reshape(-1, N_JOINTS)])
+        bound = arm_motion_bound(model.robot)
+        plant, kin = model.plant, arm_kinematics(model.robot)
+        link = {int(plant.GetBodyByName(name, model.arm).index()): k
+                for k, names in enumerate(kin.link_bodies) for name in names}
+        W = np.concatenate([bound.env, bound.self_pairs.reshape(-1, kin.n_joints)])
         entry = (plant, link, W, {})
         _TABLES[key] = entry
         while len(_TABLES) > 16:  # keeps a few scenes' plants alive, no more
@@ -202,7 +228,8 @@ class Certifier:
             a = self._link[robot]
             if is_self:
                 b = self._link[other]
-                code = N_JOINTS + 1 + (N_JOINTS + 1) * min(a, b) + max(a, b)
+                n1 = self._W.shape[1] + 1
+                code = n1 + n1 * min(a, b) + max(a, b)
             else:
                 code = a
             self._kinds[key] = code
@@ -299,14 +326,14 @@ def certify(
     q_upper: np.ndarray | None = None,
     edge_order: np.ndarray | None = None,
 ) -> Certificate:
-    """Certify a (n, 7) piecewise-straight trajectory: joint limits at the waypoints, then
+    """Certify a (n, joints) piecewise-straight trajectory: joint limits at the waypoints, then
     every edge proven free (an edge on a segment the certifier has proven already needs no
     query), under one query budget. ``edge_order`` only changes which edges are tried first
     (the least clear ones, so that a colliding trajectory is rejected after a query or two)."""
     certifier = model if isinstance(model, Certifier) else Certifier(
         model, config or CertificationConfig())
     cfg = certifier.config
-    kin = arm_kinematics()
+    kin = arm_kinematics(certifier.model.robot)
     lo = kin.q_lower if q_lower is None else q_lower
     hi = kin.q_upper if q_upper is None else q_upper
     traj = np.asarray(trajectory, dtype=float)

@@ -27,12 +27,12 @@ import numpy as np
 from toolbox.manipulation.boxes import BoxSet, signed_distance, signed_distance_gradient
 from toolbox.manipulation.config import ChompConfig
 from toolbox.manipulation.features import clearance
-from toolbox.manipulation.kinematics import N_JOINTS, ArmKinematics
+from toolbox.manipulation.kinematics import ArmKinematics
 
 
 @dataclass(frozen=True)
 class ChompResult:
-    trajectory: np.ndarray  # (n_waypoints, 7)
+    trajectory: np.ndarray  # (n_waypoints, n_joints)
     iterations: int
     time_s: float
     status: str
@@ -86,7 +86,7 @@ _ONEHOT: dict[int, np.ndarray] = {}
 def _link_onehot(kin: ArmKinematics) -> np.ndarray:
     key = id(kin)
     if key not in _ONEHOT:
-        _ONEHOT[key] = (np.arange(N_JOINTS + 1)[:, None] == kin.sphere_link[None, :]).astype(float)
+        _ONEHOT[key] = (np.arange(kin.n_joints + 1)[:, None] == kin.sphere_link[None, :]).astype(float)
     return _ONEHOT[key]
 
 
@@ -95,7 +95,7 @@ def obstacle_gradient(
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Obstacle cost gradient in joint space for each configuration.
 
-    Returns (gradient (B, 7), cost (B,), smallest sphere clearance).
+    Returns (gradient (B, n), cost (B,), smallest sphere clearance).
     """
     poses = kin.link_poses(q)
     centers = kin.sphere_centers(q, poses)  # (B, S, 3)
@@ -111,15 +111,13 @@ def obstacle_gradient(
     v = v.reshape(n_b, n_s, 3)  # workspace gradient at each sphere
     costs = np.bincount(b_idx, cost, minlength=n_b)
     pxv = _cross(centers, v)  # (B, S, 3)
-    # sums over spheres by link, then suffix sums: joint j moves links j..7
-    onehot = _link_onehot(kin)  # (8, S)
-    by_link_pxv = onehot @ pxv  # (B, 8, 3)
+    # sums over spheres by link, then suffix sums: joint j moves links j..n
+    onehot = _link_onehot(kin)  # (n+1, S)
+    by_link_pxv = onehot @ pxv  # (B, n+1, 3)
     by_link_v = onehot @ v
-    suffix_pxv = np.cumsum(by_link_pxv[:, ::-1], axis=1)[:, ::-1][:, 1:]  # (B, 7, 3)
+    suffix_pxv = np.cumsum(by_link_pxv[:, ::-1], axis=1)[:, ::-1][:, 1:]  # (B, n, 3)
     suffix_v = np.cumsum(by_link_v[:, ::-1], axis=1)[:, ::-1][:, 1:]
-    axes = poses[:, 1:, :3, 2]
-    origins = poses[:, 1:, :3, 3]
-    grad = np.sum(axes * (suffix_pxv - _cross(origins, suffix_v)), axis=-1)
+    grad = kin.joint_space_gradient(poses, suffix_pxv, suffix_v)
     clearance = float(d.min()) if d.size else np.inf
     return grad, costs, clearance
 
@@ -146,7 +144,7 @@ def optimize(
         return ChompResult(traj, 0, time.perf_counter() - t0, "no interior waypoints",
                            min_clearance(kin, traj, boxes))
     metric = _metric(n)
-    e = np.zeros((n + 1, N_JOINTS))
+    e = np.zeros((n + 1, kin.n_joints))
     e[0], e[-1] = -q_start, q_goal
     smooth_offset = metric.K.T @ e
     lo, hi = kin.q_lower + limit_margin_rad, kin.q_upper - limit_margin_rad

@@ -75,12 +75,12 @@ def dense_check(
 
 
 def independent_check(scene_sdf: str | None, trajectory: np.ndarray,
-                      step_rad: float = 0.005) -> int | None:
+                      step_rad: float = 0.005, robot=None) -> int | None:
     """Check every edge of a trajectory on a freshly built plant and checker (zero padding,
     samples every ``step_rad``); returns the first colliding edge, or None when all are free."""
-    from toolbox.manipulation.robot import build_scene_model
+    from toolbox.manipulation.robot import DEFAULT_ROBOT, build_scene_model
 
-    checker = build_scene_model(scene_sdf, step_rad).checker
+    checker = build_scene_model(scene_sdf, step_rad, robot or DEFAULT_ROBOT).checker
     traj = np.asarray(trajectory, dtype=float)
     if len(traj) == 1:
         return None if checker.CheckConfigCollisionFree(traj[0]) else 0

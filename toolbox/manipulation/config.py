@@ -21,6 +21,7 @@ from typing import Annotated, Literal
 
 from pydantic import BeforeValidator, Field, model_validator
 
+from toolbox.manipulation.robot_config import RobotConfig
 from toolbox.schema import StrictModel
 
 
@@ -34,7 +35,7 @@ Range = Annotated[tuple[float, float], _Tuple]
 IntRange = Annotated[tuple[int, int], _Tuple]
 Vec2 = Annotated[tuple[float, float], _Tuple]
 Vec3 = Annotated[tuple[float, float, float], _Tuple]
-Joints7 = Annotated[tuple[float, float, float, float, float, float, float], _Tuple]
+Joints = Annotated[tuple[float, ...], _Tuple]
 Opening = Literal["front", "left", "right"]
 
 #: Start posture of the arm: hand retracted above the near edge of the table, gripper down.
@@ -216,18 +217,23 @@ class RejectionConfig(StrictModel):
 
 class SeedLibraryConfig(StrictModel):
     """The library: ``n_left + n_right`` seeds start → left/right posture → exploration point →
-    goal. The exploration offsets are drawn once from ``library_seed`` and fixed per seed index."""
+    goal, then ``n_direct`` seeds start → exploration point → goal. The exploration offsets are
+    drawn once from ``library_seed`` and fixed per seed index."""
 
     n_left: int = Field(default=15, ge=0, description="Seeds that pass through the left-arm posture (the first seed indices).")
     n_right: int = Field(default=15, ge=0, description="Seeds that pass through the right-arm posture (after the left ones).")
+    n_direct: int = Field(default=0, ge=0, description="Seeds with no posture waypoint: start, exploration point, goal (after the right ones).")
+    left_posture_rad: Joints | None = Field(default=None, description="The left-arm posture waypoint (planned joints); None = the shipped iiwa14's. Other robots name theirs, or use n_direct seeds only.")
+    right_posture_rad: Joints | None = Field(default=None, description="The right-arm posture waypoint; None = the left one mirrored for the shipped iiwa14.")
+    turn_postures_with_start: bool = Field(default=True, description="Turn both postures with the start's first joint, so the prefix stays short whatever the start's yaw.")
     perturbation_scale_rad: float = Field(default=0.6, ge=0.0, description="Standard deviation, per joint, of the fixed exploration offsets, in radians.")
     library_seed: int = Field(default=20120613, ge=0, description="Random seed of the exploration offsets, so seed i means the same in every scene.")
     n_waypoints: int = Field(default=32, ge=4, description="Waypoints of every seed and of the straight line, spaced evenly along the path.")
 
     @model_validator(mode="after")
     def _some_seed(self) -> SeedLibraryConfig:
-        if self.n_left + self.n_right < 1:
-            raise ValueError("seeds: n_left + n_right must be >= 1")
+        if self.n_left + self.n_right + self.n_direct < 1:
+            raise ValueError("seeds: n_left + n_right + n_direct must be >= 1")
         return self
 
 
@@ -356,10 +362,11 @@ class ManipulationConfig(RangeModel):
     """The manipulation domain: 7-DOF arm reaching a pre-grasp pose over a target on a table."""
 
     kind: Literal["manipulation"] = "manipulation"
+    robot: RobotConfig = Field(default=RobotConfig(), description="The arm: model file, base, planned joints, tool frame (default: the shipped 7-DOF iiwa14).")
     table: TableConfig = Field(default=TableConfig(), description="The table the target and obstacles stand on.")
     target: TargetConfig = Field(default=TargetConfig(), description="The target box and the region of the table it is drawn from.")
     obstacles: ObstacleConfig = Field(default=ObstacleConfig(), description="Obstacle structure families and the extra clutter they add.")
-    start_q_rad: Joints7 = Field(default=DEFAULT_START_Q, description="Start joint positions of the 7-DOF arm, in radians, before the start yaw and noise are applied.")
+    start_q_rad: Joints = Field(default=DEFAULT_START_Q, description="Start positions of the planned joints (rad or m), before the start yaw and noise are applied.")
     start_yaw_range_rad: Range = (-1.0, 1.0)
     """Joint 1 of the start is drawn from this range (added to ``start_q_rad[0]``)."""
     start_noise_rad: float = Field(default=0.0, ge=0.0, description="Standard deviation of Gaussian noise added to every start joint, in radians; 0 = none.")

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from toolbox.domain import Evaluation, Features
+from toolbox.domain import ConfigError, Evaluation, Features
 from toolbox.manipulation import chomp, trajopt
 from toolbox.manipulation.certify import Certifier, certify
 from toolbox.manipulation.collision import execution_time_s
@@ -38,6 +38,30 @@ from toolbox.manipulation.seeds import (
     straight_line,
 )
 
+def seed_postures(config: ManipulationConfig, n_joints: int) -> tuple | None:
+    """The (left, right) posture waypoints of the seeds; None = the shipped iiwa14's."""
+    seeds = config.seeds
+    if len(config.start_q_rad) != n_joints:
+        raise ConfigError(("start_q_rad",), f"has {len(config.start_q_rad)} values; the robot "
+                          f"plans {n_joints} joints")
+    if seeds.left_posture_rad is None and seeds.right_posture_rad is None and (
+            config.robot.is_default()):
+        return None
+    postures = []
+    for side, value, count in (("left", seeds.left_posture_rad, seeds.n_left),
+                               ("right", seeds.right_posture_rad, seeds.n_right)):
+        if value is None and count > 0:
+            raise ConfigError(("seeds", f"n_{side}"), f"{count} seeds pass through the {side} "
+                              f"posture, but only the shipped iiwa14 has a default one: give "
+                              f"seeds.{side}_posture_rad or set n_{side}: 0 (n_direct seeds "
+                              "need no posture)")
+        if value is not None and len(value) != n_joints:
+            raise ConfigError(("seeds", f"{side}_posture_rad"), f"has {len(value)} values; the "
+                              f"robot plans {n_joints} joints")
+        postures.append(None if value is None else np.asarray(value, dtype=float))
+    return tuple(postures)
+
+
 #: reference action id of the complete planner (OMPL RRTConnect), see fallback.py
 FALLBACK = "rrt_connect"
 #: bump when a change in this folder changes evaluations or features
@@ -46,7 +70,7 @@ _MODEL_CACHE_SIZE = 4
 
 
 class ManipulationDomain:
-    """7-DOF arm reaching a pre-grasp pose over a target on a cluttered table."""
+    """An arm (any serial chain, ``domain.robot``) reaching a goal among obstacles."""
 
     report_wording = {"cost_label": "execution time", "cost_unit": "s"}
     """A seed's cost is the execution time of its final path at ``max_speed_rad_s``."""
@@ -54,7 +78,8 @@ class ManipulationDomain:
     def __init__(self, config: ManipulationConfig, random_seed: int) -> None:
         self.config = config
         self.random_seed = random_seed
-        self._kin = arm_kinematics()
+        self._kin = arm_kinematics(config.robot)
+        self._postures = seed_postures(config, self._kin.n_joints)
         self._models: OrderedDict[str, SceneModel] = OrderedDict()
 
     # -- Domain protocol -------------------------------------------------------------------
@@ -105,12 +130,12 @@ class ManipulationDomain:
         """The scene's straight-line seed and its library seeds (in ``action_ids`` order)."""
         n = self.config.seeds.n_waypoints
         library = build_library(self.config.seeds, environment.q_start, environment.q_goal,
-                                self._kin.q_lower, self._kin.q_upper)
+                                self._kin.q_lower, self._kin.q_upper, self._postures)
         return Seeds(straight=straight_line(environment.q_start, environment.q_goal, n),
                      library=tuple(library))
 
     def tool_path(self, trajectory: np.ndarray) -> np.ndarray:
-        """Tool centre point positions along a (n, 7) joint trajectory, (n, 3)."""
+        """Tool point positions along a (n, joints) joint trajectory, (n, 3)."""
         return self._kin.tool_positions(np.asarray(trajectory, dtype=float))
 
     def scene_model(self, environment: Scene) -> SceneModel:
@@ -118,7 +143,8 @@ class ManipulationDomain:
         key = self._model_key(environment)
         model = self._models.get(key)
         if model is None:
-            model = build_scene_model(environment.to_sdf(), self.config.dense_check_step_rad)
+            model = build_scene_model(environment.to_sdf(), self.config.dense_check_step_rad,
+                                      self.config.robot)
             self._remember(environment, model)
         else:
             self._models.move_to_end(key)

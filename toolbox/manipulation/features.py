@@ -7,7 +7,7 @@ Per seed (one row of F, in this order):
  2–4    tool centre point xyz at the exploration point
  5–7    the distance field (CHOMP's: smallest sphere-to-obstacle clearance of the arm) at the
         quarter points (25%, 50%, 75% of joint-space arc length) of the seed
- 8–11   joints 1–4 at the exploration point
+ 8–11   joints 1–4 at the exploration point (zero-padded for arms with fewer joints)
  12–15  joints 1–4 at the goal
  16     whether the seed's left/right arm posture matches the goal's elbow side
         (1 match, 0 mismatch, 0.5 when the goal's elbow is within ``NEUTRAL_ELBOW_M`` of the
@@ -43,7 +43,10 @@ PROBE_Z_M = (0.3, 0.6)
 
 
 def elbow_offset_m(kin: ArmKinematics, q: np.ndarray) -> float:
-    """Signed distance of the elbow from the vertical shoulder–wrist plane (+ = left)."""
+    """Signed distance of the elbow from the vertical shoulder–wrist plane (+ = left): the
+    origins of links 2, 4 and 6 (a 7-DOF arm's shoulder, elbow and wrist); 0 for shorter arms."""
+    if kin.n_joints < 6:
+        return 0.0
     poses = kin.link_poses(np.atleast_2d(q))[0]
     shoulder, elbow, wrist = poses[2, :3, 3], poses[4, :3, 3], poses[6, :3, 3]
     normal = np.cross([0.0, 0.0, 1.0], wrist - shoulder)
@@ -58,6 +61,12 @@ def clearance(kin: ArmKinematics, q: np.ndarray, boxes: BoxSet) -> np.ndarray:
     if d.shape[-1] == 0:
         return np.full(len(centers), np.inf)
     return (d - kin.sphere_radius[None, :, None]).min(axis=(1, 2))
+
+
+def _first4(q: np.ndarray) -> np.ndarray:
+    """The first four joints (zero-padded for shorter arms)."""
+    q = np.asarray(q, dtype=float)[:4]
+    return q if len(q) == 4 else np.concatenate([q, np.zeros(4 - len(q))])
 
 
 def _at_fractions(path: np.ndarray, fractions: np.ndarray) -> np.ndarray:
@@ -94,8 +103,8 @@ def seed_features(
         else:
             same = 1.0 if seed.side == goal_side else 0.0
         rows.append(np.concatenate([
-            [joint_length, task_length], tool[-len(seeds) + i], field[i], seed.explore[:4],
-            q_goal[:4], [same],
+            [joint_length, task_length], tool[-len(seeds) + i], field[i], _first4(seed.explore),
+            _first4(q_goal), [same],
         ]))
     return np.array(rows, dtype=float)
 

@@ -23,7 +23,8 @@ from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.planning import RobotDiagramBuilder
 
 from toolbox.manipulation.boxes import Box
-from toolbox.manipulation.robot import add_arm_and_scene, arm_kinematics
+from toolbox.manipulation.robot import DEFAULT_ROBOT, add_arm_and_scene, arm_kinematics
+from toolbox.manipulation.robot_config import RobotConfig
 from toolbox.report.meshcat import RED, Canvas, CameraView, Colour, Key, fit_distance, overlay
 
 LIBRARY: Colour = (0.35, 0.45, 0.75, 0.45)
@@ -48,7 +49,7 @@ class Episode:
     library_paths: Sequence[np.ndarray]  # (n, 3) tool paths of every library seed
     straight_path: np.ndarray  # (n, 3) tool path of the straight-line seed
     chosen_paths: Sequence[np.ndarray]  # tool paths of the seeds the method chose, in slot order
-    trajectory: np.ndarray | None  # (T, 7) optimized trajectory to animate (None: the arm stays)
+    trajectory: np.ndarray | None  # (T, joints) optimized trajectory to animate (None: the arm stays)
     failed_path: np.ndarray | None = None  # tool path of the optimized straight line, if it failed
     max_speed_rad_s: float = 1.0
     boxes: Sequence[Box] = ()  # the scene's boxes (table, target, obstacles), for the camera
@@ -57,6 +58,7 @@ class Episode:
     chosen_labels: Sequence[str] = ()  # legend text per chosen path (seed id and outcome)
     title: str = ""
     caption: Sequence[str] = field(default_factory=tuple)  # lines of the page's caption
+    robot: RobotConfig = DEFAULT_ROBOT
 
 
 def _timed(trajectory: np.ndarray, max_speed_rad_s: float, fps: float = 30.0) -> tuple[np.ndarray, np.ndarray]:
@@ -160,16 +162,17 @@ def serve_environment(domain, environment) -> Meshcat:
         library_paths=[domain.tool_path(s.waypoints) for s in seeds.library],
         straight_path=domain.tool_path(seeds.straight.waypoints), chosen_paths=[],
         trajectory=seeds.straight.waypoints, max_speed_rad_s=domain.config.max_speed_rad_s,
-        title=f"{environment.key} ({environment.family})",
+        title=f"{environment.key} ({environment.family})", robot=domain.config.robot,
         caption=[f"The {len(seeds.library)} library seeds and the straight-line seed of this scene, "
                  "the arm at its start."])
     return _show(episode, animate=False)[0].meshcat
 
 
-def arm_points(trajectory: np.ndarray | None, samples: int = 8) -> np.ndarray:
+def arm_points(trajectory: np.ndarray | None, samples: int = 8,
+               robot: RobotConfig = DEFAULT_ROBOT) -> np.ndarray:
     """Link origins and the tool of the arm at ``samples`` configurations along a trajectory."""
-    kin = arm_kinematics()
-    q = np.zeros((1, 7)) if trajectory is None else np.asarray(trajectory, float)
+    kin = arm_kinematics(robot)
+    q = np.zeros((1, kin.n_joints)) if trajectory is None else np.asarray(trajectory, float)
     q = q[np.unique(np.linspace(0, len(q) - 1, samples).round().astype(int))]
     links = kin.link_poses(q)[:, 1:, :3, 3].reshape(-1, 3)
     return np.vstack([links, kin.tool_positions(q)])
@@ -180,13 +183,14 @@ def _scene_camera(episode: Episode) -> CameraView:
     routes = [episode.straight_path, *episode.chosen_paths]
     if episode.executed_path is not None:
         routes.append(episode.executed_path)
-    hand = arm_kinematics().tool_positions(
-        np.zeros((1, 7)) if episode.trajectory is None else np.asarray(episode.trajectory)[[0, -1]])
+    kin = arm_kinematics(episode.robot)
+    hand = kin.tool_positions(np.zeros((1, kin.n_joints)) if episode.trajectory is None
+                              else np.asarray(episode.trajectory)[[0, -1]])
     must_see = list(hand)
     if target is not None:
         top = np.array(target.center_m) + [0.0, 0.0, 0.5 * target.size_m[2]]
         must_see.append(top)
-    points = np.vstack([arm_points(episode.trajectory), must_see])
+    points = np.vstack([arm_points(episode.trajectory, robot=episode.robot), must_see])
     table = next((b for b in episode.boxes if b.name == "table"), None)
     floor = 0.0 if table is None else table.center_m[2] + 0.5 * table.size_m[2]
     obstacles = [b for b in episode.boxes if b.name != "target"]
@@ -228,7 +232,7 @@ def _show(episode: Episode, animate: bool) -> tuple[Canvas, str]:
     canvas.camera(view.position, view.target)
     builder = RobotDiagramBuilder(time_step=0.0)
     plant = builder.plant()
-    arm = add_arm_and_scene(plant, episode.scene_sdf)
+    arm = add_arm_and_scene(plant, episode.scene_sdf, episode.robot)
     plant.Finalize()
     visualizer = MeshcatVisualizer.AddToBuilder(
         builder.builder(), builder.scene_graph(), canvas.meshcat,
@@ -271,7 +275,7 @@ def _see_through(canvas: Canvas, episode: Episode, view: CameraView) -> None:
     match = re.search(r'<model name="([^"]+)"', episode.scene_sdf)
     if match is None or episode.trajectory is None:
         return
-    hand = arm_kinematics().tool_positions(np.asarray(episode.trajectory)[[0, -1]])
+    hand = arm_kinematics(episode.robot).tool_positions(np.asarray(episode.trajectory)[[0, -1]])
     target = [np.array(b.center_m) + [0.0, 0.0, 0.5 * b.size_m[2]] for b in episode.boxes if b.name == "target"]
     points = np.vstack([hand, *target])
     for box in episode.boxes:

@@ -145,7 +145,8 @@ def recordings(domain, context: ReportContext, results: Mapping | None = None) -
             chosen_labels=[f"{ids[j]} ({'succeeds' if success[i, j] else 'collides'})" for j in chosen],
             trajectory=trajectory, failed_path=failed, max_speed_rad_s=speed,
             executed_path=None if trajectory is None else domain.tool_path(trajectory),
-            executed_succeeds=bool(ok), title=title, caption=[line for line in lines if line])
+            executed_succeeds=bool(ok), title=title, caption=[line for line in lines if line],
+            robot=domain.config.robot)
         name = f"test_{i:03d}.html"
         record_episode(episode, folder / name)
         assets.append({

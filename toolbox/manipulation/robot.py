@@ -1,7 +1,10 @@
-"""The arm in Drake: PackageMap, the scene's RobotDiagram, and the numpy kinematics read from it.
+"""The arm in Drake: its model file (``domain.robot``), the scene's RobotDiagram, and the numpy
+kinematics read from the plant.
 
-The arm model lives in ``robots/`` (``package://toolbox_robots/...``), installed as the data
-package ``toolbox_robots`` and found through ``importlib.resources``; nothing is downloaded.
+The default arm lives in ``robots/`` (``package://toolbox_robots/...``, the installed data
+package ``toolbox_robots``); other arms come from a URDF or SDFormat file named in the
+scenario (:class:`~toolbox.manipulation.robot_config.RobotConfig`). Nothing is downloaded: a
+``dataset://`` model must have been fetched once by ``python -m toolbox.datasets fetch``.
 Drake objects do not leave this folder: callers get :class:`SceneModel` (plant, context,
 checker, all built once per scene inside a worker) or plain arrays
 (:class:`~toolbox.manipulation.kinematics.ArmKinematics`).
@@ -18,10 +21,11 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.common import Parallelism
-from pydrake.geometry import Capsule, Cylinder, Sphere
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.multibody.parsing import PackageMap, Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.multibody.tree import ModelInstanceIndex, PrismaticJoint, RevoluteJoint
 from pydrake.planning import (
     CollisionCheckerContext,
     RobotDiagram,
@@ -30,23 +34,38 @@ from pydrake.planning import (
 )
 from pydrake.systems.framework import Context
 
+from toolbox.domain import ConfigError
+from toolbox.manipulation.robot_config import RobotConfig
 from toolbox.manipulation.boxes import Box
-from toolbox.manipulation.kinematics import N_JOINTS, ArmKinematics
 
 # Drake logs an INFO line per collision checker; keep its warnings and errors only.
 logging.getLogger("drake").setLevel(logging.WARNING)
 
 PACKAGE_NAME = "toolbox_robots"
 ROBOTS_DIR = Path(str(importlib.resources.files(PACKAGE_NAME)))
-ARM_URL = "package://toolbox_robots/toolbox_iiwa14/urdf/iiwa14_primitive.urdf"
-ARM_MODEL_NAME = "toolbox_iiwa14"
-BASE_LINK = "iiwa_link_0"
-TOOL_FRAME = "gripper_tcp"
-LINK_NAMES = tuple(f"iiwa_link_{i}" for i in range(N_JOINTS + 1))
-#: spacing of the CHOMP spheres along a capsule axis: a fraction of the radius, at least
-#: ``MIN_SPHERE_SPACING_M``; thin capsules get fewer, slightly inflated spheres that cover them
-SPHERE_SPACING = 0.9
-MIN_SPHERE_SPACING_M = 0.04
+DEFAULT_ROBOT = RobotConfig()
+ARM_URL = DEFAULT_ROBOT.model
+
+
+def resolve_reference(reference: str, package_map: PackageMap | None = None) -> Path:
+    """The file or folder a ``package://``, ``dataset://`` or plain reference names."""
+    if reference.startswith("dataset://"):
+        from toolbox.datasets import dataset_path  # raises naming the fetch command
+
+        name, _, inside = reference[len("dataset://"):].partition("/")
+        path = Path(dataset_path(name)) / inside
+    elif reference.startswith("package://"):
+        name, _, inside = reference[len("package://"):].partition("/")
+        package_map = package_map or add_toolbox_packages(PackageMap())
+        if not package_map.Contains(name):
+            raise ConfigError(("robot", "packages"), f"package {name!r} of {reference} is not "
+                              f"known; name its folder under robot.packages")
+        path = Path(package_map.GetPath(name)) / inside
+    else:
+        path = Path(reference)
+    if not path.exists():
+        raise ConfigError(("robot",), f"{reference}: not found ({path})")
+    return path
 
 
 def add_toolbox_packages(package_map: PackageMap) -> PackageMap:
@@ -56,20 +75,104 @@ def add_toolbox_packages(package_map: PackageMap) -> PackageMap:
     return package_map
 
 
-def make_parser(plant: MultibodyPlant) -> Parser:
+def robot_package_map(package_map: PackageMap, robot: RobotConfig) -> PackageMap:
+    """``package_map`` with ``toolbox_robots`` and the robot's own packages."""
+    add_toolbox_packages(package_map)
+    for name, reference in robot.packages.items():
+        path = resolve_reference(reference)
+        if path.is_file():
+            package_map.AddPackageXml(str(path))
+        elif not package_map.Contains(name):
+            package_map.Add(name, str(path))
+    return package_map
+
+
+def make_parser(plant: MultibodyPlant, robot: RobotConfig = DEFAULT_ROBOT) -> Parser:
     parser = Parser(plant)
-    add_toolbox_packages(parser.package_map())
+    robot_package_map(parser.package_map(), robot)
     return parser
 
 
-def arm_url() -> str:
-    return ARM_URL
+def _parse(parser: Parser, reference: str) -> list[ModelInstanceIndex]:
+    try:
+        if reference.startswith("package://"):
+            return parser.AddModelsFromUrl(reference)
+        return parser.AddModels(str(resolve_reference(reference)))
+    except RuntimeError as error:  # Drake's parser reports a bad file as RuntimeError
+        first = str(error).strip().splitlines()[0] if str(error).strip() else "cannot parse"
+        raise ConfigError(("robot", "model"), f"{reference}: {first}") from None
 
 
-def resolve_arm_path() -> Path:
-    """File path of the arm's URDF (for tools that do not read package URLs)."""
-    package_map = add_toolbox_packages(PackageMap())
-    return Path(package_map.GetPath(PACKAGE_NAME)) / "toolbox_iiwa14/urdf/iiwa14_primitive.urdf"
+def _joint_motion(joint, position: float) -> RigidTransform:
+    """X_FM of a revolute or prismatic joint at ``position``."""
+    if isinstance(joint, RevoluteJoint):
+        return RigidTransform(RotationMatrix(AngleAxis(position, joint.revolute_axis())))
+    if isinstance(joint, PrismaticJoint):
+        return RigidTransform(np.asarray(joint.translation_axis()) * position)
+    raise ConfigError(("robot", "held_positions"),
+                      f"joint {joint.name()} is a {joint.type_name()} joint; only revolute and "
+                      "prismatic joints can be held")
+
+
+def _movable_joints(plant: MultibodyPlant, arm: ModelInstanceIndex) -> list:
+    return [plant.get_joint(j) for j in plant.GetJointIndices(arm)
+            if plant.get_joint(j).num_positions() > 0]
+
+
+def add_robot(plant: MultibodyPlant, robot: RobotConfig = DEFAULT_ROBOT) -> ModelInstanceIndex:
+    """Parse the robot into an unfinalized ``plant``, weld its base, weld the joints it does
+    not plan at their held positions and apply the limit overrides."""
+    models = _parse(make_parser(plant, robot), robot.model)
+    arm = models[0]
+    if robot.base_link is not None and not plant.HasBodyNamed(robot.base_link, arm):
+        raise ConfigError(("robot", "base_link"), f"no body {robot.base_link!r} in {robot.model}")
+    base = (plant.GetBodyByName(robot.base_link, arm) if robot.base_link is not None
+            else plant.get_body(plant.GetBodyIndices(arm)[0]))
+    x, y, z, roll, pitch, yaw = robot.base_pose
+    plant.WeldFrames(plant.world_frame(), base.body_frame(),
+                     RigidTransform(RollPitchYaw(roll, pitch, yaw), [x, y, z]))
+    movable = {j.name(): j for j in _movable_joints(plant, arm)}
+    planned = list(robot.joints) if robot.joints is not None else list(movable)
+    for name in [*planned, *robot.held_positions]:
+        if name not in movable:
+            raise ConfigError(("robot", "joints" if name in planned else "held_positions"),
+                              f"no movable joint {name!r} in {robot.model}; it has "
+                              f"{sorted(movable)}")
+    for name, joint in movable.items():
+        if name in planned:
+            continue
+        lo, hi = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
+        position = robot.held_positions.get(name, float(np.clip(0.0, lo, hi)))
+        X_FM = _joint_motion(joint, position)
+        parent, child = joint.frame_on_parent(), joint.frame_on_child()
+        plant.RemoveJoint(joint)
+        plant.WeldFrames(parent, child, X_FM)
+    for field, setter in (("position", "set_position_limits"),
+                          ("velocity", "set_velocity_limits"),
+                          ("acceleration", "set_acceleration_limits")):
+        _override_limits(plant, arm, planned, robot, field, setter)
+    return arm
+
+
+def _override_limits(plant, arm, planned, robot: RobotConfig, field: str, setter: str) -> None:
+    if field == "position":
+        lower, upper = robot.position_lower_rad, robot.position_upper_rad
+        key = "position_lower_rad" if lower is not None else "position_upper_rad"
+    else:
+        key = "velocity_limits_rad_s" if field == "velocity" else "acceleration_limits_rad_s2"
+        upper = getattr(robot, key)
+        lower = None if upper is None else tuple(-v for v in upper)
+    if lower is None and upper is None:
+        return
+    for values in (lower, upper):
+        if values is not None and len(values) != len(planned):
+            raise ConfigError(("robot", key), f"has {len(values)} values for {len(planned)} "
+                              "planned joints")
+    for i, name in enumerate(planned):
+        joint = plant.GetJointByName(name, arm)
+        lo = [lower[i]] if lower is not None else getattr(joint, f"{field}_lower_limits")()
+        hi = [upper[i]] if upper is not None else getattr(joint, f"{field}_upper_limits")()
+        getattr(joint, setter)(np.asarray(lo, dtype=float), np.asarray(hi, dtype=float))
 
 
 @dataclass
@@ -83,35 +186,58 @@ class SceneModel:
     checker_context: CollisionCheckerContext  # standalone: ours, not the checker's own
     context: Context  # its RobotDiagram context
     plant_context: Context
+    robot: RobotConfig = DEFAULT_ROBOT
 
     def tool_frame(self):
-        return self.plant.GetFrameByName(TOOL_FRAME, self.arm)
+        return tool_frame(self.plant, self.arm, self.robot)
 
 
-def add_arm_and_scene(plant: MultibodyPlant, scene_sdf: str | None = None) -> ModelInstanceIndex:
-    """Add the arm (welded at the world origin) and, if given, a scene's static SDFormat model
-    to an unfinalized ``plant``; for builders of one's own (e.g. with a MeshcatVisualizer)."""
-    parser = make_parser(plant)
-    (arm,) = parser.AddModelsFromUrl(ARM_URL)
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_LINK, arm))
+def tool_frame(plant: MultibodyPlant, arm: ModelInstanceIndex, robot: RobotConfig):
+    """The robot's tool frame (``robot.tool_frame``, or the last planned joint's child)."""
+    if robot.tool_frame is None:
+        return chain_joints(plant, arm, robot)[-1].child_body().body_frame()
+    if not plant.HasFrameNamed(robot.tool_frame, arm):
+        raise ConfigError(("robot", "tool_frame"), f"no frame {robot.tool_frame!r} in "
+                          f"{robot.model}")
+    return plant.GetFrameByName(robot.tool_frame, arm)
+
+
+def chain_joints(plant: MultibodyPlant, arm: ModelInstanceIndex, robot: RobotConfig) -> list:
+    """The planned joints, base to tip (they are the plant's only movable joints)."""
+    movable = _movable_joints(plant, arm)
+    if robot.joints is None:
+        return movable
+    by_name = {j.name(): j for j in movable}
+    return [by_name[name] for name in robot.joints]
+
+
+def add_arm_and_scene(plant: MultibodyPlant, scene_sdf: str | None = None,
+                      robot: RobotConfig = DEFAULT_ROBOT) -> ModelInstanceIndex:
+    """Add the arm and, if given, a scene's static SDFormat model to an unfinalized
+    ``plant``; for builders of one's own (e.g. with a MeshcatVisualizer)."""
+    arm = add_robot(plant, robot)
     if scene_sdf is not None:
+        parser = make_parser(plant, robot)
         parser.SetAutoRenaming(True)
         parser.AddModelsFromString(scene_sdf, "sdf")
     return arm
 
 
-def build_robot_diagram(scene_sdf: str | None = None) -> tuple[RobotDiagram, ModelInstanceIndex]:
+def build_robot_diagram(scene_sdf: str | None = None, robot: RobotConfig = DEFAULT_ROBOT
+                        ) -> tuple[RobotDiagram, ModelInstanceIndex]:
     """RobotDiagram (plant + scene graph) of the arm and, if given, a scene."""
     builder = RobotDiagramBuilder(time_step=0.0)
     plant = builder.plant()
-    arm = add_arm_and_scene(plant, scene_sdf)
+    arm = add_arm_and_scene(plant, scene_sdf, robot)
     plant.Finalize()
     return builder.Build(), arm
 
 
-def build_scene_model(scene_sdf: str | None, edge_step_rad: float) -> SceneModel:
-    """RobotDiagram + SceneGraphCollisionChecker (environment and self collision) of a scene."""
-    diagram, arm = build_robot_diagram(scene_sdf)
+def build_scene_model(scene_sdf: str | None, edge_step_rad: float,
+                      robot: RobotConfig = DEFAULT_ROBOT) -> SceneModel:
+    """RobotDiagram + SceneGraphCollisionChecker (environment and self collision) of a scene;
+    the SRDF's ``disable_collisions`` pairs are filtered."""
+    diagram, arm = build_robot_diagram(scene_sdf, robot)
     checker = SceneGraphCollisionChecker(
         model=diagram,
         robot_model_instances=[arm],
@@ -120,6 +246,14 @@ def build_scene_model(scene_sdf: str | None, edge_step_rad: float) -> SceneModel
         self_collision_padding=0.0,
         implicit_context_parallelism=Parallelism(1),
     )
+    if robot.srdf is not None:
+        from toolbox.manipulation.srdf import disabled_pairs
+
+        plant = checker.plant()
+        for a, b in disabled_pairs(resolve_reference(robot.srdf)):
+            if plant.HasBodyNamed(a, arm) and plant.HasBodyNamed(b, arm):
+                checker.SetCollisionFilteredBetween(plant.GetBodyByName(a, arm),
+                                                    plant.GetBodyByName(b, arm), True)
     model = checker.model()
     checker_context = checker.MakeStandaloneModelContext()
     return SceneModel(
@@ -130,83 +264,7 @@ def build_scene_model(scene_sdf: str | None, edge_step_rad: float) -> SceneModel
         checker_context=checker_context,
         context=checker_context.model_context(),
         plant_context=checker_context.plant_context(),
-    )
-
-
-def _shape_spheres(shape, X_LG: np.ndarray) -> list[tuple[np.ndarray, float]]:
-    """Spheres covering a capsule, cylinder or sphere given in link frame by ``X_LG``."""
-    R, p = X_LG[:3, :3], X_LG[:3, 3]
-    if isinstance(shape, Sphere):
-        return [(p.copy(), shape.radius())]
-    if isinstance(shape, (Capsule, Cylinder)):
-        radius, length = shape.radius(), shape.length()
-        if isinstance(shape, Cylinder):
-            # cover the cylinder's rim: spheres of the radius along the shortened axis
-            length = max(length - radius, 0.0)
-        spacing = max(SPHERE_SPACING * radius, MIN_SPHERE_SPACING_M)
-        n = max(int(np.ceil(length / spacing)) + 1, 1)
-        ts = np.linspace(-length / 2, length / 2, n) if n > 1 else np.zeros(1)
-        gap = length / (n - 1) if n > 1 else 0.0
-        # inflate so the spheres' union covers the capsule between neighbouring centres
-        cover = float(np.sqrt(radius**2 + (0.5 * gap) ** 2)) if gap > radius else radius
-        return [(p + R[:, 2] * t, cover) for t in ts]
-    raise ValueError(f"unsupported collision shape {type(shape).__name__} on the arm")
-
-
-@functools.cache
-def arm_kinematics() -> ArmKinematics:
-    """Read the numpy kinematic model (and CHOMP's spheres) from the Drake plant, once."""
-    diagram, arm = build_robot_diagram(None)
-    plant = diagram.plant()
-    context = plant.CreateDefaultContext()
-    inspector = diagram.scene_graph().model_inspector()
-    link_bodies = [plant.GetBodyByName(name, arm) for name in LINK_NAMES]
-    joints = [plant.GetJointByName(f"iiwa_joint_{i}", arm) for i in range(1, N_JOINTS + 1)]
-    parent_poses = []
-    for i, joint in enumerate(joints):
-        if joint.parent_body().index() != link_bodies[i].index():
-            raise ValueError(f"{joint.name()} does not connect {LINK_NAMES[i]}")
-        if not np.allclose(joint.revolute_axis(), [0.0, 0.0, 1.0]):
-            raise ValueError(f"{joint.name()} must turn about its frame's z axis")
-        X_PF = joint.frame_on_parent().GetFixedPoseInBodyFrame().GetAsMatrix4()
-        X_CM = joint.frame_on_child().GetFixedPoseInBodyFrame().GetAsMatrix4()
-        if not np.allclose(X_CM, np.eye(4)):
-            raise ValueError(f"{joint.name()}: child frame must coincide with the child link")
-        parent_poses.append(X_PF)
-    tool = plant.GetFrameByName(TOOL_FRAME, arm)
-    X_L7_T = plant.CalcRelativeTransform(context, link_bodies[7].body_frame(), tool)
-
-    centers, radii, links = [], [], []
-    for body in plant.GetBodyIndices(arm):
-        body = plant.get_body(body)
-        if body.index() == link_bodies[0].index():
-            continue  # the base does not move
-        # the moving link this body is welded to (itself for links 1..7)
-        welded = {b.index() for b in plant.GetBodiesWeldedTo(body)} | {body.index()}
-        matches = [k for k in range(1, N_JOINTS + 1) if link_bodies[k].index() in welded]
-        if len(matches) != 1:
-            raise ValueError(f"body {body.name()} is not on exactly one moving link")
-        link_k = matches[0]
-        X_Lk_B = plant.CalcRelativeTransform(context, link_bodies[link_k].body_frame(), body.body_frame())
-        for geometry in plant.GetCollisionGeometriesForBody(body):
-            X_BG = inspector.GetPoseInFrame(geometry).GetAsMatrix4()
-            for center, radius in _shape_spheres(
-                inspector.GetShape(geometry), X_Lk_B.GetAsMatrix4() @ X_BG
-            ):
-                centers.append(center)
-                radii.append(radius)
-                links.append(link_k)
-    limits_lo = plant.GetPositionLowerLimits()
-    limits_hi = plant.GetPositionUpperLimits()
-    return ArmKinematics(
-        X_W_L0=np.eye(4),
-        joint_parent_poses=np.array(parent_poses),
-        X_L7_T=X_L7_T.GetAsMatrix4(),
-        q_lower=np.asarray(limits_lo, dtype=float),
-        q_upper=np.asarray(limits_hi, dtype=float),
-        sphere_link=np.array(links, dtype=int),
-        sphere_center_L=np.array(centers),
-        sphere_radius=np.array(radii),
+        robot=robot,
     )
 
 
@@ -237,14 +295,36 @@ def boxes_to_sdf(boxes: Sequence[Box], model_name: str = "scene", note: str = ""
     return "\n".join(lines)
 
 
+@functools.cache
+def _kinematics(robot_json: str):
+    from toolbox.manipulation.chain import read_kinematics
+
+    return read_kinematics(RobotConfig.model_validate_json(robot_json))
+
+
+def arm_kinematics(robot: RobotConfig = DEFAULT_ROBOT):
+    """The numpy kinematic model (and CHOMP's spheres) of ``robot``, read once per process."""
+    return _kinematics(robot.model_dump_json())
+
+
+def resolve_arm_path(robot: RobotConfig = DEFAULT_ROBOT) -> Path:
+    """File path of the robot's model file (for tools that do not read package URLs)."""
+    return resolve_reference(robot.model, robot_package_map(PackageMap(), robot))
+
+
 __all__ = [
     "ARM_URL",
+    "DEFAULT_ROBOT",
     "ROBOTS_DIR",
     "SceneModel",
     "add_arm_and_scene",
+    "add_robot",
     "add_toolbox_packages",
     "arm_kinematics",
     "boxes_to_sdf",
     "build_robot_diagram",
     "build_scene_model",
+    "chain_joints",
+    "resolve_reference",
+    "tool_frame",
 ]

@@ -32,13 +32,8 @@ from toolbox.manipulation.config import (
 )
 from toolbox.manipulation.features import clearance
 from toolbox.manipulation.trajopt import SafetyNetFired, safety_net
-from toolbox.manipulation.robot import (
-    ARM_URL,
-    SceneModel,
-    arm_kinematics,
-    boxes_to_sdf,
-    build_scene_model,
-)
+from toolbox.manipulation.robot import ARM_URL, SceneModel, arm_kinematics, build_scene_model
+from toolbox.manipulation.robot import boxes_to_sdf
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +50,7 @@ class Scene:
     p_pregrasp_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     attempts: int = 1
     details: tuple[tuple[str, float], ...] = ()
+    robot_model: str = ARM_URL  # the robot's model reference, for the exported scene's note
 
     @property
     def key(self) -> str:
@@ -66,7 +62,7 @@ class Scene:
     def to_sdf(self) -> str:
         """Drake-loadable SDFormat of the scene's obstacles (the arm is a separate file)."""
         note = (
-            f"toolbox manipulation scene {self.key} ({self.family}); robot: {ARM_URL} welded "
+            f"toolbox manipulation scene {self.key} ({self.family}); robot: {self.robot_model} welded "
             f"at the world origin; q_start={np.round(self.q_start, 6).tolist()} "
             f"q_goal={np.round(self.q_goal, 6).tolist()}"
         )
@@ -286,7 +282,7 @@ def solve_pregrasp_ik(
                 rules.ik_min_distance_m, 0.05
             ).evaluator().set_description("ik clearance")
         prog = ik.get_mutable_prog()
-        prog.AddQuadraticErrorCost(np.eye(7), q_nominal, q)
+        prog.AddQuadraticErrorCost(np.eye(len(q_nominal)), q_nominal, q)
         options = SolverOptions()
         options.SetOption(SnoptSolver.id(), "Major iterations limit", rules.ik_max_iterations)
         try:
@@ -335,7 +331,8 @@ def sample_scene(
 ) -> tuple[Scene, SceneModel]:
     """Sample scene ``index`` of ``split`` from its own seed; returns it with its Drake model."""
     rng = np.random.default_rng(seed)
-    kin = arm_kinematics()
+    kin = arm_kinematics(config.robot)
+    n_joints = kin.n_joints
     rules = config.rejection
     last = "no attempt"
     # the family is drawn once, so that rejections do not tilt the mixture to easy families;
@@ -350,7 +347,7 @@ def sample_scene(
         q_start = np.array(config.start_q_rad, dtype=float)
         q_start[0] += _uniform(rng, config.start_yaw_range_rad)
         if config.start_noise_rad > 0:
-            q_start = q_start + rng.normal(0.0, config.start_noise_rad, 7)
+            q_start = q_start + rng.normal(0.0, config.start_noise_rad, n_joints)
         q_start = np.clip(q_start, kin.q_lower, kin.q_upper)
         p_start = kin.tool_positions(q_start[None])[0]
         try:
@@ -366,14 +363,14 @@ def sample_scene(
             continue
         p_WT = np.array([xy[0], xy[1], z0 + target.size_m[2] + config.pregrasp_offset_m])
         scene_stub = Scene(split, index, family.kind, boxes, target, q_start, q_start)
-        model = build_scene_model(scene_stub.to_sdf(), config.dense_check_step_rad)
+        model = build_scene_model(scene_stub.to_sdf(), config.dense_check_step_rad, config.robot)
         if not model.checker.CheckConfigCollisionFree(q_start):
             last = "start in collision (checker)"
             continue
         q_nominal = q_start.copy()
         q_nominal[0] = math.atan2(xy[1], xy[0])
         guesses = [q_nominal] + [
-            np.clip(q_nominal + rng.normal(0.0, 0.5, 7), kin.q_lower, kin.q_upper)
+            np.clip(q_nominal + rng.normal(0.0, 0.5, n_joints), kin.q_lower, kin.q_upper)
             for _ in range(rules.ik_restarts - 1)
         ]
         q_goal, last = solve_pregrasp_ik(model, p_WT, q_nominal, guesses, config)
@@ -390,6 +387,7 @@ def sample_scene(
             p_pregrasp_m=tuple(float(x) for x in p_WT),
             attempts=attempt,
             details=tuple(sorted((k, float(v)) for k, v in details.items())),
+            robot_model=config.robot.model,
         )
         return scene, model
     raise ValueError(

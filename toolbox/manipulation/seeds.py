@@ -1,7 +1,7 @@
 """The seed library: 30 initial trajectories (the paper's control library) and the straight line.
 
 Seed ``i`` goes start → a left- or right-arm posture (the prefix) → an exploration point →
-goal, piecewise straight in joint space. The exploration point is the midpoint of the scene's
+goal, piecewise straight in joint space; the ``n_direct`` seeds after them leave the prefix out. The exploration point is the midpoint of the scene's
 own start→goal straight line plus an offset that is drawn once from ``library_seed`` and fixed
 per seed index, so seed ``i`` means the same thing in every scene (Algorithm 1's classes are
 the seed indices). The first ``n_left`` seeds take the left posture, the others the right one.
@@ -9,7 +9,8 @@ the seed indices). The first ``n_left`` seeds take the left posture, the others 
 The postures are real arm configurations in front of the robot, hand above the near table
 edge, elbow swung to the left (right) of the shoulder–wrist plane; the right posture is the
 left one mirrored through the robot's xz plane (joints 1, 3, 5, 7 change sign). Both turn
-with the start's joint 1, so the prefix stays short whatever the start's yaw.
+with the start's joint 1, so the prefix stays short whatever the start's yaw. These are the
+shipped iiwa14's; another robot names its own postures in the scenario (or uses direct seeds).
 
 ``straight_line`` is the paper's "No Seed" baseline: straight from start to goal. A scene's
 seeds come as :class:`Seeds`: the straight line and the library, each by name.
@@ -40,10 +41,10 @@ class Seed:
     """One seed trajectory in one scene: waypoints and what the features need."""
 
     action_id: str
-    waypoints: np.ndarray  # (n_waypoints, 7), first = start, last = goal
-    explore: np.ndarray  # (7,) the exploration point (the goal for the straight line)
-    side: float  # +1 left posture, -1 right posture, 0 straight line
-    vertices: np.ndarray  # (n_vertices, 7) corners of the piecewise-straight path
+    waypoints: np.ndarray  # (n_waypoints, n_joints), first = start, last = goal
+    explore: np.ndarray  # (n_joints,) the exploration point (the goal for the straight line)
+    side: float  # +1 left posture, -1 right posture, 0 straight line or direct seed
+    vertices: np.ndarray  # (n_vertices, n_joints) corners of the piecewise-straight path
 
 
 @dataclass(frozen=True)
@@ -74,14 +75,15 @@ class Seeds:
 def seed_ids(config: SeedLibraryConfig) -> list[str]:
     left = [f"left_{i:02d}" for i in range(config.n_left)]
     right = [f"right_{i:02d}" for i in range(config.n_right)]
-    return left + right
+    direct = [f"direct_{i:02d}" for i in range(config.n_direct)]
+    return left + right + direct
 
 
-def exploration_offsets(config: SeedLibraryConfig) -> np.ndarray:
-    """The fixed per-index offsets, (n_seeds, 7), from ``library_seed`` alone."""
+def exploration_offsets(config: SeedLibraryConfig, n_joints: int = 7) -> np.ndarray:
+    """The fixed per-index offsets, (n_seeds, n_joints), from ``library_seed`` alone."""
     rng = np.random.default_rng(np.random.SeedSequence(config.library_seed))
-    n = config.n_left + config.n_right
-    return rng.normal(0.0, config.perturbation_scale_rad, size=(n, 7))
+    n = config.n_left + config.n_right + config.n_direct
+    return rng.normal(0.0, config.perturbation_scale_rad, size=(n, n_joints))
 
 
 def resample_path(vertices: np.ndarray, n_waypoints: int) -> np.ndarray:
@@ -97,11 +99,15 @@ def resample_path(vertices: np.ndarray, n_waypoints: int) -> np.ndarray:
     return out
 
 
-def postures_for_start(q_start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Left and right postures turned with the start's joint 1."""
-    turn = np.zeros(7)
-    turn[0] = q_start[0] - POSTURE_REFERENCE_YAW
-    return LEFT_POSTURE + turn, RIGHT_POSTURE + turn
+def postures_for_start(q_start: np.ndarray, postures: tuple | None = None,
+                       turn_with_start: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Left and right postures (the iiwa14's when ``postures`` is None) turned with the
+    start's joint 1."""
+    left, right = (LEFT_POSTURE, RIGHT_POSTURE) if postures is None else postures
+    turn = np.zeros(len(q_start))
+    if turn_with_start:
+        turn[0] = q_start[0] - POSTURE_REFERENCE_YAW
+    return (None if left is None else left + turn), (None if right is None else right + turn)
 
 
 def straight_line(q_start: np.ndarray, q_goal: np.ndarray, n_waypoints: int) -> Seed:
@@ -116,18 +122,23 @@ def build_library(
     q_goal: np.ndarray,
     q_lower: np.ndarray,
     q_upper: np.ndarray,
+    postures: tuple | None = None,
 ) -> list[Seed]:
-    """The library's seeds for one scene, in :func:`seed_ids` order."""
-    offsets = exploration_offsets(config)
-    left, right = postures_for_start(q_start)
+    """The library's seeds for one scene, in :func:`seed_ids` order. ``postures``: the robot's
+    (left, right) posture waypoints; None = the shipped iiwa14's."""
+    offsets = exploration_offsets(config, len(q_start))
+    left, right = postures_for_start(q_start, postures, config.turn_postures_with_start)
     midpoint = 0.5 * (q_start + q_goal)
     margin = 0.02
     seeds = []
     for i, action_id in enumerate(seed_ids(config)):
-        is_left = i < config.n_left
-        posture = np.clip(left if is_left else right, q_lower + margin, q_upper - margin)
+        side = 1.0 if i < config.n_left else (-1.0 if i < config.n_left + config.n_right else 0.0)
         explore = np.clip(midpoint + offsets[i], q_lower + margin, q_upper - margin)
-        vertices = np.stack([q_start, posture, explore, q_goal])
+        if side == 0.0:
+            vertices = np.stack([q_start, explore, q_goal])
+        else:
+            posture = np.clip(left if side > 0 else right, q_lower + margin, q_upper - margin)
+            vertices = np.stack([q_start, posture, explore, q_goal])
         seeds.append(Seed(action_id, resample_path(vertices, config.n_waypoints), explore,
-                          1.0 if is_left else -1.0, vertices))
+                          side, vertices))
     return seeds

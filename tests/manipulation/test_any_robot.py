@@ -1,0 +1,221 @@
+"""Any arm from a URDF or SDFormat file: the numpy kinematics, CHOMP's spheres and the
+certificate's motion bound, checked against the Drake plant for every robot the tests know
+(the shipped iiwa14, the iiwa with a held joint, two toy arms written here, and the
+MotionBenchMaker Panda when it has been fetched)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.geometry import Box as BoxShape
+from pydrake.geometry import Capsule, Cylinder, Sphere
+
+from tests.manipulation.toy_robots import write_toy_robots
+from toolbox.domain import ConfigError
+from toolbox.manipulation.certify import arm_motion_bound
+from toolbox.manipulation.chain import Chain
+from toolbox.manipulation.chomp import obstacle_gradient
+from toolbox.manipulation.boxes import Box, BoxSet
+from toolbox.manipulation.robot import arm_kinematics, build_robot_diagram
+from toolbox.manipulation.robot_config import RobotConfig
+
+
+def _panda() -> RobotConfig | None:
+    try:
+        from toolbox.datasets import dataset_path
+
+        dataset_path("motionbenchmaker")
+    except Exception:  # not fetched on this machine: the Panda cases are skipped
+        return None
+    return RobotConfig(model="dataset://motionbenchmaker/panda/panda.urdf",
+                       packages={"meshes": "dataset://motionbenchmaker/panda/meshes"},
+                       base_link="panda_link0", tool_frame=None)
+
+
+@pytest.fixture(scope="module")
+def robots(tmp_path_factory) -> dict[str, RobotConfig]:
+    folder = tmp_path_factory.mktemp("robots")
+    urdf, sdf = write_toy_robots(folder)
+    out = {
+        "iiwa14": RobotConfig(),
+        "iiwa14 joint 7 held": RobotConfig(joints=tuple(f"iiwa_joint_{i}" for i in range(1, 7)),
+                                           held_positions={"iiwa_joint_7": 0.7}),
+        "toy urdf": RobotConfig(model=str(urdf), base_link="base", tool_frame="tool",
+                                base_pose=(0.1, -0.2, 0.3, 0.0, 0.0, 0.4),
+                                held_positions={"finger_joint": 0.02},
+                                joints=("j1", "j2", "j3", "j4")),
+        "toy sdf": RobotConfig(model=str(sdf), base_link="base", tool_frame=None),
+    }
+    panda = _panda()
+    if panda is not None:
+        out["panda"] = panda
+    return out
+
+
+NAMES = ["iiwa14", "iiwa14 joint 7 held", "toy urdf", "toy sdf", "panda"]
+
+
+def _robot(robots, name) -> RobotConfig:
+    if name not in robots:
+        pytest.skip(f"{name}: not fetched (python -m toolbox.datasets fetch motionbenchmaker)")
+    return robots[name]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_numpy_kinematics_match_the_plant(robots, name):
+    robot = _robot(robots, name)
+    kin = arm_kinematics(robot)
+    diagram, arm = build_robot_diagram(None, robot)
+    plant = diagram.plant()
+    chain = Chain(plant, arm, robot)
+    assert plant.num_positions() == kin.n_joints == len(chain.joints)
+    context = plant.CreateDefaultContext()
+    q = np.random.default_rng(0).uniform(kin.q_lower, kin.q_upper, size=(6, kin.n_joints))
+    poses, tools = kin.link_poses(q), kin.tool_poses(q)
+    centers = kin.sphere_centers(q, poses)
+    for b in range(len(q)):
+        plant.SetPositions(context, q[b])
+        for k in range(kin.n_joints + 1):
+            X = plant.CalcRelativeTransform(context, plant.world_frame(), chain.link_frame(k))
+            np.testing.assert_allclose(poses[b, k], X.GetAsMatrix4(), atol=1e-9)
+        link = kin.sphere_link
+        for s in range(len(link)):
+            X = plant.CalcRelativeTransform(context, plant.world_frame(), chain.link_frame(link[s]))
+            np.testing.assert_allclose(centers[b, s], X.multiply(kin.sphere_center_L[s]), atol=1e-9)
+        tool = diagram.plant().CalcRelativeTransform(
+            context, plant.world_frame(), _tool(plant, arm, robot))
+        np.testing.assert_allclose(tools[b], tool.GetAsMatrix4(), atol=1e-9)
+
+
+def _tool(plant, arm, robot):
+    from toolbox.manipulation.robot import tool_frame
+
+    return tool_frame(plant, arm, robot)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_jacobians_and_chomp_gradient_match_finite_differences(robots, name):
+    kin = arm_kinematics(_robot(robots, name))
+    rng = np.random.default_rng(1)
+    mid = 0.5 * (kin.q_lower + kin.q_upper)
+    q = mid + 0.3 * rng.uniform(-1, 1, size=(2, kin.n_joints)) * (kin.q_upper - kin.q_lower) / 2
+    poses = kin.link_poses(q)
+    J = kin.sphere_jacobians(poses, kin.sphere_centers(q, poses))
+    boxes = BoxSet.from_boxes([Box("a", (0.3, 0.1, 0.3), (0.2, 0.3, 0.4), 0.3),
+                               Box("b", (0.0, -0.3, 0.5), (0.3, 0.1, 0.5), -0.5)])
+    grad, _, _ = obstacle_gradient(kin, q, boxes, 0.5)
+    for j in range(kin.n_joints):
+        dq = np.zeros(kin.n_joints)
+        dq[j] = 1e-6
+        numeric = (kin.sphere_centers(q + dq) - kin.sphere_centers(q - dq)) / 2e-6
+        np.testing.assert_allclose(J[..., j], numeric, atol=1e-7)
+        cost = (obstacle_gradient(kin, q + dq, boxes, 0.5)[1]
+                - obstacle_gradient(kin, q - dq, boxes, 0.5)[1]) / 2e-6
+        np.testing.assert_allclose(grad[:, j], cost, atol=1e-5)
+
+
+def _surface_points(shape, rng, n=400) -> np.ndarray:
+    """Points on the surface of a shape, in its own frame."""
+    u = rng.normal(size=(n, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    if isinstance(shape, Sphere):
+        return shape.radius() * u
+    if isinstance(shape, BoxShape):
+        half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
+        p = rng.uniform(-1, 1, size=(n, 3))
+        face = rng.integers(0, 3, n)
+        p[np.arange(n), face] = np.sign(p[np.arange(n), face])
+        return p * half
+    if isinstance(shape, (Capsule, Cylinder)):
+        r, h = shape.radius(), 0.5 * shape.length()
+        angle = rng.uniform(0, 2 * np.pi, n)
+        z = rng.uniform(-h, h, n)
+        side = np.stack([r * np.cos(angle), r * np.sin(angle), z], axis=1)
+        if isinstance(shape, Capsule):
+            caps = r * u + np.where(u[:, 2:] > 0, h, -h) * np.array([0, 0, 1.0])
+        else:
+            rad = r * np.sqrt(rng.uniform(0, 1, n))
+            caps = np.stack([rad * np.cos(angle), rad * np.sin(angle), np.where(z > 0, h, -h)], 1)
+        return np.vstack([side, caps])
+    hull = shape.GetConvexHull()  # meshes: their hull's vertices
+    return np.array([hull.vertex(i) for i in range(hull.num_vertices())])
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_spheres_cover_every_collision_geometry(robots, name):
+    robot = _robot(robots, name)
+    if robot.collision_spheres is not None:
+        pytest.skip("a spherized model's spheres are taken as given")
+    kin = arm_kinematics(robot)
+    diagram, arm = build_robot_diagram(None, robot)
+    plant, inspector = diagram.plant(), diagram.scene_graph().model_inspector()
+    chain = Chain(plant, arm, robot)
+    rng = np.random.default_rng(2)
+    for index in plant.GetBodyIndices(arm):
+        k = chain.link_of[int(index)]
+        if k == 0:
+            continue
+        body = plant.get_body(index)
+        X_LB = chain.X_link_body(k, body)
+        for geometry in plant.GetCollisionGeometriesForBody(body):
+            X = X_LB @ inspector.GetPoseInFrame(geometry).GetAsMatrix4()
+            points = _surface_points(inspector.GetShape(geometry), rng) @ X[:3, :3].T + X[:3, 3]
+            mine = kin.sphere_link == k
+            d = np.linalg.norm(points[:, None] - kin.sphere_center_L[mine][None], axis=2)
+            inside = (d <= kin.sphere_radius[mine][None] + 1e-9).any(axis=1)
+            assert inside.all(), f"{body.name()}: {np.count_nonzero(~inside)} points uncovered"
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_motion_bound_holds_along_random_edges(robots, name):
+    """No point of any link moves farther than the bound along a straight edge."""
+    robot = _robot(robots, name)
+    kin, bound = arm_kinematics(robot), arm_motion_bound(robot)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        qa = rng.uniform(kin.q_lower, kin.q_upper)
+        qb = np.clip(qa + rng.normal(0, 0.3, kin.n_joints), kin.q_lower, kin.q_upper)
+        ts = np.linspace(0, 1, 21)
+        qs = qa + ts[:, None] * (qb - qa)
+        poses = kin.link_poses(qs)
+        L = bound.env @ np.abs(qb - qa)
+        for link, points, radius in bound.support:
+            if link == 0:
+                continue
+            world = np.einsum("tij,pj->tpi", poses[:, link, :3, :3], points) + poses[:, link, None, :3, 3]
+            moved = np.linalg.norm(world - world[:1], axis=2).max(axis=1)
+            assert np.all(moved <= ts * L[link] + 1e-9)
+
+
+def test_bad_robot_input_names_the_key(robots, tmp_path):
+    urdf = robots["toy urdf"].model
+    cases = [
+        (RobotConfig(model=urdf, base_link="nope", tool_frame=None), ("robot", "base_link")),
+        (RobotConfig(model=urdf, base_link="base", joints=("j1", "jx"), tool_frame=None),
+         ("robot", "joints")),
+        (RobotConfig(model=urdf, base_link="base", tool_frame="nowhere"), ("robot", "tool_frame")),
+        (RobotConfig(model=urdf, base_link="base", joints=("j1", "finger_joint", "j4"),
+                     tool_frame=None), ("robot", "joints")),  # not base to tip
+        (RobotConfig(model=urdf, base_link="base", tool_frame=None,
+                     velocity_limits_rad_s=(1.0, 2.0)), ("robot", "velocity_limits_rad_s")),
+    ]
+    for robot, loc in cases:
+        with pytest.raises(ConfigError) as error:
+            arm_kinematics(robot)
+        assert error.value.loc == loc, (robot, str(error.value))
+    broken = tmp_path / "broken.urdf"
+    broken.write_text("<robot name='x'><link name='a'>")
+    with pytest.raises(ConfigError) as error:
+        arm_kinematics(RobotConfig(model=str(broken), base_link=None, tool_frame=None))
+    assert error.value.loc == ("robot", "model")
+
+
+def test_limit_overrides_reach_the_plant(robots):
+    base = robots["toy urdf"]
+    robot = base.model_copy(update={"velocity_limits_rad_s": (0.5, 0.6, 0.7, 0.8),
+                                    "position_upper_rad": (1.0, 1.1, 1.2, 0.1)})
+    diagram, _ = build_robot_diagram(None, robot)
+    plant = diagram.plant()
+    np.testing.assert_allclose(plant.GetVelocityUpperLimits(), [0.5, 0.6, 0.7, 0.8])
+    np.testing.assert_allclose(plant.GetPositionUpperLimits(), [1.0, 1.1, 1.2, 0.1])
+    np.testing.assert_allclose(arm_kinematics(robot).q_upper, [1.0, 1.1, 1.2, 0.1])

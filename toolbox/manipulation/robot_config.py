@@ -1,0 +1,87 @@
+"""Scenario section ``domain.robot``: which arm plans, read from a URDF or SDFormat file.
+
+Plain pydantic data (no Drake): the model file, the package paths its ``package://`` URLs
+need, the base weld, the planned joints (by name; every other movable joint is welded at a
+given position), the tool frame, an optional SRDF whose ``disable_collisions`` pairs are
+filtered, an optional *spherized* model whose collision spheres CHOMP uses, and limits that
+override the model's. The defaults are the shipped 7-DOF iiwa14 (``robots/``).
+
+File references are written three ways, resolved when the model is built:
+
+- ``package://NAME/...``: a package of ``packages`` or the shipped ``toolbox_robots``;
+- ``dataset://NAME/...``: a folder that ``python -m toolbox.datasets fetch NAME`` put in the
+  user's cache (nothing downloads while a scenario runs);
+- a path, relative to the scenario file (resolved when the scenario loads).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import AfterValidator, BeforeValidator, Field, ValidationInfo
+
+from toolbox.schema import StrictModel
+
+DEFAULT_MODEL = "package://toolbox_robots/toolbox_iiwa14/urdf/iiwa14_primitive.urdf"
+URL_SCHEMES = ("package://", "dataset://")
+
+
+def _list_to_tuple(value: object) -> object:
+    return tuple(value) if isinstance(value, list) else value
+
+
+def _file_reference(value: str, info: ValidationInfo) -> str:
+    """Keep ``package://`` and ``dataset://`` URLs as written (their folders are found when the
+    model is built); resolve a path against the scenario file's folder and require it."""
+    from toolbox.schema import _existing_file
+
+    if value.startswith(URL_SCHEMES):
+        if len(value.split("://", 1)[1].split("/", 1)) < 2:
+            raise ValueError(f"{value!r}: expected SCHEME://NAME/path/inside")
+        return value
+    return _existing_file(value, info)
+
+
+def _folder_reference(value: str, info: ValidationInfo) -> str:
+    """Like a file reference, but a folder (or a ``package.xml``) is expected."""
+    from pathlib import Path
+
+    if value.startswith(URL_SCHEMES):
+        return value
+    base = (info.context or {}).get("base_dir")
+    path = Path(value) if Path(value).is_absolute() or base is None else Path(base) / value
+    if not path.exists():
+        raise ValueError(f"folder not found: {path}")
+    return str(path.resolve())
+
+
+FileReference = Annotated[str, AfterValidator(_file_reference)]
+FolderReference = Annotated[str, AfterValidator(_folder_reference)]
+Floats = Annotated[tuple[float, ...], BeforeValidator(_list_to_tuple)]
+Names = Annotated[tuple[str, ...], BeforeValidator(_list_to_tuple)]
+Pose6 = Annotated[tuple[float, float, float, float, float, float], BeforeValidator(_list_to_tuple)]
+
+
+class RobotConfig(StrictModel):
+    """The arm: a model file, where it stands, which joints plan and where the tool is."""
+
+    model: FileReference = Field(default=DEFAULT_MODEL, description="URDF or SDFormat file of the robot: package://NAME/..., dataset://NAME/... or a path relative to the scenario file.")
+    packages: dict[str, FolderReference] = Field(default_factory=dict, description="Packages the model's package:// URLs name: NAME -> a folder (or its package.xml), a path or dataset:// URL.")
+    base_link: str | None = Field(default="iiwa_link_0", description="Body welded to the world at base_pose; None = the model's first body.")
+    base_pose: Pose6 = Field(default=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), description="Pose of base_link in the world: x, y, z in metres, roll, pitch, yaw in radians.")
+    joints: Names | None = Field(default=None, description="Planned joints, base to tip, by name; None = every movable joint of the model, in its order. They must form a serial chain of revolute and prismatic joints.")
+    held_positions: dict[str, float] = Field(default_factory=dict, description="Positions (rad or m) at which movable joints that are not planned are welded; an unplanned joint not listed is welded at 0 (clipped into its limits).")
+    tool_frame: str | None = Field(default="gripper_tcp", description="Frame whose origin is the tool point (pre-grasp IK, features, pictures); None = the last planned joint's child body.")
+    srdf: FileReference | None = Field(default=None, description="SRDF file whose disable_collisions pairs are filtered from self-collision checks.")
+    collision_spheres: FileReference | None = Field(default=None, description="A spherized model of the same robot (same body names) whose sphere collision geometry CHOMP uses; None = spheres generated from the model's collision geometry. Success is always decided on the model's own geometry.")
+    position_lower_rad: Floats | None = Field(default=None, description="Lower position limits of the planned joints, overriding the model's.")
+    position_upper_rad: Floats | None = Field(default=None, description="Upper position limits of the planned joints, overriding the model's.")
+    velocity_limits_rad_s: Floats | None = Field(default=None, description="Velocity limits of the planned joints (TOPPRA), overriding the model's.")
+    acceleration_limits_rad_s2: Floats | None = Field(default=None, description="Acceleration limits of the planned joints (TOPPRA), overriding the model's (postprocess.acceleration_limit_rad_s2 fills in where both are missing).")
+
+    def is_default(self) -> bool:
+        """Whether this is the shipped iiwa14 as the toolbox ships it."""
+        return self == RobotConfig()
+
+
+__all__ = ["DEFAULT_MODEL", "RobotConfig"]
