@@ -17,7 +17,7 @@ import timeit
 
 import numpy as np
 
-from toolbox.manipulation import boxes as legacy
+from tests.manipulation import yaw_boxes_reference as legacy
 from toolbox.manipulation.obstacles import (
     Box,
     Cylinder,

@@ -8,7 +8,7 @@ postures), so the straight line collides and a constrained solve has to go aroun
 import numpy as np
 import pytest
 
-from toolbox.manipulation.boxes import Box, BoxSet
+from toolbox.manipulation.obstacles import Box, ObstacleSet
 from toolbox.manipulation.features import clearance
 from toolbox.manipulation.config import ChompConfig, ManipulationConfig, SeedLibraryConfig
 from toolbox.manipulation.robot import arm_kinematics, build_scene_model
@@ -53,7 +53,7 @@ def known_scene(kin, small_config):
         p = kin.sphere_centers((q_start + fraction * (q_goal - q_start))[None])[0, -1]
         candidate = (table, target, Box("obstacle", tuple(float(x) for x in p), (0.1, 0.1, 0.1)))
         ends = np.stack([q_start, q_goal])
-        if clearance(kin, ends, BoxSet.from_boxes(candidate[-1:])).min() > 0.03:
+        if clearance(kin, ends, ObstacleSet.from_obstacles(candidate[-1:])).min() > 0.03:
             boxes = candidate
             break
     assert boxes is not None, "no place for the known scene's box"

@@ -15,7 +15,7 @@ from toolbox.domain import ConfigError
 from toolbox.manipulation.certify import arm_motion_bound
 from toolbox.manipulation.chain import Chain
 from toolbox.manipulation.chomp import obstacle_gradient
-from toolbox.manipulation.boxes import Box, BoxSet
+from toolbox.manipulation.obstacles import Box, ObstacleSet
 from toolbox.manipulation.robot import arm_kinematics, build_robot_diagram
 from toolbox.manipulation.robot_config import RobotConfig
 
@@ -101,7 +101,7 @@ def test_jacobians_and_chomp_gradient_match_finite_differences(robots, name):
     q = mid + 0.3 * rng.uniform(-1, 1, size=(2, kin.n_joints)) * (kin.q_upper - kin.q_lower) / 2
     poses = kin.link_poses(q)
     J = kin.sphere_jacobians(poses, kin.sphere_centers(q, poses))
-    boxes = BoxSet.from_boxes([Box("a", (0.3, 0.1, 0.3), (0.2, 0.3, 0.4), 0.3),
+    boxes = ObstacleSet.from_obstacles([Box("a", (0.3, 0.1, 0.3), (0.2, 0.3, 0.4), 0.3),
                                Box("b", (0.0, -0.3, 0.5), (0.3, 0.1, 0.5), -0.5)])
     grad, _, _ = obstacle_gradient(kin, q, boxes, 0.5)
     for j in range(kin.n_joints):

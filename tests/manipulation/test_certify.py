@@ -9,10 +9,11 @@ certificate does not.
 import numpy as np
 import pytest
 
-from toolbox.manipulation.boxes import Box
+from toolbox.manipulation.obstacles import Box
 from toolbox.manipulation.certify import Certifier, arm_motion_bound, certify
 from toolbox.manipulation.config import CertificationConfig
-from toolbox.manipulation.robot import boxes_to_sdf, build_scene_model
+from toolbox.manipulation.obstacles import obstacles_to_sdf as boxes_to_sdf
+from toolbox.manipulation.robot import build_scene_model
 
 BRUTE_STEP_RAD = 0.0005
 #: the arm reaching forward, swung by joint 1 past a post whose vertical edge faces the base

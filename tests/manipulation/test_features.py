@@ -21,7 +21,7 @@ def library(known_scene, small_config, kin):
 
 def test_seventeen_features_per_seed(known_scene, library, kin):
     scene, _ = known_scene
-    F = seed_features(kin, library, scene.q_goal, scene.box_set())
+    F = seed_features(kin, library, scene.q_goal, scene.obstacle_set())
     assert F.shape == (len(library), N_SEED_FEATURES) == (4, 17)
     assert len(SEED_FEATURE_NAMES) == 17
     assert np.all(np.isfinite(F))
@@ -29,7 +29,7 @@ def test_seventeen_features_per_seed(known_scene, library, kin):
 
 def test_feature_values(known_scene, library, kin):
     scene, _ = known_scene
-    boxes = scene.box_set()
+    boxes = scene.obstacle_set()
     F = seed_features(kin, library, scene.q_goal, boxes)
     for seed, row in zip(library, F):
         path = seed.waypoints
@@ -50,7 +50,7 @@ def test_feature_values(known_scene, library, kin):
 
 def test_left_and_right_seeds_disagree_on_the_side_feature(known_scene, library, kin):
     scene, _ = known_scene
-    same = seed_features(kin, library, scene.q_goal, scene.box_set())[:, 16]
+    same = seed_features(kin, library, scene.q_goal, scene.obstacle_set())[:, 16]
     sides = np.array([s.side for s in library])
     assert not np.all(same == 0.5), "the known scene's goal must have a definite elbow side"
     assert set(same[sides > 0]) != set(same[sides < 0])
@@ -60,6 +60,6 @@ def test_context_vector_is_finite_and_fixed_length(known_scene, kin):
     scene, _ = known_scene
     line = straight_line(scene.q_start, scene.q_goal, 24)
     X = context_features(kin, np.array(scene.target.center_m), scene.q_start, scene.q_goal,
-                         line, scene.box_set())
+                         line, scene.obstacle_set())
     assert X.shape == (3 + 7 + 7 + 1 + 17 + 18,)
     assert np.all(np.isfinite(X))

@@ -6,7 +6,7 @@ import pickle
 import numpy as np
 import pytest
 
-from toolbox.manipulation import boxes as legacy
+from tests.manipulation import yaw_boxes_reference as legacy
 from toolbox.manipulation.obstacles import (
     Box,
     Cylinder,

@@ -58,17 +58,17 @@ def test_dense_check_sees_a_collision_between_waypoints(known_scene, line, kin):
 
 def test_chomp_avoids_the_box_the_straight_line_hits(known_scene, line, kin):
     scene, model = known_scene
-    result = chomp.optimize(line.waypoints, kin, scene.box_set(), ChompConfig(max_iterations=60))
+    result = chomp.optimize(line.waypoints, kin, scene.obstacle_set(), ChompConfig(max_iterations=60))
     assert result.trajectory.shape == line.waypoints.shape
     _assert_physical(result.trajectory, scene, kin, model)
 
 
 def test_chomp_stops_on_iterations_and_names_its_safety_net(known_scene, line, kin):
     scene, _ = known_scene
-    budget = chomp.optimize(line.waypoints, kin, scene.box_set(),
+    budget = chomp.optimize(line.waypoints, kin, scene.obstacle_set(),
                             ChompConfig(max_iterations=3, early_stop=False))
     assert budget.iterations == 3 and budget.status == "iteration limit"
-    netted = chomp.optimize(line.waypoints, kin, scene.box_set(),
+    netted = chomp.optimize(line.waypoints, kin, scene.obstacle_set(),
                             ChompConfig(max_iterations=50, early_stop=False, time_limit_s=1e-9))
     assert netted.iterations == 1 and "safety net fired" in netted.status
 

@@ -24,7 +24,7 @@ BRUTE_STEP_RAD = 0.0005
 def chomped(known_scene, small_config, kin):
     scene, model = known_scene
     line = straight_line(scene.q_start, scene.q_goal, small_config.seeds.n_waypoints)
-    result = chomp.optimize(line.waypoints, kin, scene.box_set(), ChompConfig(max_iterations=60))
+    result = chomp.optimize(line.waypoints, kin, scene.obstacle_set(), ChompConfig(max_iterations=60))
     assert certify(model, result.trajectory).success
     return result.trajectory
 

@@ -7,11 +7,11 @@ import pytest
 
 from tests.conftest import external_references
 from tests.report import meshcat_file
-from toolbox.manipulation.boxes import Box
+from toolbox.manipulation.obstacles import Box
 from toolbox.manipulation.domain import ManipulationDomain
 from toolbox.manipulation.recording import (EXECUTED, LIBRARY, SLOTS, STRAIGHT, TARGET, Episode, _timed,
                                             record_episode, serve_environment, sight_blocked)
-from toolbox.manipulation.robot import boxes_to_sdf
+from toolbox.manipulation.obstacles import obstacles_to_sdf as boxes_to_sdf
 
 
 def test_recording_opens_offline(tmp_path):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.parsing import PackageMap
 
-from toolbox.manipulation.boxes import Box, BoxSet, signed_distance, signed_distance_gradient
+from toolbox.manipulation.obstacles import Box, ObstacleSet, signed_distance, signed_distance_gradient
 from toolbox.manipulation.chomp import obstacle_gradient
 from toolbox.manipulation.robot import (
     ROBOTS_DIR,
@@ -69,7 +69,7 @@ def test_sphere_jacobians_match_finite_differences(kin):
 
 
 def test_box_distance_and_gradients():
-    boxes = BoxSet.from_boxes([Box("a", (0.5, 0.0, 0.2), (0.2, 0.4, 0.1), 0.4),
+    boxes = ObstacleSet.from_obstacles([Box("a", (0.5, 0.0, 0.2), (0.2, 0.4, 0.1), 0.4),
                                Box("b", (0.0, 0.6, 0.3), (0.1, 0.1, 0.6), -1.0)])
     # inside, outside along a face, outside at a corner
     d, g = signed_distance(np.array([[0.5, 0.0, 0.2], [0.5, 0.0, 0.5], [1.0, 1.0, 1.0]]),
@@ -91,7 +91,7 @@ def test_box_distance_and_gradients():
 
 def test_chomp_obstacle_gradient_matches_finite_differences(kin, known_scene):
     scene, _ = known_scene
-    boxes = scene.box_set()
+    boxes = scene.obstacle_set()
     q = np.random.default_rng(3).uniform(-1.0, 1.0, size=(3, 7))
     grad, _, _ = obstacle_gradient(kin, q, boxes, 0.3)
     for j in range(7):

@@ -44,7 +44,7 @@ def test_rejection_rules_hold(scenes, kin):
     for scene, model in sampled:
         assert model.checker.CheckConfigCollisionFree(scene.q_start)
         assert model.checker.CheckConfigCollisionFree(scene.q_goal)
-        assert clearance(kin, scene.q_start, scene.box_set())[0] >= rules.start_clearance_m
+        assert clearance(kin, scene.q_start, scene.obstacle_set())[0] >= rules.start_clearance_m
         X_WT = kin.tool_poses(scene.q_goal[None])[0]
         np.testing.assert_allclose(X_WT[:3, 3], scene.p_pregrasp_m,
                                    atol=rules.ik_position_tolerance_m + 1e-6)

@@ -8,8 +8,8 @@ import re
 import numpy as np
 import pytest
 
-from toolbox.manipulation import boxes as legacy
-from toolbox.manipulation.robot import boxes_to_sdf
+from tests.manipulation import yaw_boxes_reference as legacy
+
 from toolbox.manipulation.shapes import (
     Box,
     Cylinder,
@@ -98,9 +98,9 @@ def test_yaw_boxes_write_the_same_sdf_as_boxes_to_sdf():
                float(rng.uniform(-3.2, 3.2))) for k in range(6)]
     old = [legacy.Box(*s) for s in specs]
     new = [Box(*s) for s in specs]
-    assert obstacles_to_sdf(new) == boxes_to_sdf(old)
-    assert obstacles_to_sdf(new, "room", "a note") == boxes_to_sdf(old, "room", "a note")
-    assert obstacles_to_sdf([]) == boxes_to_sdf([])
+    assert obstacles_to_sdf(new) == legacy.boxes_to_sdf(old)
+    assert obstacles_to_sdf(new, "room", "a note") == legacy.boxes_to_sdf(old, "room", "a note")
+    assert obstacles_to_sdf([]) == legacy.boxes_to_sdf([])
 
 
 def test_sdf_refuses_what_would_not_parse():

@@ -3,7 +3,7 @@
 The trajectory is ``n`` waypoints with fixed ends. The objective is a smoothness term
 ``½‖Kξ + e‖²`` (K the finite-difference velocity matrix, e the fixed ends, metric A = KᵀK) plus
 an obstacle cost on the arm's collision spheres against the scene's boxes (analytic signed
-distances, :mod:`toolbox.manipulation.boxes`), with CHOMP's ε-smoothed hinge
+distances, :mod:`toolbox.manipulation.obstacles`), with CHOMP's ε-smoothed hinge
 ``c(d) = −d + ε/2`` (d < 0), ``(d − ε)²/(2ε)`` (0 ≤ d < ε), 0 beyond. Each step moves the
 trajectory along ``−A⁻¹∇``, which spreads a local push smoothly over the whole trajectory.
 
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toolbox.manipulation.boxes import BoxSet, signed_distance, signed_distance_gradient
+from toolbox.manipulation.obstacles import ObstacleSet, signed_distance, signed_distance_gradient
 from toolbox.manipulation.config import ChompConfig
 from toolbox.manipulation.features import clearance
 from toolbox.manipulation.kinematics import ArmKinematics
@@ -91,7 +91,7 @@ def _link_onehot(kin: ArmKinematics) -> np.ndarray:
 
 
 def obstacle_gradient(
-    kin: ArmKinematics, q: np.ndarray, boxes: BoxSet, eps: float
+    kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet, eps: float
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Obstacle cost gradient in joint space for each configuration.
 
@@ -122,7 +122,7 @@ def obstacle_gradient(
     return grad, costs, clearance
 
 
-def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: BoxSet) -> float:
+def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet) -> float:
     """Smallest sphere-to-box clearance over all configurations ``q``."""
     return float(clearance(kin, q, boxes).min())
 
@@ -130,7 +130,7 @@ def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: BoxSet) -> float:
 def optimize(
     seed_waypoints: np.ndarray,
     kin: ArmKinematics,
-    boxes: BoxSet,
+    boxes: ObstacleSet,
     config: ChompConfig,
     limit_margin_rad: float = 0.01,
 ) -> ChompResult:

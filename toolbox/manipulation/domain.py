@@ -118,7 +118,7 @@ class ManipulationDomain:
 
     def features(self, environment: Scene) -> Features:
         seeds = self.seeds(environment)
-        boxes = environment.box_set()
+        boxes = environment.obstacle_set()
         F = seed_features(self._kin, seeds.library, environment.q_goal, boxes)
         X = context_features(self._kin, np.array(environment.target.center_m),
                              environment.q_start, environment.q_goal, seeds.straight, boxes)
@@ -161,7 +161,7 @@ class ManipulationDomain:
         opt = self.config.optimizer
         try:
             if isinstance(opt, ChompConfig):
-                result = chomp.optimize(seed.waypoints, self._kin, environment.box_set(), opt)
+                result = chomp.optimize(seed.waypoints, self._kin, environment.obstacle_set(), opt)
                 trajectory, opt_status = result.trajectory, f"chomp {result.status} ({result.iterations} it)"
             else:
                 result = trajopt.optimize(seed.waypoints, certifier.model, opt,
@@ -197,7 +197,7 @@ class ManipulationDomain:
         trajectory = np.asarray(trajectory, dtype=float)
         # least clear edges first: a colliding result is then rejected after a query or two
         mids = 0.5 * (trajectory[1:] + trajectory[:-1])
-        order = np.argsort(clearance(self._kin, mids, environment.box_set()))
+        order = np.argsort(clearance(self._kin, mids, environment.obstacle_set()))
         raw = certify(certifier, trajectory, edge_order=order)
         if not raw.success:
             return self._failure(trajectory, f"{status}; {raw.status}", t0)

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from toolbox.manipulation.boxes import BoxSet, signed_distance
+from toolbox.manipulation.obstacles import ObstacleSet, signed_distance
 from toolbox.manipulation.kinematics import ArmKinematics
 from toolbox.manipulation.seeds import Seed
 
@@ -54,7 +54,7 @@ def elbow_offset_m(kin: ArmKinematics, q: np.ndarray) -> float:
     return float(normal @ (elbow - shoulder) / norm) if norm > 1e-9 else 0.0
 
 
-def clearance(kin: ArmKinematics, q: np.ndarray, boxes: BoxSet) -> np.ndarray:
+def clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet) -> np.ndarray:
     """Smallest sphere-to-box clearance at each configuration, (B,)."""
     centers = kin.sphere_centers(np.atleast_2d(q))
     d, _ = signed_distance(centers, boxes)
@@ -77,7 +77,7 @@ def _at_fractions(path: np.ndarray, fractions: np.ndarray) -> np.ndarray:
 
 
 def seed_features(
-    kin: ArmKinematics, seeds: Sequence[Seed], q_goal: np.ndarray, boxes: BoxSet
+    kin: ArmKinematics, seeds: Sequence[Seed], q_goal: np.ndarray, boxes: ObstacleSet
 ) -> np.ndarray:
     """The 17 features of each seed, (n_seeds, 17); one batched kinematics call for all."""
     if not seeds:
@@ -115,7 +115,7 @@ def context_features(
     q_start: np.ndarray,
     q_goal: np.ndarray,
     straight_line: Seed,
-    boxes: BoxSet,
+    boxes: ObstacleSet,
 ) -> np.ndarray:
     """Context vector of a scene (see the module docstring)."""
     xy = np.asarray(target_center[:2], dtype=float)

@@ -22,7 +22,7 @@ import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.planning import RobotDiagramBuilder
 
-from toolbox.manipulation.boxes import Box
+from toolbox.manipulation.obstacles import Box
 from toolbox.manipulation.robot import DEFAULT_ROBOT, add_arm_and_scene, arm_kinematics
 from toolbox.manipulation.robot_config import RobotConfig
 from toolbox.report.meshcat import RED, Canvas, CameraView, Colour, Key, fit_distance, overlay

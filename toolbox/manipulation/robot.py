@@ -15,7 +15,6 @@ from __future__ import annotations
 import functools
 import importlib.resources
 import logging
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,7 +35,6 @@ from pydrake.systems.framework import Context
 
 from toolbox.domain import ConfigError
 from toolbox.manipulation.robot_config import RobotConfig
-from toolbox.manipulation.boxes import Box
 
 # Drake logs an INFO line per collision checker; keep its warnings and errors only.
 logging.getLogger("drake").setLevel(logging.WARNING)
@@ -268,33 +266,6 @@ def build_scene_model(scene_sdf: str | None, edge_step_rad: float,
     )
 
 
-def boxes_to_sdf(boxes: Sequence[Box], model_name: str = "scene", note: str = "") -> str:
-    """A static SDFormat model with one collision + visual box per obstacle."""
-    lines = [
-        '<?xml version="1.0"?>',
-        f"<!-- {note} -->" if note else "<!-- toolbox manipulation scene -->",
-        '<sdf version="1.9">',
-        f'  <model name="{model_name}">',
-        "    <static>true</static>",
-        '    <link name="obstacles">',
-    ]
-    for box in boxes:
-        x, y, z = box.center_m
-        sx, sy, sz = box.size_m
-        pose = f"<pose>{x:.6f} {y:.6f} {z:.6f} 0 0 {box.yaw_rad:.6f}</pose>"
-        geometry = f"<geometry><box><size>{sx:.6f} {sy:.6f} {sz:.6f}</size></box></geometry>"
-        colour = "0.2 0.7 0.2 1" if box.name == "target" else (
-            "0.55 0.4 0.25 1" if box.name == "table" else "0.45 0.5 0.7 1"
-        )
-        lines.append(f'      <collision name="{box.name}">{pose}{geometry}</collision>')
-        lines.append(
-            f'      <visual name="{box.name}">{pose}{geometry}'
-            f"<material><diffuse>{colour}</diffuse></material></visual>"
-        )
-    lines += ["    </link>", "  </model>", "</sdf>", ""]
-    return "\n".join(lines)
-
-
 @functools.cache
 def _kinematics(robot_json: str):
     from toolbox.manipulation.chain import read_kinematics
@@ -321,7 +292,6 @@ __all__ = [
     "add_robot",
     "add_toolbox_packages",
     "arm_kinematics",
-    "boxes_to_sdf",
     "build_robot_diagram",
     "build_scene_model",
     "chain_joints",

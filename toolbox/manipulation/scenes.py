@@ -21,7 +21,7 @@ import numpy as np
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import SnoptSolver, SolverOptions
 
-from toolbox.manipulation.boxes import Box, BoxSet
+from toolbox.manipulation.obstacles import Box, ObstacleSet, obstacles_to_sdf
 from toolbox.manipulation.config import (
     CabinetFamily,
     ClutterFamily,
@@ -33,7 +33,6 @@ from toolbox.manipulation.config import (
 from toolbox.manipulation.features import clearance
 from toolbox.manipulation.trajopt import SafetyNetFired, safety_net
 from toolbox.manipulation.robot import ARM_URL, SceneModel, arm_kinematics, build_scene_model
-from toolbox.manipulation.robot import boxes_to_sdf
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,8 +55,8 @@ class Scene:
     def key(self) -> str:
         return f"{self.split}/{self.index}"
 
-    def box_set(self) -> BoxSet:
-        return BoxSet.from_boxes(self.boxes)
+    def obstacle_set(self) -> ObstacleSet:
+        return ObstacleSet.from_obstacles(self.boxes)
 
     def to_sdf(self) -> str:
         """Drake-loadable SDFormat of the scene's obstacles (the arm is a separate file)."""
@@ -66,7 +65,7 @@ class Scene:
             f"at the world origin; q_start={np.round(self.q_start, 6).tolist()} "
             f"q_goal={np.round(self.q_goal, 6).tolist()}"
         )
-        return boxes_to_sdf(self.boxes, model_name=f"scene_{self.split}_{self.index}", note=note)
+        return obstacles_to_sdf(self.boxes, model_name=f"scene_{self.split}_{self.index}", note=note)
 
     def as_dict(self) -> dict:
         return {
@@ -357,7 +356,7 @@ def sample_scene(
             last = str(why)
             continue
         boxes = (table, target, *obstacles)
-        box_set = BoxSet.from_boxes(boxes)
+        box_set = ObstacleSet.from_obstacles(boxes)
         if clearance(kin, q_start, box_set)[0] < rules.start_clearance_m:
             last = "start in collision"
             continue

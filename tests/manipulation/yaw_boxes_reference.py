@@ -1,4 +1,5 @@
-"""Box obstacles as plain data, and their analytic signed distance (numpy, no Drake).
+"""The yaw-only box obstacles and their signed distance as the toolbox first had them: kept as
+the reference the obstacle module is checked against, bit for bit (tests and benchmark only).
 
 Every obstacle of a scene (the table, the target, walls, roofs, clutter) is a box with a yaw
 about the world z axis. CHOMP and the features need the distance from many points to all
@@ -126,3 +127,30 @@ def signed_distance_gradient(points: np.ndarray, boxes: BoxSet, box_index: np.nd
     out[:, 1] = sin * g[:, 0] + cos * g[:, 1]
     out[:, 2] = g[:, 2]
     return out
+
+
+def boxes_to_sdf(boxes: Sequence[Box], model_name: str = "scene", note: str = "") -> str:
+    """A static SDFormat model with one collision + visual box per obstacle."""
+    lines = [
+        '<?xml version="1.0"?>',
+        f"<!-- {note} -->" if note else "<!-- toolbox manipulation scene -->",
+        '<sdf version="1.9">',
+        f'  <model name="{model_name}">',
+        "    <static>true</static>",
+        '    <link name="obstacles">',
+    ]
+    for box in boxes:
+        x, y, z = box.center_m
+        sx, sy, sz = box.size_m
+        pose = f"<pose>{x:.6f} {y:.6f} {z:.6f} 0 0 {box.yaw_rad:.6f}</pose>"
+        geometry = f"<geometry><box><size>{sx:.6f} {sy:.6f} {sz:.6f}</size></box></geometry>"
+        colour = "0.2 0.7 0.2 1" if box.name == "target" else (
+            "0.55 0.4 0.25 1" if box.name == "table" else "0.45 0.5 0.7 1"
+        )
+        lines.append(f'      <collision name="{box.name}">{pose}{geometry}</collision>')
+        lines.append(
+            f'      <visual name="{box.name}">{pose}{geometry}'
+            f"<material><diffuse>{colour}</diffuse></material></visual>"
+        )
+    lines += ["    </link>", "  </model>", "</sdf>", ""]
+    return "\n".join(lines)
