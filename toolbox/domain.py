@@ -110,6 +110,14 @@ class HasInfo(Protocol):
 
 
 @runtime_checkable
+class FixedEnvironments(Protocol):
+    """A domain whose environments come from a fixed set (problem files), not from seeds."""
+
+    def available_environments(self, split: str) -> int | None:
+        """How many environments ``split`` has; None when any number can be drawn."""
+
+
+@runtime_checkable
 class GroupedDomain(Protocol):
     """A domain whose environments come in groups (scene families, maps): comparisons are
     also reported per group, with confidence intervals that resample whole groups."""

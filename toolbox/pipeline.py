@@ -29,7 +29,7 @@ from toolbox import registry
 from toolbox import scenario as sc
 from toolbox.closed_loop import ClosedLoop, run_dagger
 from toolbox.dataset import Dataset
-from toolbox.domain import (ClosedLoopDomain, Domain, PolicyStatesDomain, ReportContext,
+from toolbox.domain import (ClosedLoopDomain, Domain, FixedEnvironments, PolicyStatesDomain, ReportContext,
                             ReportWording)
 from toolbox.evaluation import (EvaluationError, build_domain, collect, environment_seed,
                                 evaluation_key)
@@ -91,8 +91,21 @@ def prepare(scenario: sc.Scenario) -> Domain:
     Raises :class:`~toolbox.scenario.ScenarioError` (located); writes nothing."""
     try:
         domain = build_domain(scenario)
+    except sc.ScenarioError:  # a file the domain reads (a problem file) located itself
+        raise
     except ValueError as exc:  # a combination the schema alone cannot rule out
         raise sc.scenario_error(scenario, ("domain", *getattr(exc, "loc", ())), str(exc)) from None
+    if isinstance(domain, FixedEnvironments):
+        try:
+            counts = {split: domain.available_environments(split) for split in ("train", "test")}
+        except sc.ScenarioError:
+            raise
+        except ValueError as exc:
+            raise sc.scenario_error(scenario, ("domain", *getattr(exc, "loc", ())), str(exc)) from None
+        for split, available in counts.items():
+            if available is not None and getattr(scenario, split) > available:
+                raise sc.scenario_error(scenario, (split,), f"must be <= {available}: the "
+                                        f"domain's {split} split has {available} environments")
     n_library = len(domain.action_ids())
     if scenario.slots > n_library - scenario.new_actions:
         raise sc.scenario_error(scenario, ("slots",),

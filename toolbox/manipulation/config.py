@@ -22,6 +22,7 @@ from typing import Annotated, Literal
 from pydantic import BeforeValidator, Field, model_validator
 
 from toolbox.manipulation.robot_config import RobotConfig
+from toolbox.manipulation.scene_config import MoveItProblems
 from toolbox.schema import StrictModel
 
 
@@ -363,6 +364,7 @@ class ManipulationConfig(RangeModel):
 
     kind: Literal["manipulation"] = "manipulation"
     robot: RobotConfig = Field(default=RobotConfig(), description="The arm: model file, base, planned joints, tool frame (default: the shipped 7-DOF iiwa14).")
+    scenes: MoveItProblems | None = Field(default=None, description="Scenes from problem files (kind moveit_problems: MotionBenchMaker's format); None = the procedural scenes of table, target and obstacles.")
     table: TableConfig = Field(default=TableConfig(), description="The table the target and obstacles stand on.")
     target: TargetConfig = Field(default=TargetConfig(), description="The target box and the region of the table it is drawn from.")
     obstacles: ObstacleConfig = Field(default=ObstacleConfig(), description="Obstacle structure families and the extra clutter they add.")

@@ -99,9 +99,23 @@ class ManipulationDomain:
         }
 
     def environment(self, split: str, index: int, seed: np.random.SeedSequence) -> Scene:
+        if self.config.scenes is not None:  # from problem files: the seed is not needed
+            from toolbox.manipulation.problem_scenes import problem_scene
+
+            robot = self.config.robot
+            return problem_scene(self.config.scenes, split, index, self._kin.joint_names,
+                                 robot.model, robot.base_link, self._kin.tool_positions)
         scene, model = sample_scene(self.config, split, index, seed)
         self._remember(scene, model)
         return scene
+
+    def available_environments(self, split: str) -> int | None:
+        """How many environments ``split`` has (None: as many as asked, drawn from seeds)."""
+        if self.config.scenes is None:
+            return None
+        from toolbox.manipulation.problem_scenes import split_problems
+
+        return len(split_problems(self.config.scenes)[split])
 
     def evaluate(self, environment: Scene, action_ids: Sequence[str]) -> list[Evaluation]:
         seeds = self.seeds(environment)
@@ -120,7 +134,7 @@ class ManipulationDomain:
         seeds = self.seeds(environment)
         boxes = environment.obstacle_set()
         F = seed_features(self._kin, seeds.library, environment.q_goal, boxes)
-        X = context_features(self._kin, np.array(environment.target.center_m),
+        X = context_features(self._kin, environment.goal_point(),
                              environment.q_start, environment.q_goal, seeds.straight, boxes)
         return Features(X=X, F=F)
 

@@ -52,7 +52,7 @@ class Episode:
     trajectory: np.ndarray | None  # (T, joints) optimized trajectory to animate (None: the arm stays)
     failed_path: np.ndarray | None = None  # tool path of the optimized straight line, if it failed
     max_speed_rad_s: float = 1.0
-    boxes: Sequence[Box] = ()  # the scene's boxes (table, target, obstacles), for the camera
+    boxes: Sequence[Box] = ()  # the scene's obstacles (table, target, ...), for the camera
     executed_path: np.ndarray | None = None  # tool path of ``trajectory``
     executed_succeeds: bool = True  # whether ``trajectory`` is collision-free
     chosen_labels: Sequence[str] = ()  # legend text per chosen path (seed id and outcome)
@@ -70,6 +70,22 @@ def _timed(trajectory: np.ndarray, max_speed_rad_s: float, fps: float = 30.0) ->
     grid = np.arange(0.0, t[-1] + 1e-9, 1.0 / fps)
     q = np.column_stack([np.interp(grid, t, trajectory[:, j]) for j in range(trajectory.shape[1])])
     return grid, q
+
+
+def bounding_box(obstacle) -> Box:
+    """The obstacle itself if it is a box turned about z; else its world-axis-aligned bounding
+    box (the camera's line-of-sight tests work on boxes turned about z)."""
+    if isinstance(obstacle, Box) and obstacle.is_yaw_only:
+        return obstacle
+    R = obstacle.rotation()
+    if isinstance(obstacle, Box):
+        half = 0.5 * np.asarray(obstacle.size_m)
+    elif hasattr(obstacle, "length_m"):  # a cylinder along its local z
+        half = np.array([obstacle.radius_m, obstacle.radius_m, 0.5 * obstacle.length_m])
+    else:
+        half = np.full(3, obstacle.radius_m)
+    extent = np.abs(R) @ half
+    return Box(obstacle.name, tuple(obstacle.center_m), tuple(float(x) for x in 2 * extent))
 
 
 def sight_blocked(camera: np.ndarray, points: np.ndarray, boxes: Sequence[Box],
@@ -179,7 +195,8 @@ def arm_points(trajectory: np.ndarray | None, samples: int = 8,
 
 
 def _scene_camera(episode: Episode) -> CameraView:
-    target = next((b for b in episode.boxes if b.name == "target"), None)
+    boxes = [bounding_box(b) for b in episode.boxes]
+    target = next((b for b in boxes if b.name == "target"), None)
     routes = [episode.straight_path, *episode.chosen_paths]
     if episode.executed_path is not None:
         routes.append(episode.executed_path)
@@ -191,9 +208,9 @@ def _scene_camera(episode: Episode) -> CameraView:
         top = np.array(target.center_m) + [0.0, 0.0, 0.5 * target.size_m[2]]
         must_see.append(top)
     points = np.vstack([arm_points(episode.trajectory, robot=episode.robot), must_see])
-    table = next((b for b in episode.boxes if b.name == "table"), None)
+    table = next((b for b in boxes if b.name == "table"), None)
     floor = 0.0 if table is None else table.center_m[2] + 0.5 * table.size_m[2]
-    obstacles = [b for b in episode.boxes if b.name != "target"]
+    obstacles = [b for b in boxes if b.name != "target"]
     view = choose_camera(obstacles, points, np.asarray(must_see),
                          routes=np.vstack([np.asarray(r)[::3] for r in routes]), floor_z=floor)
     return view.shifted(0.2, ASPECT)
@@ -278,6 +295,7 @@ def _see_through(canvas: Canvas, episode: Episode, view: CameraView) -> None:
     hand = arm_kinematics(episode.robot).tool_positions(np.asarray(episode.trajectory)[[0, -1]])
     target = [np.array(b.center_m) + [0.0, 0.0, 0.5 * b.size_m[2]] for b in episode.boxes if b.name == "target"]
     points = np.vstack([hand, *target])
-    for box in episode.boxes:
+    boxes = [bounding_box(b) for b in episode.boxes]
+    for box in boxes:
         if box.name not in ("table", "target") and sight_blocked(view.position, points, [box]).any():
             canvas.opacity(f"scene/{match[1]}/obstacles/{match[1]}/{box.name}", 0.3)

@@ -91,14 +91,28 @@ def make_parser(plant: MultibodyPlant, robot: RobotConfig = DEFAULT_ROBOT) -> Pa
     return parser
 
 
+_PARSED: set[str] = set()
+
+
 def _parse(parser: Parser, reference: str) -> list[ModelInstanceIndex]:
+    """Parse the robot; Drake's warnings about the file are shown the first time only (a
+    worker builds the same robot for every scene)."""
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    if reference in _PARSED:
+        drake_log.setLevel(logging.ERROR)
     try:
         if reference.startswith("package://"):
-            return parser.AddModelsFromUrl(reference)
-        return parser.AddModels(str(resolve_reference(reference)))
+            models = parser.AddModelsFromUrl(reference)
+        else:
+            models = parser.AddModels(str(resolve_reference(reference)))
     except RuntimeError as error:  # Drake's parser reports a bad file as RuntimeError
         first = str(error).strip().splitlines()[0] if str(error).strip() else "cannot parse"
         raise ConfigError(("robot", "model"), f"{reference}: {first}") from None
+    finally:
+        drake_log.setLevel(level)
+    _PARSED.add(reference)
+    return models
 
 
 def _joint_motion(joint, position: float) -> RigidTransform:

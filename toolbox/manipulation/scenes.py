@@ -21,7 +21,7 @@ import numpy as np
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import SnoptSolver, SolverOptions
 
-from toolbox.manipulation.obstacles import Box, ObstacleSet, obstacles_to_sdf
+from toolbox.manipulation.obstacles import Box, Obstacle, ObstacleSet, obstacles_to_sdf
 from toolbox.manipulation.config import (
     CabinetFamily,
     ClutterFamily,
@@ -42,8 +42,8 @@ class Scene:
     split: str
     index: int
     family: str
-    boxes: tuple[Box, ...]  # table, target and obstacles
-    target: Box
+    boxes: tuple[Obstacle, ...]  # table, target and obstacles (boxes, cylinders, spheres)
+    target: Box | None  # None in scenes from problem files (their goal is a configuration)
     q_start: np.ndarray = field(repr=False)
     q_goal: np.ndarray = field(repr=False)
     p_pregrasp_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -54,6 +54,10 @@ class Scene:
     @property
     def key(self) -> str:
         return f"{self.split}/{self.index}"
+
+    def goal_point(self) -> np.ndarray:
+        """Where the task is: the target's centre, else the tool point at the goal."""
+        return np.array(self.target.center_m if self.target is not None else self.p_pregrasp_m)
 
     def obstacle_set(self) -> ObstacleSet:
         return ObstacleSet.from_obstacles(self.boxes)

@@ -1,0 +1,150 @@
+"""Scenes from MoveIt problem files (``domain.scenes: moveit_problems``), on problem files the
+test writes for the shipped iiwa: the split, the shapes, bad input located at its key, and a
+whole run from the command line."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from toolbox.domain import ConfigError
+from toolbox.manipulation.obstacles import Box, Cylinder
+from toolbox.manipulation.problem_scenes import problem_scene, shapes, split_problems
+from toolbox.manipulation.scene_config import MoveItProblems
+
+JOINTS = [f"iiwa_joint_{i}" for i in range(1, 8)]
+START = [0.0, -0.3, 0.0, -1.9, 0.0, 1.2, 0.0]
+SCENE = """\
+name: problem
+world:
+  collision_objects:
+    - id: shelf
+      header: {{frame_id: {frame}}}
+      primitives:
+        - type: box
+          dimensions: [0.3, 0.6, 0.04]
+        - type: cylinder
+          dimensions: [0.4, 0.03]
+      primitive_poses:
+        - position: [{x}, 0.0, 0.6]
+          orientation: [0, 0, 0.3826834, 0.9238795]
+        - position: [{x}, -0.35, 0.2]
+          orientation: [0, 0, 0, 1]
+"""
+
+
+def _request(goal_yaw: float, joints=JOINTS) -> str:
+    goal = [goal_yaw, 0.4, 0.0, -1.4, 0.0, 1.0, 0.0]
+    lines = ["group_name: arm", "start_state:", "  joint_state:",
+             f"    name: [{', '.join(joints)}]", f"    position: {START}",
+             "goal_constraints:", "  - joint_constraints:"]
+    for name, value in zip(joints, goal):
+        lines += [f"      - joint_name: {name}", f"        position: {value}"]
+    return "\n".join(lines) + "\n"
+
+
+def write_problems(root: Path, families=("shelf", "table"), n=5, frame="world", joints=JOINTS) -> Path:
+    for f, family in enumerate(families):
+        folder = root / family
+        folder.mkdir(parents=True)
+        for i in range(1, n + 1):
+            (folder / f"scene{i:04d}.yaml").write_text(SCENE.format(frame=frame, x=0.55 + 0.02 * i))
+            (folder / f"request{i:04d}.yaml").write_text(_request(-0.6 + 0.25 * i + f, joints))
+    return root
+
+
+def test_split_is_per_family_balanced_and_deterministic(tmp_path):
+    root = write_problems(tmp_path / "problems")
+    source = MoveItProblems(problems=str(root), train_families=("shelf", "table"),
+                            test_families=("shelf", "table"), train_fraction=0.6)
+    split = split_problems(source)
+    assert [len(split["train"]), len(split["test"])] == [6, 4]
+    assert [p.family for p in split["train"][:4]] == ["shelf", "table", "shelf", "table"]
+    names = {s: [p.name for p in split[s]] for s in split}
+    assert not set(names["train"]) & set(names["test"])
+    assert names == {s: [p.name for p in split_problems(source)[s]] for s in split}
+    other = split_problems(source.model_copy(update={"split_seed": 5}))
+    assert [p.name for p in other["train"]] != names["train"]
+    holdout = split_problems(source.model_copy(update={"train_families": ("shelf",),
+                                                       "test_families": ("table",)}))
+    assert {p.family for p in holdout["train"]} == {"shelf"} and len(holdout["train"]) == 5
+    assert {p.family for p in holdout["test"]} == {"table"} and len(holdout["test"]) == 5
+
+
+def test_a_problem_becomes_a_scene_with_its_shapes_start_and_goal(tmp_path):
+    root = write_problems(tmp_path / "problems")
+    source = MoveItProblems(problems=str(root), train_families=("shelf",), test_families=("table",))
+    scene = problem_scene(source, "test", 0, JOINTS, "model", "iiwa_link_0",
+                          lambda q: np.zeros((len(q), 3)))
+    box, cylinder = scene.boxes
+    assert isinstance(box, Box) and isinstance(cylinder, Cylinder)
+    assert box.size_m == pytest.approx((0.3, 0.6, 0.04))
+    np.testing.assert_allclose(box.rotation()[:2, 0], [np.cos(np.pi / 4), np.sin(np.pi / 4)],
+                               atol=1e-6)
+    assert (cylinder.radius_m, cylinder.length_m) == pytest.approx((0.03, 0.4))
+    np.testing.assert_allclose(scene.q_start, START)
+    assert scene.target is None and scene.family == "table"
+    assert "<cylinder>" in scene.to_sdf()
+
+
+def test_bad_problem_input_names_its_key(tmp_path):
+    root = write_problems(tmp_path / "problems")
+    with pytest.raises(ConfigError) as error:
+        split_problems(MoveItProblems(problems=str(root), train_families=("shelf", "nope")))
+    assert error.value.loc == ("scenes", "train_families") and "shelf, table" in str(error.value)
+    other = write_problems(tmp_path / "other", joints=["a", "b", "c", "d", "e", "f", "g"])
+    source = MoveItProblems(problems=str(other), train_families=("shelf",), test_families=("table",))
+    with pytest.raises(ConfigError) as error:
+        problem_scene(source, "train", 0, JOINTS, "m", None, lambda q: np.zeros((1, 3)))
+    assert error.value.loc == ("robot", "joints")
+    framed = write_problems(tmp_path / "framed", frame="camera")
+    problem = split_problems(MoveItProblems(problems=str(framed), train_families=("shelf",),
+                                            test_families=("table",)))["train"][0]
+    with pytest.raises(ConfigError) as error:
+        shapes(problem, ("world",))
+    assert error.value.loc == ("scenes", "world_frames")
+
+
+def _scenario(path: Path, problems: Path, train: int) -> Path:
+    path.write_text(f"""\
+name: problems_run
+random_seed: 3
+train: {train}
+test: 2
+slots: 2
+domain:
+  kind: manipulation
+  scenes: {{kind: moveit_problems, problems: {problems}, train_fraction: 0.5,
+            train_families: [shelf, table], test_families: [shelf, table]}}
+  seeds: {{n_left: 2, n_right: 2, n_direct: 2, n_waypoints: 12}}
+  optimizer: {{kind: chomp, max_iterations: 10}}
+  fallback: {{enabled: false}}
+methods:
+  - {{kind: static_greedy, name: static greedy}}
+  - {{kind: conseqopt_regressor, name: ConSeqOpt regression}}
+report: {{recordings: 1}}
+""")
+    return path
+
+
+def test_a_run_on_problem_files_and_a_split_too_small(tmp_path):
+    root = write_problems(tmp_path / "problems", n=3)
+    good = _scenario(tmp_path / "run.yaml", root, train=4)
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "toolbox.run", str(good), "--out", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    results = json.loads((out / "results.json").read_text())
+    assert "static greedy" in json.dumps(results["methods"] if "methods" in results else results)
+    assert (out / "index.html").is_file() and list((out / "recordings").glob("*.html"))
+    bad = _scenario(tmp_path / "bad.yaml", root, train=5)
+    failed = subprocess.run([sys.executable, "-m", "toolbox.run", str(bad), "--out",
+                             str(tmp_path / "out2")], capture_output=True, text=True, timeout=120)
+    assert failed.returncode == 2
+    assert f"{bad}:3:" in failed.stderr and "train: must be <= 4" in failed.stderr
+    assert not (tmp_path / "out2").exists()
