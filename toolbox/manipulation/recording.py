@@ -13,6 +13,7 @@ orbit. A caption and a legend are part of the page. The file opens from disk
 
 from __future__ import annotations
 
+import logging
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -234,7 +235,9 @@ def _page(episode: Episode) -> str:
     if episode.executed_path is not None:
         keys.append(Key("executed (optimized) trajectory" if episode.executed_succeeds
                         else "the arm's trajectory: slot 1 optimized (collides)", EXECUTED))
-    keys += [Key("target", TARGET, "box"), Key("obstacles", OBSTACLE, "box")]
+    if any(b.name == "target" for b in episode.boxes):
+        keys.append(Key("target", TARGET, "box"))
+    keys.append(Key("obstacles", OBSTACLE, "box"))
     labels = [(str(i + 1), _apex(p, episode.straight_path), SLOTS[i % len(SLOTS)])
               for i, p in enumerate(episode.chosen_paths)]
     target = next((b for b in episode.boxes if b.name == "target"), None)
@@ -244,6 +247,18 @@ def _page(episode: Episode) -> str:
 
 
 def _show(episode: Episode, animate: bool) -> tuple[Canvas, str]:
+    """The episode in a Meshcat; Drake's complaints about the robot's visual meshes (a texture
+    that the model's files lack) are not repeated for every recording."""
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(logging.ERROR)
+    try:
+        return _build_show(episode, animate)
+    finally:
+        drake_log.setLevel(level)
+
+
+def _build_show(episode: Episode, animate: bool) -> tuple[Canvas, str]:
     canvas = Canvas()
     view = _scene_camera(episode)
     canvas.camera(view.position, view.target)
