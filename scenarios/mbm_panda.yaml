@@ -1,5 +1,5 @@
-# The Franka Panda on all 700 MotionBenchMaker problems: half of every family trains, the other
-# half tests; 30 seeds, N = 1..5, OMPL RRTConnect (proven edges) measured on the same problems. Needs the problems and the robot once:
+# The Franka Panda on MotionBenchMaker: 20 problems of every family train and 20 others test
+# (train: 350, test: 350 uses all 700); 30 seeds, N = 1..5, OMPL RRTConnect measured beside them. Needs the problems and the robot once:
 #   python -m toolbox.datasets fetch motionbenchmaker
 name: mbm_panda
 description: >-
@@ -9,8 +9,8 @@ description: >-
   the spherized Panda; success is certified on the mesh Panda. ConSeqOpt picks which 1-5
   seeds to try.
 random_seed: 11
-train: 350
-test: 350
+train: 140
+test: 140
 slots: 5
 domain:
   kind: manipulation
