@@ -23,7 +23,7 @@ from pydantic import BeforeValidator, Field, model_validator
 
 from toolbox.manipulation.robot_config import RobotConfig
 from toolbox.manipulation.scene_config import MoveItProblems
-from toolbox.schema import StrictModel
+from toolbox.schema import ExistingFile, StrictModel
 
 
 def _list_to_tuple(value: object) -> object:
@@ -226,6 +226,7 @@ class SeedLibraryConfig(StrictModel):
     n_direct: int = Field(default=0, ge=0, description="Seeds with no posture waypoint: start, exploration point, goal (after the right ones).")
     left_posture_rad: Joints | None = Field(default=None, description="The left-arm posture waypoint (planned joints); None = the shipped iiwa14's. Other robots name theirs, or use n_direct seeds only.")
     right_posture_rad: Joints | None = Field(default=None, description="The right-arm posture waypoint; None = the left one mirrored for the shipped iiwa14.")
+    library_file: ExistingFile | None = Field(default=None, description="A seed library learned from data (python -m toolbox.manipulation.data_library): its seeds data_00... follow the others.")
     turn_postures_with_start: bool = Field(default=True, description="Turn both postures with the start's first joint, so the prefix stays short whatever the start's yaw.")
     perturbation_scale_rad: float = Field(default=0.6, ge=0.0, description="Standard deviation, per joint, of the fixed exploration offsets, in radians.")
     library_seed: int = Field(default=20120613, ge=0, description="Random seed of the exploration offsets, so seed i means the same in every scene.")
@@ -233,8 +234,8 @@ class SeedLibraryConfig(StrictModel):
 
     @model_validator(mode="after")
     def _some_seed(self) -> SeedLibraryConfig:
-        if self.n_left + self.n_right + self.n_direct < 1:
-            raise ValueError("seeds: n_left + n_right + n_direct must be >= 1")
+        if self.n_left + self.n_right + self.n_direct < 1 and self.library_file is None:
+            raise ValueError("seeds: n_left + n_right + n_direct must be >= 1, or name a library_file")
         return self
 
 

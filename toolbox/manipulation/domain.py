@@ -80,12 +80,22 @@ class ManipulationDomain:
         self.random_seed = random_seed
         self._kin = arm_kinematics(config.robot)
         self._postures = seed_postures(config, self._kin.n_joints)
+        self._data, self._data_sha = None, None
+        if config.seeds.library_file is not None:
+            from toolbox.manipulation.data_library import load
+
+            try:
+                fractions, residuals, self._data_sha = load(config.seeds.library_file,
+                                                            self._kin.joint_names)
+            except (OSError, ValueError) as error:
+                raise ConfigError(("seeds", "library_file"), str(error)) from None
+            self._data = (fractions, residuals)
         self._models: OrderedDict[str, SceneModel] = OrderedDict()
 
     # -- Domain protocol -------------------------------------------------------------------
 
     def action_ids(self) -> list[str]:
-        return seed_ids(self.config.seeds)
+        return seed_ids(self.config.seeds, 0 if self._data is None else len(self._data[1]))
 
     def reference_ids(self) -> list[str]:
         return [STRAIGHT_LINE] + ([FALLBACK] if self.config.fallback.enabled else [])
@@ -96,6 +106,7 @@ class ManipulationDomain:
             "version": DOMAIN_VERSION,
             "random_seed": self.random_seed,
             "config": self.config.model_dump(mode="json"),
+            **({"library_sha256": self._data_sha} if self._data_sha else {}),
         }
 
     def environment(self, split: str, index: int, seed: np.random.SeedSequence) -> Scene:
@@ -144,7 +155,7 @@ class ManipulationDomain:
         """The scene's straight-line seed and its library seeds (in ``action_ids`` order)."""
         n = self.config.seeds.n_waypoints
         library = build_library(self.config.seeds, environment.q_start, environment.q_goal,
-                                self._kin.q_lower, self._kin.q_upper, self._postures)
+                                self._kin.q_lower, self._kin.q_upper, self._postures, self._data)
         return Seeds(straight=straight_line(environment.q_start, environment.q_goal, n),
                      library=tuple(library))
 

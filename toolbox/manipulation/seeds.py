@@ -72,11 +72,12 @@ class Seeds:
             raise ValueError(f"unknown seed id {action_id!r}; choose from {self.ids()}") from None
 
 
-def seed_ids(config: SeedLibraryConfig) -> list[str]:
+def seed_ids(config: SeedLibraryConfig, n_data: int = 0) -> list[str]:
+    """Action ids: left, right and direct seeds, then ``n_data`` seeds of the library file."""
     left = [f"left_{i:02d}" for i in range(config.n_left)]
     right = [f"right_{i:02d}" for i in range(config.n_right)]
     direct = [f"direct_{i:02d}" for i in range(config.n_direct)]
-    return left + right + direct
+    return left + right + direct + [f"data_{i:02d}" for i in range(n_data)]
 
 
 def exploration_offsets(config: SeedLibraryConfig, n_joints: int = 7) -> np.ndarray:
@@ -123,15 +124,17 @@ def build_library(
     q_lower: np.ndarray,
     q_upper: np.ndarray,
     postures: tuple | None = None,
+    data: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> list[Seed]:
     """The library's seeds for one scene, in :func:`seed_ids` order. ``postures``: the robot's
-    (left, right) posture waypoints; None = the shipped iiwa14's."""
+    (left, right) posture waypoints; None = the shipped iiwa14's. ``data``: the knots' fractions
+    and residuals of a learned library (:mod:`toolbox.manipulation.data_library`)."""
     offsets = exploration_offsets(config, len(q_start))
     left, right = postures_for_start(q_start, postures, config.turn_postures_with_start)
     midpoint = 0.5 * (q_start + q_goal)
     margin = 0.02
     seeds = []
-    for i, action_id in enumerate(seed_ids(config)):
+    for i, action_id in enumerate(seed_ids(config)):  # the library file's seeds come after
         side = 1.0 if i < config.n_left else (-1.0 if i < config.n_left + config.n_right else 0.0)
         explore = np.clip(midpoint + offsets[i], q_lower + margin, q_upper - margin)
         if side == 0.0:
@@ -141,4 +144,12 @@ def build_library(
             vertices = np.stack([q_start, posture, explore, q_goal])
         seeds.append(Seed(action_id, resample_path(vertices, config.n_waypoints), explore,
                           side, vertices))
+    if data is not None:
+        fractions, residuals = data
+        line = (1.0 - fractions)[:, None] * q_start + fractions[:, None] * q_goal
+        for i, residual in enumerate(residuals):
+            knots = np.clip(line + residual, q_lower + margin, q_upper - margin)
+            vertices = np.vstack([q_start, knots, q_goal])
+            seeds.append(Seed(f"data_{i:02d}", resample_path(vertices, config.n_waypoints),
+                              knots[len(knots) // 2], 0.0, vertices))
     return seeds
