@@ -51,12 +51,12 @@ def _scalar(evaluation, name: str) -> float:
     return float(value[0]) if value is not None else float("nan")
 
 
-def _independent(scene, evaluations, step_rad: float) -> list[bool]:
+def _independent(scene, evaluations, step_rad: float, robot) -> list[bool]:
     """For each successful evaluation: does a fresh checker at ``step_rad`` find a collision?"""
     from toolbox.manipulation.collision import independent_check
 
     sdf = scene.to_sdf()
-    return [independent_check(sdf, e.arrays["trajectory"], step_rad) is not None
+    return [independent_check(sdf, e.arrays["trajectory"], step_rad, robot) is not None
             for e in evaluations if e.success]
 
 
@@ -76,7 +76,7 @@ def _evaluate_scene(task: tuple[str, int, int, bool, float]) -> dict:
     t_features = time.perf_counter() - t1
     checked = evaluations + ([fallback] if fallback is not None else [])
     t2 = time.perf_counter()
-    independent = _independent(scene, checked, independent_step) if independent_step else []
+    independent = _independent(scene, checked, independent_step, domain.config.robot) if independent_step else []
     return {
         "family": scene.family,
         "success": [e.success for e in evaluations],
@@ -254,6 +254,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=2012)
     parser.add_argument("--config", default="{}",
                         help="JSON overrides of the manipulation section (without optimizer)")
+    parser.add_argument("--scenario", help="take the manipulation section (robot, scenes, seeds) "
+                        "from this scenario file, e.g. scenarios/mbm_panda_quick.yaml")
     parser.add_argument("--chomp", default="{}", help="JSON overrides of the CHOMP settings")
     parser.add_argument("--trajopt", default="{}",
                         help="JSON overrides of the KinematicTrajectoryOptimization settings")
@@ -265,6 +267,15 @@ def main() -> None:
     parser.add_argument("--json", help="also write the figures to this file")
     args = parser.parse_args()
     base = json.loads(args.config)
+    if args.scenario:
+        from toolbox.scenario import load_scenario
+
+        section = load_scenario(args.scenario).domain.model_dump(mode="json")
+        chomp = section.pop("optimizer")
+        args.chomp = json.dumps({**{k: v for k, v in chomp.items() if k != "kind"},
+                                 **json.loads(args.chomp)})
+        base = {**section, **base}
+        base.pop("kind", None)
     if not args.fallback:
         base.setdefault("fallback", {"enabled": False})
     results = []

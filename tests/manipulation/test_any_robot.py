@@ -210,6 +210,22 @@ def test_bad_robot_input_names_the_key(robots, tmp_path):
     assert error.value.loc == ("robot", "model")
 
 
+def test_disabled_collision_pairs_are_filtered_and_checked(robots):
+    from toolbox.manipulation.robot import build_scene_model
+
+    base = robots["toy urdf"]
+    model = build_scene_model(None, 0.02, base.model_copy(
+        update={"disable_collisions": (("l1", "l2"),)}))
+    plant = model.plant
+    l1, l2 = (plant.GetBodyByName(n, model.arm) for n in ("l1", "l2"))
+    assert model.checker.IsCollisionFilteredBetween(l1, l2)
+    assert not model.checker.IsCollisionFilteredBetween(l1, plant.GetBodyByName("l4", model.arm))
+    with pytest.raises(ConfigError) as error:
+        build_scene_model(None, 0.02, base.model_copy(
+            update={"disable_collisions": (("l1", "l2"), ("l1", "nope"))}))
+    assert error.value.loc == ("robot", "disable_collisions", 1)
+
+
 def test_limit_overrides_reach_the_plant(robots):
     base = robots["toy urdf"]
     robot = base.model_copy(update={"velocity_limits_rad_s": (0.5, 0.6, 0.7, 0.8),

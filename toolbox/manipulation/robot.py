@@ -258,14 +258,20 @@ def build_scene_model(scene_sdf: str | None, edge_step_rad: float,
         self_collision_padding=0.0,
         implicit_context_parallelism=Parallelism(1),
     )
-    if robot.srdf is not None:
+    plant = checker.plant()
+    if robot.srdf is not None:  # an SRDF may name links the model lacks: skipped
         from toolbox.manipulation.srdf import disabled_pairs
 
-        plant = checker.plant()
         for a, b in disabled_pairs(resolve_reference(robot.srdf)):
             if plant.HasBodyNamed(a, arm) and plant.HasBodyNamed(b, arm):
                 checker.SetCollisionFilteredBetween(plant.GetBodyByName(a, arm),
                                                     plant.GetBodyByName(b, arm), True)
+    for i, pair in enumerate(robot.disable_collisions):
+        for name in pair:
+            if not plant.HasBodyNamed(name, arm):
+                raise ConfigError(("robot", "disable_collisions", i), f"no body {name!r} in "
+                                  f"{robot.model}")
+        checker.SetCollisionFilteredBetween(*(plant.GetBodyByName(n, arm) for n in pair), True)
     model = checker.model()
     checker_context = checker.MakeStandaloneModelContext()
     return SceneModel(

@@ -73,6 +73,7 @@ class RobotConfig(StrictModel):
     held_positions: dict[str, float] = Field(default_factory=dict, description="Positions (rad or m) at which movable joints that are not planned are welded; an unplanned joint not listed is welded at 0 (clipped into its limits).")
     tool_frame: str | None = Field(default="gripper_tcp", description="Frame whose origin is the tool point (pre-grasp IK, features, pictures); None = the last planned joint's child body.")
     srdf: FileReference | None = Field(default=None, description="SRDF file whose disable_collisions pairs are filtered from self-collision checks.")
+    disable_collisions: Annotated[tuple[Annotated[tuple[str, str], BeforeValidator(_list_to_tuple)], ...], BeforeValidator(_list_to_tuple)] = Field(default=(), description="More pairs of robot bodies [a, b] whose collisions are filtered (beside the SRDF's), e.g. two parts of a wrist whose models overlap.")
     collision_spheres: FileReference | None = Field(default=None, description="A spherized model of the same robot (same body names) whose sphere collision geometry CHOMP uses; None = spheres generated from the model's collision geometry. Success is always decided on the model's own geometry.")
     position_lower_rad: Floats | None = Field(default=None, description="Lower position limits of the planned joints, overriding the model's.")
     position_upper_rad: Floats | None = Field(default=None, description="Upper position limits of the planned joints, overriding the model's.")
