@@ -62,3 +62,50 @@ evaluation:
   closed_loop_slots: [5, 10, 30]
 report:
   recordings: 1
+  paper:  # the paper beside us (toolbox.paper_claims): ours is read from results.json
+    source: >-
+      Dey, Liu, Hebert, Bagnell: Contextual Sequence Prediction with Application to Control
+      Library Optimization (RSS 2012), Sec. V-B: a rover on an overhead map of Fort Hood, TX,
+      Algorithm 1 with online linear SVMs on texton histograms against Green-Kelly path sets,
+      580 runs, N = 30 (the paper has no terrain regimes)
+    claims:
+      - claim: ConSeqOpt with the paper's learner (online SVM per slot) costs less to traverse than Green–Kelly at N = 30
+        paper: 9.6% lower cost of traversal over 580 runs
+        ours:
+          - {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_vs_baseline, n: 30}
+          - {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_success, n: 30}
+          - {method: green_kelly, metric: closed_loop_success, n: 30}
+        checks:
+          - quantity: {method: "ConSeqOpt (SVM, paper)", metric: closed_loop_vs_baseline, n: 30}
+            below: 0
+        verdict: not_reproduced
+        reason: >-
+          On terrain regimes too the paper's learner costs more than Green–Kelly at N = 30; our
+          maps, rover and texton set are not the paper's.
+      - claim: ConSeqOpt lowers the cost of traversal against Green–Kelly at N = 30
+        paper: 9.6% lower cost of traversal over 580 runs (Algorithm 1, SVM)
+        ours:
+          - {method: ConSeqOpt regression, metric: closed_loop_vs_baseline, n: 30}
+          - {method: ConSeqOpt regression, metric: closed_loop_success, n: 30}
+          - {method: green_kelly, metric: closed_loop_success, n: 30}
+        checks:
+          - quantity: {method: ConSeqOpt regression, metric: closed_loop_vs_baseline, n: 30}
+            below: 0
+        verdict: reproduced
+        reason: >-
+          With Algorithm 2 (ridge regression on per-path features in the rover's frame), not
+          with the paper's learner.
+      - claim: "Not in the paper: does the context beat the best fixed list learned from the same data?"
+        paper: not measured (the paper compares with Green–Kelly only)
+        ours:
+          - {method: ConSeqOpt regression, metric: closed_loop_vs_fixed, n: 5}
+          - {method: ConSeqOpt regression, metric: closed_loop_vs_fixed, n: 10}
+          - {method: ConSeqOpt regression, metric: closed_loop_vs_fixed, n: 30}
+          - {method: static greedy, metric: closed_loop_success, n: 30}
+        checks:
+          - quantity: {method: ConSeqOpt regression, metric: closed_loop_vs_fixed, n: 30}
+            below: 0
+        verdict: not_comparable
+        reason: >-
+          The paper has no such baseline. On terrain regimes, where one fixed list of 30 leaves
+          room, the learned list beats the fixed list at N = 30 as well as at small N.
