@@ -110,6 +110,18 @@ class HasInfo(Protocol):
 
 
 @runtime_checkable
+class QueriesFromFiles(Protocol):
+    """A domain that builds one query's environment from files (``toolbox.plan MODEL FILE...``)
+    and can record what a query did."""
+
+    def query_environment(self, files: list[str], start: Any = None, goal: Any = None) -> Any:
+        """The environment of ``files``; ``ValueError`` naming the parameter for bad input."""
+
+    def record_query(self, environment: Any, result: Any, path: str) -> Any:
+        """Write a recording of ``result`` (a :class:`~toolbox.model.PlanResult`) to ``path``."""
+
+
+@runtime_checkable
 class FixedEnvironments(Protocol):
     """A domain whose environments come from a fixed set (problem files), not from seeds."""
 

@@ -53,7 +53,7 @@ def write_problems(root: Path, families=("shelf", "table"), n=5, frame="world", 
         folder = root / family
         folder.mkdir(parents=True)
         for i in range(1, n + 1):
-            (folder / f"scene{i:04d}.yaml").write_text(SCENE.format(frame=frame, x=0.55 + 0.02 * i))
+            (folder / f"scene{i:04d}.yaml").write_text(SCENE.format(frame=frame, x=0.85 + 0.02 * i))
             (folder / f"request{i:04d}.yaml").write_text(_request(-0.6 + 0.25 * i + f, joints))
     return root
 
@@ -142,6 +142,22 @@ def test_a_run_on_problem_files_and_a_split_too_small(tmp_path):
     results = json.loads((out / "results.json").read_text())
     assert "static greedy" in json.dumps(results["methods"] if "methods" in results else results)
     assert (out / "index.html").is_file() and list((out / "recordings").glob("*.html"))
+    # the saved model answers a query given as files, and records it
+    scene, request = root / "table" / "scene0002.yaml", root / "table" / "request0002.yaml"
+    plan = [sys.executable, "-m", "toolbox.plan", str(out / "model"), str(scene), str(request)]
+    done = subprocess.run(plan + ["--meshcat", str(tmp_path / "q.html")], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode in (0, 1), done.stderr[-2000:]
+    assert "listed" in done.stdout and (tmp_path / "q.html").stat().st_size > 100_000
+    blocked = tmp_path / "blocked.yaml"  # a box around the arm's base: the start collides
+    blocked.write_text(SCENE.format(frame="world", x=0.0).replace("[0.3, 0.6, 0.04]", "[0.6, 0.6, 0.6]"))
+    for files, extra, message in (
+            ([scene, request], ["--start", "9,0,0,0,0,0,0"], "'start' parameter is outside the joint limits"),
+            ([scene, request], ["--goal", "1,2"], "'goal' parameter must be 7 finite joint positions"),
+            ([blocked, request], [], "'start' configuration is in collision")):
+        failed = subprocess.run(plan[:4] + [str(f) for f in files] + extra, capture_output=True,
+                                text=True, timeout=300)
+        assert failed.returncode == 2 and message in failed.stderr, (extra, failed.stderr[-500:])
     bad = _scenario(tmp_path / "bad.yaml", root, train=5)
     failed = subprocess.run([sys.executable, "-m", "toolbox.run", str(bad), "--out",
                              str(tmp_path / "out2")], capture_output=True, text=True, timeout=120)

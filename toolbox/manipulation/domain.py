@@ -120,6 +120,18 @@ class ManipulationDomain:
         self._remember(scene, model)
         return scene
 
+    def query_environment(self, files: list[str], start=None, goal=None) -> Scene:
+        """One query's scene from a MoveIt scene + request (start and goal checked)."""
+        from toolbox.manipulation.queries import query_scene
+
+        return query_scene(self, files, start, goal)
+
+    def record_query(self, environment: Scene, result, path: str):
+        """A meshcat recording of what one query listed, tried and executed."""
+        from toolbox.manipulation.queries import record_query
+
+        return record_query(self, environment, result, path)
+
     def available_environments(self, split: str) -> int | None:
         """How many environments ``split`` has (None: as many as asked, drawn from seeds)."""
         if self.config.scenes is None:

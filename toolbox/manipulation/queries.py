@@ -1,0 +1,88 @@
+"""One planning query from files, for ``toolbox.plan`` and ``Planner.plan``: a MoveIt planning
+scene and motion-plan request (MotionBenchMaker's format) make one environment, with the
+start and goal checked before anything is planned; and a meshcat recording of what the query
+did.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from toolbox.manipulation.problem_scenes import shapes
+from toolbox.manipulation.scenes import Scene
+
+WORLD_FRAMES = ("world", "/world", "")
+
+
+def _joints(name: str, value, n: int) -> np.ndarray:
+    q = np.asarray(value, dtype=float).ravel()
+    if q.shape != (n,) or not np.all(np.isfinite(q)):
+        raise ValueError(f"The {name!r} parameter must be {n} finite joint positions. Got {value!r}.")
+    return q
+
+
+def query_scene(domain, files: list[str], start=None, goal=None) -> Scene:
+    """The environment of ``files`` = ``[scene.yaml, request.yaml]`` (MoveIt format); ``start``
+    and ``goal`` override the request's. ``ValueError`` naming the parameter when the start or
+    goal is outside the joint limits or in collision, or the files are not a problem."""
+    from toolbox.datasets import read_problem
+
+    if len(files) != 2:
+        raise ValueError("The 'files' parameter must be [SCENE.yaml, REQUEST.yaml] (a MoveIt "
+                         f"planning scene and a motion-plan request). Got {len(files)} file(s).")
+    problem = read_problem(*files)
+    kin, robot = domain._kin, domain.config.robot
+    names = kin.joint_names
+    q_start = (_joints("start", start, kin.n_joints) if start is not None
+               else problem.start_positions(names))
+    q_goal = _joints("goal", goal, kin.n_joints) if goal is not None else problem.goal_positions(names)
+    frames = (*WORLD_FRAMES, *((robot.base_link,) if robot.base_link else ()))
+    scene = Scene(split="query", index=0, family=problem.family, boxes=shapes(problem, frames),
+                  target=None, q_start=q_start, q_goal=q_goal,
+                  p_pregrasp_m=tuple(float(x) for x in kin.tool_positions(q_goal[None])[0]),
+                  robot_model=robot.model)
+    model = domain.scene_model(scene)
+    for name, q in (("start", q_start), ("goal", q_goal)):
+        outside = np.flatnonzero((q < kin.q_lower - 1e-9) | (q > kin.q_upper + 1e-9))
+        if outside.size:
+            j = int(outside[0])
+            raise ValueError(f"The {name!r} parameter is outside the joint limits: {names[j]} = "
+                             f"{q[j]:.4g}, limits [{kin.q_lower[j]:.4g}, {kin.q_upper[j]:.4g}].")
+        if not model.checker.CheckConfigCollisionFree(q):
+            clearance = model.checker.CalcRobotClearance(q, 0.0)
+            d = np.asarray(clearance.distances())
+            k = int(np.argmin(d)) if d.size else None
+            pair = "" if k is None else (
+                f": {model.plant.get_body(clearance.robot_indices()[k]).name()} and "
+                f"{model.plant.get_body(clearance.other_indices()[k]).name()}, {1e3 * d[k]:.1f} mm")
+            raise ValueError(f"The {name!r} configuration is in collision{pair}.")
+    return scene
+
+
+def record_query(domain, scene: Scene, result, path: str | Path) -> Path:
+    """A meshcat recording of one query: the listed seeds, the executed trajectory."""
+    from toolbox.manipulation.recording import Episode, record_episode
+
+    seeds = domain.seeds(scene)
+    outcome = {a: a == result.action for a in result.tried}
+    trajectory = result.trajectory if result.success else None
+    lines = [f"Listed: {', '.join(result.actions)}.",
+             f"Tried in order: {', '.join(result.tried)}; " +
+             (f"{result.action} succeeded." if result.success else "none succeeded.")]
+    episode = Episode(
+        scene_sdf=scene.to_sdf(), boxes=scene.boxes,
+        library_paths=[domain.tool_path(s.waypoints) for s in seeds.library],
+        straight_path=domain.tool_path(seeds.straight.waypoints),
+        chosen_paths=[domain.tool_path(seeds.by_id(a).waypoints) for a in result.actions],
+        chosen_labels=[f"{a} ({'succeeds' if outcome.get(a) else 'collides' if a in outcome else 'not tried'})"
+                       for a in result.actions],
+        trajectory=trajectory, max_speed_rad_s=domain.config.max_speed_rad_s,
+        executed_path=None if trajectory is None else domain.tool_path(trajectory),
+        executed_succeeds=bool(result.success), title=f"Query ({scene.family})",
+        caption=lines, robot=domain.config.robot)
+    return record_episode(episode, path)
+
+
+__all__ = ["query_scene", "record_query"]
