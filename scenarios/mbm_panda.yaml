@@ -38,3 +38,18 @@ methods:
 report:
   recordings: 3
   fallback_action: rrt_connect
+  paper:  # published figures on these problems, beside ours (read from results.json)
+    source: >-
+      MotionBenchMaker (Chamzas et al., RA-L 2022), Panda problems; VAMP (Thomason, Kingston,
+      Kavraki, ICRA 2024) published its RRTConnect on them. Published figures, not measured here.
+    claims:
+      - claim: VAMP's RRTConnect (SIMD collision checking on spheres) solves nearly every problem in microseconds
+        paper: 699 / 700 problems solved, median 99 µs including simplification (Ryzen 9 7950X, one core); published, not measured here
+        ours:
+          - {method: RRTConnect fallback, metric: failures, k: 1}
+          - {method: RRTConnect fallback, metric: best_cost, k: 1}
+        verdict: not_comparable
+        reason: >-
+          A published figure on other hardware with another collision checker (spheres, SIMD);
+          ours is OMPL RRTConnect with every motion proven free on the Panda's meshes by Drake,
+          under a budget of collision queries, on the test half of the problems.
