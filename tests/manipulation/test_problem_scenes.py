@@ -164,3 +164,45 @@ def test_a_run_on_problem_files_and_a_split_too_small(tmp_path):
     assert failed.returncode == 2
     assert f"{bad}:3:" in failed.stderr and "train: must be <= 4" in failed.stderr
     assert not (tmp_path / "out2").exists()
+
+
+def test_a_small_panda_run_on_motionbenchmaker(tmp_path):
+    """The MotionBenchMaker Panda end to end (skipped where the dataset was never fetched)."""
+    from toolbox.datasets import DatasetNotFound, dataset_path
+
+    try:
+        dataset_path("motionbenchmaker")
+    except DatasetNotFound:
+        pytest.skip("python -m toolbox.datasets fetch motionbenchmaker was not run here")
+    scenario = tmp_path / "panda.yaml"
+    scenario.write_text("""\
+name: panda_small
+random_seed: 1
+train: 3
+test: 2
+slots: 2
+domain:
+  kind: manipulation
+  robot:
+    model: dataset://motionbenchmaker/panda/panda.urdf
+    packages: {meshes: dataset://motionbenchmaker/panda/meshes}
+    base_link: panda_link0
+    tool_frame: null
+    srdf: dataset://motionbenchmaker/panda/panda.srdf
+    collision_spheres: dataset://motionbenchmaker/panda/panda_spherized.urdf
+  scenes: {kind: moveit_problems, train_families: [table_pick], test_families: [table_pick]}
+  seeds: {n_left: 0, n_right: 0, n_direct: 4, n_waypoints: 16}
+  optimizer: {kind: chomp, max_iterations: 20}
+  fallback: {enabled: false}
+methods:
+  - {kind: static_greedy, name: static greedy}
+  - {kind: conseqopt_regressor, name: ConSeqOpt regression}
+report: {recordings: 0}
+""")
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "toolbox.run", str(scenario), "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    results = json.loads((out / "results.json").read_text())
+    assert results["action_ids"] == ["direct_00", "direct_01", "direct_02", "direct_03", "straight_line"]
+    assert results["sizes"]["test"] == 2 and "static greedy" in results["methods"]
