@@ -36,4 +36,4 @@ methods:
   - {kind: oracle, actions: library, name: oracle (best of 30)}
   - {kind: oracle, name: oracle (best of everything)}
 report:
-  recordings: 3
+  recordings: 1  # a Panda recording is about 15 MB (its visual meshes inlined)
