@@ -74,6 +74,11 @@ class ManipulationDomain:
 
     report_wording = {"cost_label": "execution time", "cost_unit": "s"}
     """A seed's cost is the execution time of its final path at ``max_speed_rad_s``."""
+    secondary_measures = {"proxy_raw_s": "1 rad/s proxy, raw (s)",
+                          "toppra_s": "TOPPRA duration, post-processed (s)",
+                          "toppra_raw_s": "TOPPRA duration, raw (s)"}
+    """Execution time measured the other ways (``SecondaryMeasures``): the raw optimizer path's
+    proxy, and time-parameterized (TOPPRA) durations of the final and of the raw path."""
 
     def __init__(self, config: ManipulationConfig, random_seed: int) -> None:
         self.config = config
@@ -120,11 +125,16 @@ class ManipulationDomain:
         self._remember(scene, model)
         return scene
 
-    def query_environment(self, files: list[str], start=None, goal=None) -> Scene:
-        """One query's scene from a MoveIt scene + request (start and goal checked)."""
-        from toolbox.manipulation.queries import query_scene
+    def query_environment(self, files: list[str] | None = None, start=None, goal=None,
+                          diagram=None) -> Scene:
+        """One query's scene from a MoveIt scene + request, or from a Drake ``RobotDiagram``
+        holding the robot and the obstacles (then ``start`` and ``goal`` are needed); the start
+        and goal are checked against the limits and for collision."""
+        from toolbox.manipulation.queries import diagram_scene, query_scene
 
-        return query_scene(self, files, start, goal)
+        if diagram is not None:
+            return diagram_scene(self, diagram, start, goal)
+        return query_scene(self, files or [], start, goal)
 
     def record_query(self, environment: Scene, result, path: str):
         """A meshcat recording of what one query listed, tried and executed."""

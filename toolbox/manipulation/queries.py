@@ -6,6 +6,7 @@ did.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +44,13 @@ def query_scene(domain, files: list[str], start=None, goal=None) -> Scene:
                   target=None, q_start=q_start, q_goal=q_goal,
                   p_pregrasp_m=tuple(float(x) for x in kin.tool_positions(q_goal[None])[0]),
                   robot_model=robot.model)
+    return _checked(domain, scene)
+
+
+def _checked(domain, scene: Scene) -> Scene:
+    """``scene`` once its start and goal are inside the joint limits and collision-free."""
+    kin, names = domain._kin, domain._kin.joint_names
+    q_start, q_goal = scene.q_start, scene.q_goal
     model = domain.scene_model(scene)
     for name, q in (("start", q_start), ("goal", q_goal)):
         outside = np.flatnonzero((q < kin.q_lower - 1e-9) | (q > kin.q_upper + 1e-9))
@@ -59,6 +67,59 @@ def query_scene(domain, files: list[str], start=None, goal=None) -> Scene:
                 f"{model.plant.get_body(clearance.other_indices()[k]).name()}, {1e3 * d[k]:.1f} mm")
             raise ValueError(f"The {name!r} configuration is in collision{pair}.")
     return scene
+
+
+def diagram_scene(domain, diagram, start, goal) -> Scene:
+    """The scene of a Drake ``RobotDiagram`` (plant + scene graph) that holds the bundle's robot
+    and the obstacles: every proximity geometry that is not the robot's becomes an obstacle
+    (boxes, cylinders and spheres, with their poses in the diagram's default context)."""
+    from pydrake.geometry import Box as BoxShape
+    from pydrake.geometry import Cylinder as CylinderShape
+    from pydrake.geometry import Role
+    from pydrake.geometry import Sphere as SphereShape
+    from pydrake.math import RotationMatrix
+
+    from toolbox.manipulation.obstacles import Box, Cylinder, Sphere
+
+    kin = domain._kin
+    plant = diagram.plant()
+    missing = [j for j in kin.joint_names if not plant.HasJointNamed(j)]
+    if missing:
+        raise ValueError(f"The 'diagram' parameter's robot does not match the model's: it has no "
+                         f"joint {missing[0]!r} (the model plans {', '.join(kin.joint_names)}).")
+    robot = plant.GetJointByName(kin.joint_names[0]).model_instance()
+    context = diagram.CreateDefaultContext()
+    scene_graph = diagram.scene_graph()
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+    inspector = query.inspector()
+    obstacles = []
+    for geometry in inspector.GetAllGeometryIds(Role.kProximity):
+        body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
+        if body is not None and body.model_instance() == robot:
+            continue
+        X = query.GetPoseInWorld(geometry)
+        center = tuple(float(x) for x in X.translation())
+        q = RotationMatrix(X.rotation()).ToQuaternion()
+        wxyz = (q.w(), q.x(), q.y(), q.z())
+        label = re.sub(r"[^A-Za-z0-9_]+", "_", inspector.GetName(geometry).split("::")[-1])
+        shape, name = inspector.GetShape(geometry), f"{label}_{len(obstacles)}"
+        if isinstance(shape, BoxShape):
+            obstacles.append(Box(name, center, (shape.width(), shape.depth(), shape.height()),
+                                 quaternion_wxyz=wxyz))
+        elif isinstance(shape, CylinderShape):
+            obstacles.append(Cylinder(name, center, shape.radius(), shape.length(), wxyz))
+        elif isinstance(shape, SphereShape):
+            obstacles.append(Sphere(name, center, shape.radius()))
+        else:
+            raise ValueError(f"The 'diagram' parameter holds a {type(shape).__name__} "
+                             f"({inspector.GetName(geometry)}); obstacles must be boxes, "
+                             "cylinders or spheres.")
+    q_start, q_goal = _joints("start", start, kin.n_joints), _joints("goal", goal, kin.n_joints)
+    return _checked(domain, Scene(
+        split="query", index=0, family="diagram", boxes=tuple(obstacles), target=None,
+        q_start=q_start, q_goal=q_goal,
+        p_pregrasp_m=tuple(float(x) for x in kin.tool_positions(q_goal[None])[0]),
+        robot_model=domain.config.robot.model))
 
 
 def record_query(domain, scene: Scene, result, path: str | Path) -> Path:
@@ -85,4 +146,4 @@ def record_query(domain, scene: Scene, result, path: str | Path) -> Path:
     return record_episode(episode, path)
 
 
-__all__ = ["query_scene", "record_query"]
+__all__ = ["diagram_scene", "query_scene", "record_query"]

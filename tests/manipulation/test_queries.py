@@ -1,0 +1,42 @@
+"""A query's scene from a Drake diagram: the obstacles are read back from its scene graph,
+the robot must be the model's, the start and goal are checked."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.manipulation.toy_robots import write_toy_robots
+from toolbox.manipulation.domain import ManipulationDomain
+from toolbox.manipulation.obstacles import signed_distance
+from toolbox.manipulation.robot import build_robot_diagram
+from toolbox.manipulation.robot_config import RobotConfig
+
+
+def test_a_diagram_gives_the_scene_its_obstacles_and_plans(known_scene, small_config):
+    scene, _ = known_scene
+    domain = ManipulationDomain(small_config, random_seed=0)
+    diagram, _ = build_robot_diagram(scene.to_sdf())
+    query = domain.query_environment(diagram=diagram, start=scene.q_start, goal=scene.q_goal)
+    assert len(query.boxes) == len(scene.boxes)
+    points = np.random.default_rng(0).uniform([0, -0.6, -0.1], [1.2, 0.6, 1.2], size=(400, 3))
+    d_query = np.sort(signed_distance(points, query.obstacle_set())[0], axis=1)
+    d_scene = np.sort(signed_distance(points, scene.obstacle_set())[0], axis=1)
+    np.testing.assert_allclose(d_query, d_scene, atol=2e-6)  # the SDF text keeps 6 decimals
+    evaluation = domain.evaluate(query, ["straight_line"])[0]
+    assert evaluation.arrays["trajectory"].shape[1] == 7
+    with pytest.raises(ValueError, match="'goal' parameter must be 7 finite"):
+        domain.query_environment(diagram=diagram, start=scene.q_start, goal=None)
+    far = scene.q_goal.copy()
+    far[1] = 9.0
+    with pytest.raises(ValueError, match="'goal' parameter is outside the joint limits"):
+        domain.query_environment(diagram=diagram, start=scene.q_start, goal=far)
+
+
+def test_a_diagram_with_another_robot_is_refused(small_config, tmp_path):
+    urdf, _ = write_toy_robots(tmp_path)
+    diagram, _ = build_robot_diagram(None, RobotConfig(model=str(urdf), base_link="base",
+                                                       tool_frame=None))
+    domain = ManipulationDomain(small_config, random_seed=0)
+    with pytest.raises(ValueError, match="robot does not match the model's: it has no joint 'iiwa_joint_1'"):
+        domain.query_environment(diagram=diagram, start=np.zeros(7), goal=np.zeros(7))
