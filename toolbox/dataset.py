@@ -1,12 +1,15 @@
 """One split of evaluations as arrays: the meeting point of a domain and the learners.
 
 Columns are the library's actions in the domain's order, then its reference actions; rows
-are environments. Features are stored per environment: context ``X`` and/or per-action ``F``.
+are environments. Features are stored per environment: context ``X`` and/or per-action ``F``;
+a domain's secondary measures (:class:`toolbox.domain.SecondaryMeasures`) per environment and
+action.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,6 +34,8 @@ class Dataset:
     X: np.ndarray | None
     F: np.ndarray | None
     info: tuple[dict, ...]
+    secondary: Mapping[str, np.ndarray] = field(default_factory=dict)
+    """Secondary measure name -> ``(n_env, n_columns)`` floats, NaN where not measured."""
 
     @property
     def n(self) -> int:
@@ -72,7 +77,8 @@ class Dataset:
         return Dataset(split=self.split, action_ids=self.action_ids, n_library=self.n_library,
                        cost=self.cost[index], success=self.success[index], time_s=self.time_s[index],
                        status=tuple(self.status[i] for i in index), X=pick(self.X), F=pick(self.F),
-                       info=tuple(self.info[i] for i in index))
+                       info=tuple(self.info[i] for i in index),
+                       secondary={k: v[index] for k, v in self.secondary.items()})
 
     def concat(self, other: "Dataset") -> "Dataset":
         """This split's environments followed by ``other``'s (the same columns)."""
@@ -86,13 +92,16 @@ class Dataset:
                        cost=join(self.cost, other.cost), success=join(self.success, other.success),
                        time_s=join(self.time_s, other.time_s), status=self.status + other.status,
                        X=join(self.X, other.X), F=join(self.F, other.F),
-                       info=self.info + other.info)
+                       info=self.info + other.info,
+                       secondary={k: join(v, other.secondary[k]) for k, v in self.secondary.items()
+                                  if k in other.secondary})
 
 
 def dataset_from_records(split: str, records: list[EnvironmentRecord], action_ids: tuple[str, ...],
-                         n_library: int) -> Dataset:
+                         n_library: int, secondary: Sequence[str] = ()) -> Dataset:
     """The records of one split as a :class:`Dataset` with columns in ``action_ids`` order
-    (the first ``n_library`` are the library's)."""
+    (the first ``n_library`` are the library's); ``secondary`` names the one-element arrays
+    of the records to collect per action (NaN where a record has none)."""
     orders: dict[tuple[str, ...], np.ndarray | slice] = {}
 
     def order(rec: EnvironmentRecord) -> np.ndarray | slice:
@@ -121,6 +130,18 @@ def dataset_from_records(split: str, records: list[EnvironmentRecord], action_id
         status=tuple(tuple(np.asarray(r.status, dtype=object)[order(r)]) for r in records),
         X=stack("X"), F=None if F is None else F[:, :n_library],
         info=tuple(dict(r.info) for r in records),
+        secondary={name: measures(records, action_ids, name) for name in secondary},
     )
+
+
+def measures(records: list[EnvironmentRecord], action_ids: Sequence[str], name: str) -> np.ndarray:
+    """The scalar array ``name`` of every action of every record, ``(n_records, n_actions)``."""
+    out = np.full((len(records), len(action_ids)), np.nan)
+    for i, record in enumerate(records):
+        for j, action in enumerate(action_ids):
+            value = record.arrays.get(action, {}).get(name)
+            if value is not None and np.size(value):
+                out[i, j] = float(np.ravel(value)[0])
+    return out
 
 

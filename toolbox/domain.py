@@ -12,7 +12,7 @@ object; a worker process builds its own domain once from the plain scenario
 Every domain has the methods of :class:`Domain`. The optional capabilities are declared here
 as protocols and checked with ``isinstance``: :class:`BatchedEvaluation`,
 :class:`ClosedLoopDomain`, :class:`PolicyStatesDomain`, :class:`GroupedDomain`,
-:class:`ReportWording`, and
+:class:`ReportWording`, :class:`SecondaryMeasures`, and
 environments that carry
 :class:`HasInfo`. A domain's report assets and live viewer are entries of its registration
 (:mod:`toolbox.registry`). :func:`toolbox.domain_check.check_domain` checks the contract.
@@ -144,6 +144,18 @@ class ReportWording(Protocol):
     ``cost_unit`` (e.g. "s")."""
 
     report_wording: Mapping[str, str]
+
+
+@runtime_checkable
+class SecondaryMeasures(Protocol):
+    """Other measures of an executed action beside its cost, reported per method.
+
+    ``secondary_measures`` maps the name of a one-element array of :attr:`Evaluation.arrays`
+    to its label (e.g. ``{"toppra_s": "TOPPRA duration, post-processed (s)"}``); NaN, or no
+    array, where the measure does not exist (a failure). They never change an evaluation.
+    """
+
+    secondary_measures: Mapping[str, str]
 
 
 @runtime_checkable

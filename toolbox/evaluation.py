@@ -19,7 +19,7 @@ import numpy as np
 from toolbox import registry
 from toolbox import scenario as sc
 from toolbox.dataset import Dataset, dataset_from_records
-from toolbox.domain import SPLITS, BatchedEvaluation, Domain, GroupedDomain, HasInfo
+from toolbox.domain import SPLITS, BatchedEvaluation, Domain, GroupedDomain, HasInfo, SecondaryMeasures
 from toolbox.parallel import completed, window
 from toolbox.progress import bar
 from toolbox.store import EnvironmentRecord, Store
@@ -163,9 +163,11 @@ def collect(scenario: sc.Scenario, domain: Domain, store: Store, key: str, execu
     stats.wall_s = time.perf_counter() - t0
     if todo:
         log.info("evaluation: %d environments in %.1f s", stats.evaluated, stats.wall_s)
+    measures = tuple(domain.secondary_measures) if isinstance(domain, SecondaryMeasures) else ()
     datasets = {
-        split: dataset_from_records(split, [store.get(key, split, i) for i in range(sizes[split])],
-                                    action_ids, len(library))
+        split: dataset_from_records(
+            split, [store.get(key, split, i, array_names=measures) for i in range(sizes[split])],
+            action_ids, len(library), secondary=measures)
         for split in SPLITS
     }
     return datasets, stats

@@ -30,7 +30,7 @@ from toolbox import scenario as sc
 from toolbox.closed_loop import ClosedLoop, run_dagger
 from toolbox.dataset import Dataset
 from toolbox.domain import (ClosedLoopDomain, Domain, FixedEnvironments, PolicyStatesDomain, ReportContext,
-                            ReportWording)
+                            ReportWording, SecondaryMeasures)
 from toolbox.evaluation import (EvaluationError, build_domain, collect, environment_seed,
                                 evaluation_key)
 from toolbox.method_specs import OracleMethod, StaticGreedyMethod
@@ -156,6 +156,8 @@ def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test
                                   train.n_library - scenario.new_actions)
         if isinstance(domain, ReportWording):
             results["report_wording"] = dict(domain.report_wording)
+        if isinstance(domain, SecondaryMeasures) and test.secondary:
+            results["secondary_measures"] = dict(domain.secondary_measures)
         if loop is not None:
             results["closed_loop"] = loop.collect()
             results["closed_loop_info"] = dict(domain.closed_loop_info)

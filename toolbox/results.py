@@ -73,6 +73,35 @@ def anytime(lists: np.ndarray, data: Dataset) -> dict[str, list[float]]:
     return out
 
 
+def executed_measures(lists: np.ndarray, data: Dataset, confidence: float,
+                      resamples: int) -> dict[str, dict[str, list]]:
+    """Per secondary measure and budget k = 1..K: mean and bootstrap CI of the measure of the
+    action the first k slots execute (the cheapest successful one, as ``best_cost`` takes the
+    cheapest), over the environments where one of them succeeds and the measure is finite
+    (``n`` of them). ``"cost"`` is the executed cost over the environments where the list
+    succeeds, to read beside them."""
+    rows = np.arange(data.n)
+    cost = np.where(data.success[rows[:, None], lists], data.cost[rows[:, None], lists], np.inf)
+    columns = [lists[rows, cost[:, :k].argmin(axis=1)] for k in range(1, lists.shape[1] + 1)]
+    succeeded = [np.isfinite(cost[:, :k]).any(axis=1) for k in range(1, lists.shape[1] + 1)]
+    out = {}
+    for name, values in {"cost": data.cost, **data.secondary}.items():
+        d = {"mean": [], "low": [], "high": [], "n": []}
+        for executed, ok in zip(columns, succeeded):
+            v = values[rows, executed][ok]
+            v = v[np.isfinite(v)]
+            d["n"].append(int(v.size))
+            if not v.size:
+                for key in ("mean", "low", "high"):
+                    d[key].append(None)
+                continue
+            for key, x in zip(("mean", "low", "high"),
+                              co.bootstrap_ci(v, confidence, resamples, random_state=0)):
+                d[key].append(float(x))
+        out[name] = d
+    return out
+
+
 def library_statistics(data: Dataset, n_known: int | None = None) -> dict:
     """Facts about a split that say whether the library (its first ``n_known`` actions, the
     ones methods train on) leaves room for learning."""
@@ -157,6 +186,8 @@ def offline_results(scenario: sc.Scenario, train: Dataset, test: Dataset, object
                               "high": np.atleast_1d(high).tolist()},
             "test_lists": lists[m.name].tolist(),
         }
+        if test.secondary:
+            methods[m.name]["secondary"] = executed_measures(lists[m.name], test, confidence, resamples)
         if m.role in ("learned", "baseline"):
             methods[m.name]["query_latency_ms"] = query_latency_ms(
                 lists[m.name], test, methods[m.name]["predict_ms_per_query"]["median"])

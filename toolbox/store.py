@@ -24,7 +24,7 @@ import os
 import sqlite3
 import threading
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -70,11 +70,13 @@ def _pack(arrays: Mapping[str, np.ndarray]) -> bytes:
     return buffer.getvalue()
 
 
-def _unpack(blob: bytes | None) -> dict[str, np.ndarray]:
+def _unpack(blob: bytes | None, keep=None) -> dict[str, np.ndarray]:
+    """The arrays of ``blob`` (only the names ``keep`` accepts, when given: npz members are
+    read one by one, so the others are never decompressed)."""
     if not blob:
         return {}
     with np.load(io.BytesIO(blob), allow_pickle=False) as data:
-        return {k: data[k] for k in data.files}
+        return {k: data[k] for k in data.files if keep is None or keep(k)}
 
 
 class Store:
@@ -131,7 +133,13 @@ class Store:
         )
         return {env for env, ids in rows if wanted <= set(json.loads(ids))}
 
-    def get(self, key: str, split: str, index: int, with_arrays: bool = False) -> EnvironmentRecord:
+    def get(self, key: str, split: str, index: int, with_arrays: bool = False,
+            array_names: Collection[str] = ()) -> EnvironmentRecord:
+        """One stored environment; its arrays with ``with_arrays``, or only the arrays named
+        ``array_names`` (of every action: small scalars such as a secondary measure)."""
+        names = set(array_names)
+        keep = None if with_arrays or not names else (lambda flat: flat.split("\x1f", 1)[1] in names)
+        with_arrays = with_arrays or bool(names)
         row = self._db.execute(
             "SELECT action_ids, status, info, outcomes, features, wall_s"
             + (", arrays" if with_arrays else "")
@@ -143,7 +151,7 @@ class Store:
         outcomes, features = _unpack(row[3]), _unpack(row[4])
         arrays: dict[str, dict[str, np.ndarray]] = {}
         if with_arrays:
-            for flat_name, value in _unpack(row[6]).items():
+            for flat_name, value in _unpack(row[6], keep).items():
                 action, name = flat_name.split("\x1f", 1)
                 arrays.setdefault(action, {})[name] = value
         return EnvironmentRecord(

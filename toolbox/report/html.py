@@ -27,7 +27,8 @@ from toolbox.report.plots import (DOTTED_ROLES, anytime_figure, method_colours, 
 from toolbox.report.context import headroom_section, selection_section
 from toolbox.report.paper import paper_section
 from toolbox.report.tables import esc
-from toolbox.report.tables import library_table, new_actions_section, slot_tables, timing_table
+from toolbox.report.tables import (library_table, new_actions_section, secondary_table, slot_tables,
+                                   timing_table)
 from toolbox.report.wording import closed_loop_info
 
 CSS = """
@@ -191,6 +192,7 @@ hover for the measured compute seconds per query.</p>"""
 {_legend(results, colors)}
 {closed}
 {per_slot}
+{secondary_table(results, colors)}
 {new_actions_section(results)}
 {headroom_section(results)}
 {selection_section(results)}

@@ -144,3 +144,37 @@ def library_table(results: Mapping) -> str:
         for s in ("train", "test")) + "</tr>")
     return ("<table><tr><th>library statistic</th><th>train</th><th>test</th></tr>"
             + "".join(rows) + "</table>")
+
+
+def secondary_table(results: Mapping, colors: Mapping[str, str]) -> str:
+    """The cost beside the domain's other measures of the executed action, at N (empty
+    when the results carry none)."""
+    labels = results.get("secondary_measures") or {}
+    methods = {name: m for name, m in results["methods"].items() if m.get("secondary")}
+    if not labels or not methods:
+        return ""
+    slot = results["sizes"]["slots"] - 1
+    wording = cost_wording(results)
+    unit = f" ({wording['cost_unit']})" if wording["cost_unit"] else ""
+    columns = {"cost": f"{wording['cost_label']}{unit}, the cost", **labels}
+    head = "".join(f"<th style='white-space:normal'>{esc(label)}</th>" for label in columns.values())
+    rows = []
+    for name, m in methods.items():
+        n = m["secondary"]["cost"]["n"][slot]
+        cells = [f"<td>{n}</td>"]
+        for key in columns:
+            d = m["secondary"].get(key)
+            if not d or d["mean"][slot] is None:
+                cells.append("<td>–</td>")
+                continue
+            fewer = f" n={d['n'][slot]}" if d["n"][slot] != n else ""
+            cells.append(f"<td>{fmt(d['mean'][slot], '{:.3g}')}<br><span class=ci>[{fmt(d['low'][slot], '{:.3g}')}, "
+                         f"{fmt(d['high'][slot], '{:.3g}')}]{fewer}</span></td>")
+        rows.append(f"<tr><td><span class=swatch style='background:{colors.get(name, '#999')}'></span>"
+                    f"{esc(name)}</td>{''.join(cells)}</tr>")
+    k = slot + 1
+    return (f"<h2>Execution time, other measures</h2><p class=note>At N = {k}: each list executes "
+            f"the cheapest successful of its first {k} actions. Each column is the mean of one "
+            "measure of that action, with a 95% bootstrap CI, over the test environments where "
+            "the list succeeds (n; fewer where the measure is missing, as marked).</p>"
+            f"<table><tr><th>method</th><th>n</th>{head}</tr>{''.join(rows)}</table>")
