@@ -110,9 +110,17 @@ class ManipulationDomain:
             "domain": "manipulation",
             "version": DOMAIN_VERSION,
             "random_seed": self.random_seed,
-            "config": self.config.model_dump(mode="json"),
+            "config": self._config_for_key(),
             **({"library_sha256": self._data_sha} if self._data_sha else {}),
         }
+
+    def _config_for_key(self) -> dict:
+        """The configuration as evaluations depend on it: a library file by its content (the
+        sha256 beside it), not by where it lies, so a moved checkout reuses its evaluations."""
+        config = self.config.model_dump(mode="json")
+        if config["seeds"]["library_file"] is not None:
+            config["seeds"]["library_file"] = "sha256"
+        return config
 
     def environment(self, split: str, index: int, seed: np.random.SeedSequence) -> Scene:
         if self.config.scenes is not None:  # from problem files: the seed is not needed
