@@ -69,3 +69,20 @@ def test_seeds_from_a_library_run_start_knots_goal_in_a_new_scene():
     np.testing.assert_allclose(data.vertices[[0, -1]], [q_start, q_goal])
     np.testing.assert_allclose(data.vertices[2], [0.5, 0.3, 0.0])
     np.testing.assert_allclose(seeds[1].vertices[1:-1, 0], fractions)
+
+
+def test_the_evaluation_key_follows_the_library_file_content_not_its_place(tmp_path, small_config):
+    from toolbox.manipulation.domain import ManipulationDomain
+
+    names = [f"iiwa_joint_{i}" for i in range(1, 8)]
+    fractions, centres = np.array([0.5]), np.zeros((2, 1, 7))
+    keys = []
+    for folder, shift in (("a", 0.0), ("b", 0.0), ("c", 0.1)):
+        (tmp_path / folder).mkdir()
+        path = save(tmp_path / folder / "lib.json", fractions, centres + shift, [1, 1], names, {})
+        config = small_config.model_copy(update={"seeds": small_config.seeds.model_copy(
+            update={"library_file": str(path)})})
+        domain = ManipulationDomain(config, random_seed=0)
+        assert domain.action_ids()[-2:] == ["data_00", "data_01"]
+        keys.append(json.dumps(domain.evaluation_key(), sort_keys=True))
+    assert keys[0] == keys[1] != keys[2]
