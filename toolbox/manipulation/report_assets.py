@@ -104,6 +104,8 @@ def recordings(domain, context: ReportContext, results: Mapping | None = None) -
 
     folder = Path(context.out_dir) / "recordings"
     folder.mkdir(exist_ok=True)
+    for stale in folder.glob("test_*.html"):  # an earlier run's episodes, not this one's
+        stale.unlink()
     success = context.outcomes["test"]["success"]
     cost = context.outcomes["test"]["cost"]
     ids = context.action_ids
