@@ -1,4 +1,4 @@
-# Generalization to an unseen scene family: the Panda trains on all 600 problems of six
+# Generalization to an unseen scene family: the Panda trains on 120 problems of six (20 each; train: 600 takes them all)
 # MotionBenchMaker families and is tested on the 100 of the seventh (cage; change
 # test_families and train_families for the others); 30 seeds, N = 1..5, OMPL RRTConnect (proven edges) measured on the same problems. Needs the problems and the robot once:
 #   python -m toolbox.datasets fetch motionbenchmaker
@@ -10,7 +10,7 @@ description: >-
   the spherized Panda; success is certified on the mesh Panda. ConSeqOpt picks which 1-5
   seeds to try.
 random_seed: 11
-train: 600
+train: 120
 test: 100
 slots: 5
 domain:
@@ -40,5 +40,5 @@ methods:
   - {kind: oracle, actions: library, name: oracle (best of 30)}
   - {kind: oracle, name: oracle (best of everything)}
 report:
-  recordings: 3
+  recordings: 1  # a Panda recording is about 15 MB
   fallback_action: rrt_connect
