@@ -143,9 +143,7 @@ def _surface_points(shape, rng, n=400) -> np.ndarray:
 
 @pytest.mark.parametrize("name", NAMES)
 def test_spheres_cover_every_collision_geometry(robots, name):
-    robot = _robot(robots, name)
-    if robot.collision_spheres is not None:
-        pytest.skip("a spherized model's spheres are taken as given")
+    robot = _robot(robots, name)  # none of them names a spherized model (its spheres are given)
     kin = arm_kinematics(robot)
     diagram, arm = build_robot_diagram(None, robot)
     plant, inspector = diagram.plant(), diagram.scene_graph().model_inspector()

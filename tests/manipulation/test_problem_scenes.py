@@ -8,6 +8,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -36,6 +37,16 @@ world:
         - position: [{x}, -0.35, 0.2]
           orientation: [0, 0, 0, 1]
 """
+
+
+class _Kin:
+    """What a scene needs of the robot's kinematics: the planned joints and the tool point."""
+
+    joint_names = tuple(JOINTS)
+
+    @staticmethod
+    def tool_positions(q):
+        return np.zeros((len(q), 3))
 
 
 def _request(goal_yaw: float, joints=JOINTS) -> str:
@@ -79,8 +90,8 @@ def test_split_is_per_family_balanced_and_deterministic(tmp_path):
 def test_a_problem_becomes_a_scene_with_its_shapes_start_and_goal(tmp_path):
     root = write_problems(tmp_path / "problems")
     source = MoveItProblems(problems=str(root), train_families=("shelf",), test_families=("table",))
-    scene = problem_scene(source, "test", 0, JOINTS, "model", "iiwa_link_0",
-                          lambda q: np.zeros((len(q), 3)))
+    scene = problem_scene(source, "test", 0, _Kin(), SimpleNamespace(model="model",
+                                                                      base_link="iiwa_link_0"))
     box, cylinder = scene.boxes
     assert isinstance(box, Box) and isinstance(cylinder, Cylinder)
     assert box.size_m == pytest.approx((0.3, 0.6, 0.04))
@@ -100,7 +111,7 @@ def test_bad_problem_input_names_its_key(tmp_path):
     other = write_problems(tmp_path / "other", joints=["a", "b", "c", "d", "e", "f", "g"])
     source = MoveItProblems(problems=str(other), train_families=("shelf",), test_families=("table",))
     with pytest.raises(ConfigError) as error:
-        problem_scene(source, "train", 0, JOINTS, "m", None, lambda q: np.zeros((1, 3)))
+        problem_scene(source, "train", 0, _Kin(), SimpleNamespace(model="m", base_link=None))
     assert error.value.loc == ("robot", "joints")
     framed = write_problems(tmp_path / "framed", frame="camera")
     problem = split_problems(MoveItProblems(problems=str(framed), train_families=("shelf",),

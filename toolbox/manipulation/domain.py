@@ -126,9 +126,7 @@ class ManipulationDomain:
         if self.config.scenes is not None:  # from problem files: the seed is not needed
             from toolbox.manipulation.problem_scenes import problem_scene
 
-            robot = self.config.robot
-            return problem_scene(self.config.scenes, split, index, self._kin.joint_names,
-                                 robot.model, robot.base_link, self._kin.tool_positions)
+            return problem_scene(self.config.scenes, split, index, self._kin, self.config.robot)
         scene, model = sample_scene(self.config, split, index, seed)
         self._remember(scene, model)
         return scene

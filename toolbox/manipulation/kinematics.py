@@ -49,6 +49,7 @@ class ArmKinematics:
     joint_names: tuple[str, ...] = ()
     link_bodies: tuple[tuple[str, ...], ...] = ()  # per link 0..n: the robot bodies welded to it
     _z_revolute: bool = field(init=False, repr=False, compare=False)
+    _motion: tuple[str, ...] = field(init=False, repr=False, compare=False)  # per joint
 
     def __post_init__(self) -> None:
         n = len(self.joint_parent_poses)
@@ -56,9 +57,11 @@ class ArmKinematics:
         kinds = np.zeros(n, dtype=int) if self.joint_kinds is None else self.joint_kinds
         object.__setattr__(self, "joint_axes", np.asarray(axes, dtype=float))
         object.__setattr__(self, "joint_kinds", np.asarray(kinds, dtype=int))
-        z = bool(np.all(self.joint_kinds == REVOLUTE)
-                 and np.array_equal(self.joint_axes, np.tile([0.0, 0.0, 1.0], (n, 1))))
-        object.__setattr__(self, "_z_revolute", z)
+        motion = tuple("prismatic" if kind == PRISMATIC else
+                       "z" if np.array_equal(axis, [0.0, 0.0, 1.0]) else "axis"
+                       for kind, axis in zip(self.joint_kinds, self.joint_axes))
+        object.__setattr__(self, "_motion", motion)
+        object.__setattr__(self, "_z_revolute", all(m == "z" for m in motion))
 
     @property
     def n_joints(self) -> int:
@@ -75,13 +78,11 @@ class ArmKinematics:
         for i in range(n):
             A = current @ self.joint_parent_poses[i]  # (B, 4, 4)
             nxt = A.copy()
-            if self._z_revolute or (self.joint_kinds[i] == REVOLUTE
-                                    and np.array_equal(self.joint_axes[i], [0.0, 0.0, 1.0])):
-                # A @ Rz(q): only the first two columns change.
+            if self._motion[i] == "z":  # A @ Rz(q): only the first two columns change.
                 ci, si = c[:, i, None], s[:, i, None]
                 nxt[:, :3, 0] = A[:, :3, 0] * ci + A[:, :3, 1] * si
                 nxt[:, :3, 1] = -A[:, :3, 0] * si + A[:, :3, 1] * ci
-            elif self.joint_kinds[i] == REVOLUTE:
+            elif self._motion[i] == "axis":
                 nxt[:, :3, :3] = A[:, :3, :3] @ _rotation_about(self.joint_axes[i], c[:, i], s[:, i])
             else:  # prismatic: slide along the axis
                 nxt[:, :3, 3] = A[:, :3, 3] + (A[:, :3, :3] @ self.joint_axes[i]) * q[:, i, None]

@@ -86,25 +86,30 @@ def shapes(problem, world_frames: tuple[str, ...]) -> tuple[Obstacle, ...]:
     return tuple(out)
 
 
-def problem_scene(source: MoveItProblems, split: str, index: int, joint_names, robot_model: str,
-                  base_link: str | None, tool_positions) -> Scene:
+def scene_of_problem(problem, split: str, index: int, kin, robot, world_frames,
+                     q_start=None, q_goal=None) -> Scene:
+    """The scene of one problem for the robot's planned joints (by name); ``q_start`` and
+    ``q_goal`` replace the request's when given."""
+    names = kin.joint_names
+    try:
+        q_start = problem.start_positions(names) if q_start is None else q_start
+        q_goal = problem.goal_positions(names) if q_goal is None else q_goal
+    except ValueError as error:
+        raise ConfigError(("robot", "joints"), str(error)) from None
+    frames = (*world_frames, *((robot.base_link,) if robot.base_link else ()))
+    return Scene(split=split, index=index, family=problem.family,
+                 boxes=shapes(problem, frames), target=None, q_start=q_start, q_goal=q_goal,
+                 p_pregrasp_m=tuple(float(x) for x in kin.tool_positions(q_goal[None])[0]),
+                 details=(("problem", float(problem.index)),), robot_model=robot.model)
+
+
+def problem_scene(source: MoveItProblems, split: str, index: int, kin, robot) -> Scene:
     """Environment ``index`` of ``split``."""
     problems = split_problems(source)[split]
     if index >= len(problems):
         raise ConfigError(("scenes",), f"the {split} split has {len(problems)} problems; "
                           f"environment {index} does not exist")
-    problem = problems[index]
-    try:
-        q_start = problem.start_positions(joint_names)
-        q_goal = problem.goal_positions(joint_names)
-    except ValueError as error:
-        raise ConfigError(("robot", "joints"), str(error)) from None
-    frames = (*source.world_frames, *((base_link,) if base_link else ()))
-    goal_point = tool_positions(q_goal[None])[0]
-    return Scene(split=split, index=index, family=problem.family,
-                 boxes=shapes(problem, frames), target=None, q_start=q_start, q_goal=q_goal,
-                 p_pregrasp_m=tuple(float(x) for x in goal_point),
-                 details=(("problem", float(problem.index)),), robot_model=robot_model)
+    return scene_of_problem(problems[index], split, index, kin, robot, source.world_frames)
 
 
-__all__ = ["problem_scene", "shapes", "split_problems"]
+__all__ = ["problem_scene", "scene_of_problem", "shapes", "split_problems"]

@@ -11,11 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from toolbox.manipulation.problem_scenes import shapes
+from toolbox.manipulation.problem_scenes import scene_of_problem
+from toolbox.manipulation.scene_config import MoveItProblems
 from toolbox.manipulation.scenes import Scene
-
-WORLD_FRAMES = ("world", "/world", "")
-
 
 def _joints(name: str, value, n: int) -> np.ndarray:
     q = np.asarray(value, dtype=float).ravel()
@@ -34,16 +32,11 @@ def query_scene(domain, files: list[str], start=None, goal=None) -> Scene:
         raise ValueError("The 'files' parameter must be [SCENE.yaml, REQUEST.yaml] (a MoveIt "
                          f"planning scene and a motion-plan request). Got {len(files)} file(s).")
     problem = read_problem(*files)
-    kin, robot = domain._kin, domain.config.robot
-    names = kin.joint_names
-    q_start = (_joints("start", start, kin.n_joints) if start is not None
-               else problem.start_positions(names))
-    q_goal = _joints("goal", goal, kin.n_joints) if goal is not None else problem.goal_positions(names)
-    frames = (*WORLD_FRAMES, *((robot.base_link,) if robot.base_link else ()))
-    scene = Scene(split="query", index=0, family=problem.family, boxes=shapes(problem, frames),
-                  target=None, q_start=q_start, q_goal=q_goal,
-                  p_pregrasp_m=tuple(float(x) for x in kin.tool_positions(q_goal[None])[0]),
-                  robot_model=robot.model)
+    n = domain._kin.n_joints
+    scene = scene_of_problem(problem, "query", 0, domain._kin, domain.config.robot,
+                             MoveItProblems().world_frames,
+                             None if start is None else _joints("start", start, n),
+                             None if goal is None else _joints("goal", goal, n))
     return _checked(domain, scene)
 
 

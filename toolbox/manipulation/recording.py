@@ -23,7 +23,7 @@ import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.planning import RobotDiagramBuilder
 
-from toolbox.manipulation.obstacles import Box
+from toolbox.manipulation.obstacles import Box, Cylinder
 from toolbox.manipulation.robot import DEFAULT_ROBOT, add_arm_and_scene, arm_kinematics
 from toolbox.manipulation.robot_config import RobotConfig
 from toolbox.report.meshcat import RED, Canvas, CameraView, Colour, Key, fit_distance, overlay
@@ -81,7 +81,7 @@ def bounding_box(obstacle) -> Box:
     R = obstacle.rotation()
     if isinstance(obstacle, Box):
         half = 0.5 * np.asarray(obstacle.size_m)
-    elif hasattr(obstacle, "length_m"):  # a cylinder along its local z
+    elif isinstance(obstacle, Cylinder):  # along its local z
         half = np.array([obstacle.radius_m, obstacle.radius_m, 0.5 * obstacle.length_m])
     else:
         half = np.full(3, obstacle.radius_m)
