@@ -251,3 +251,15 @@ def test_a_set_takes_only_obstacles():
     with pytest.raises(ValueError, match="Obstacle 1 must be a Box, Cylinder or Sphere"):
         ObstacleSet.from_obstacles([Sphere("s", (0, 0, 0), 1.0),
                                     legacy.Box("old", (0, 0, 0), (1, 1, 1))])
+
+
+def test_distance_alone_has_the_bits_of_the_distance_with_its_gradient():
+    """The hot path (no gradient, in place) and the general expressions agree bit for bit."""
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        obstacles = ObstacleSet.from_obstacles(_mixed_scene(rng))
+        points = rng.uniform(-0.8, 0.8, size=(30, 11, 3))
+        alone, _ = signed_distance(points, obstacles)
+        with_gradient, _ = signed_distance(points, obstacles, with_gradient=True)
+        assert alone.shape == (30, 11, len(obstacles))
+        assert np.array_equal(alone, with_gradient)

@@ -5,6 +5,7 @@ whole run from the command line."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -103,6 +104,18 @@ def test_a_problem_becomes_a_scene_with_its_shapes_start_and_goal(tmp_path):
     assert "<cylinder>" in scene.to_sdf()
 
 
+def test_a_problem_is_read_only_when_its_environment_is_built(tmp_path):
+    root = write_problems(tmp_path / "problems")
+    source = MoveItProblems(problems=str(root), train_families=("shelf",), test_families=("table",))
+    broken = split_problems(source)["test"][1]
+    Path(broken.scene_file).write_text("world: [unclosed\n")
+    assert len(split_problems(source)["test"]) == 5  # listing the split reads no file
+    kin, robot = _Kin(), SimpleNamespace(model="model", base_link="iiwa_link_0")
+    assert problem_scene(source, "test", 0, kin, robot).family == "table"
+    with pytest.raises(ValueError, match=re.escape(str(broken.scene_file))):
+        problem_scene(source, "test", 1, kin, robot)
+
+
 def test_bad_problem_input_names_its_key(tmp_path):
     root = write_problems(tmp_path / "problems")
     with pytest.raises(ConfigError) as error:
@@ -115,7 +128,7 @@ def test_bad_problem_input_names_its_key(tmp_path):
     assert error.value.loc == ("robot", "joints")
     framed = write_problems(tmp_path / "framed", frame="camera")
     problem = split_problems(MoveItProblems(problems=str(framed), train_families=("shelf",),
-                                            test_families=("table",)))["train"][0]
+                                            test_families=("table",)))["train"][0].read()
     with pytest.raises(ConfigError) as error:
         shapes(problem, ("world",))
     assert error.value.loc == ("scenes", "world_frames")

@@ -8,7 +8,8 @@ planning scenes and motion-plan requests into plain data (no Drake).
 
 from toolbox.datasets.cache import DatasetError, DatasetNotFound, cache_root, dataset_path
 from toolbox.datasets.catalog import DATASETS, Dataset
-from toolbox.datasets.moveit import MoveItProblem, Obstacle, ProblemError, read_family, read_problem
+from toolbox.datasets.moveit import (MoveItProblem, Obstacle, ProblemError, ProblemFiles, family_files,
+                                     read_family, read_problem)
 
 __all__ = ["DATASETS", "Dataset", "DatasetError", "DatasetNotFound", "MoveItProblem", "Obstacle",
-           "ProblemError", "cache_root", "dataset_path", "read_family", "read_problem"]
+           "ProblemError", "ProblemFiles", "cache_root", "dataset_path", "family_files", "read_family", "read_problem"]

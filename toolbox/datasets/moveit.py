@@ -134,8 +134,27 @@ def read_problem(scene_yaml, request_yaml, *, family: str | None = None,
                          scene_file=str(scene.path), request_file=str(request.path))
 
 
-def read_family(folder) -> list[MoveItProblem]:
-    """Every ``sceneNNNN.yaml`` + ``requestNNNN.yaml`` pair of ``folder``, by index."""
+@dataclass(frozen=True)
+class ProblemFiles:
+    """Where one problem's two files are, before they are read (listing a folder is cheap,
+    reading its files is not: a run reads only the problems it evaluates)."""
+
+    family: str
+    index: int
+    scene_file: Path
+    request_file: Path
+
+    @property
+    def name(self) -> str:
+        return f"{self.family}_{self.index:04d}"
+
+    def read(self) -> MoveItProblem:
+        return read_problem(self.scene_file, self.request_file, family=self.family,
+                            index=self.index)
+
+
+def family_files(folder) -> list[ProblemFiles]:
+    """The ``sceneNNNN.yaml`` + ``requestNNNN.yaml`` pairs of ``folder``, by index, unread."""
     folder = Path(folder)
     if not folder.is_dir():
         raise ProblemError(line(f"{folder}:1:1", "not a folder of sceneNNNN.yaml and requestNNNN.yaml files"))
@@ -150,8 +169,13 @@ def read_family(folder) -> list[MoveItProblem]:
         have, want = ("scene", "request") if number in scenes else ("request", "scene")
         raise ProblemError(line(f"{folder / f'{want}{number}.yaml'}:1:1", "problem file not found "
                                 f"({have}{number}.yaml has no {want})"))
-    return sorted((read_problem(scenes[n], requests[n], family=folder.name, index=int(n)) for n in scenes),
-                  key=lambda p: (p.index, p.name))
+    return [ProblemFiles(folder.name, int(n), scenes[n], requests[n])
+            for n in sorted(scenes, key=lambda n: (int(n), n))]
+
+
+def read_family(folder) -> list[MoveItProblem]:
+    """Every ``sceneNNNN.yaml`` + ``requestNNNN.yaml`` pair of ``folder``, by index, read."""
+    return [files.read() for files in family_files(folder)]
 
 
 # --- the request -----------------------------------------------------------------------------

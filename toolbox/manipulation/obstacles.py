@@ -205,6 +205,45 @@ def _general_distance(rx, ry, rz, rot: np.ndarray, sizes: np.ndarray, kind: int,
                         for i in range(3)], axis=-1)
 
 
+def _general_distance_only(flat: np.ndarray, group: _Group, kind: int) -> np.ndarray:
+    """:func:`_general_distance` without the gradient, bit for bit, from points ``flat``
+    (n, 3): the same operations in the same order, done in place on (n, k) buffers (this is
+    CHOMP's and the features' hot path; the expressions allocate a temporary per operation)."""
+    if kind == 3:
+        return _general_distance(*(flat[:, i:i + 1] - group.centers[:, i] for i in range(3)),
+                                 group.rotations, group.sizes, kind, False)[0]
+    r = [flat[:, i:i + 1] - group.centers[:, i] for i in range(3)]
+    rot, sizes = group.rotations, group.sizes
+    local, term = [], np.empty_like(r[0])
+    for j in range(3):  # R_WL^T r, summed as (r0 R0j + r1 R1j) + r2 R2j
+        lj = r[0] * rot[:, 0, j]
+        lj += np.multiply(r[1], rot[:, 1, j], out=term)
+        lj += np.multiply(r[2], rot[:, 2, j], out=term)
+        local.append(lj)
+    if kind == 1:
+        q = [np.subtract(np.abs(lj, out=lj), sizes[:, j], out=lj) for j, lj in enumerate(local)]
+    else:
+        radial = np.multiply(local[0], local[0], out=r[0])
+        radial += np.multiply(local[1], local[1], out=term)
+        np.sqrt(radial, out=radial)
+        q = [np.subtract(radial, sizes[:, 0], out=radial),
+             np.subtract(np.abs(local[2], out=local[2]), sizes[:, 1], out=local[2])]
+    q_max = q[0].copy()
+    for v in q[1:]:
+        np.maximum(q_max, v, out=q_max)
+    outside = None
+    for v in q:  # sqrt of the sum of squares of the positive parts, summed in order
+        np.maximum(v, 0.0, out=v)
+        np.multiply(v, v, out=v)
+        if outside is None:
+            outside = v
+        else:
+            outside += v
+    np.sqrt(outside, out=outside)
+    outside += np.minimum(q_max, 0.0, out=q_max)
+    return outside
+
+
 def signed_distance(
     points: np.ndarray, obstacles: ObstacleSet, with_gradient: bool = False
 ) -> tuple[np.ndarray, np.ndarray | None]:
@@ -228,6 +267,8 @@ def signed_distance(
             continue
         if kind == 0:
             d_k, g_k = _yaw_box_distance(flat, group, with_gradient)
+        elif not with_gradient:
+            d_k, g_k = _general_distance_only(flat, group, kind), None
         else:
             d_k, g_k = _general_distance(*(flat[:, i:i + 1] - group.centers[:, i] for i in range(3)),
                                          group.rotations, group.sizes, kind, with_gradient)

@@ -30,13 +30,19 @@ def _folder(source: MoveItProblems) -> Path:
 
 @functools.cache
 def _family(folder: str, family: str):
-    from toolbox.datasets import read_family
+    from toolbox.datasets import family_files
 
-    return read_family(Path(folder) / family)
+    return family_files(Path(folder) / family)
+
+
+@functools.lru_cache(maxsize=64)
+def _read(files):
+    return files.read()
 
 
 def split_problems(source: MoveItProblems) -> dict[str, list]:
-    """The problems of each split, families in turn (see the module docstring)."""
+    """The problems' files of each split, families in turn (see the module docstring); a
+    problem is read when its environment is built."""
     folder = _folder(source)
     known = sorted(p.name for p in folder.iterdir() if p.is_dir())
     for key in ("train_families", "test_families"):
@@ -109,7 +115,7 @@ def problem_scene(source: MoveItProblems, split: str, index: int, kin, robot) ->
     if index >= len(problems):
         raise ConfigError(("scenes",), f"the {split} split has {len(problems)} problems; "
                           f"environment {index} does not exist")
-    return scene_of_problem(problems[index], split, index, kin, robot, source.world_frames)
+    return scene_of_problem(_read(problems[index]), split, index, kin, robot, source.world_frames)
 
 
 __all__ = ["problem_scene", "scene_of_problem", "shapes", "split_problems"]

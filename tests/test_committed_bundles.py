@@ -1,0 +1,33 @@
+"""Every committed reference report's saved model stays loadable by this toolbox: the
+evaluation key that its scenario gives today is the one the run wrote into the bundle (a new
+scenario field must not change it: see ``NEUTRAL_VALUES`` of the manipulation domain)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from toolbox.datasets import DatasetNotFound
+from toolbox.evaluation import build_domain, evaluation_key
+from toolbox.scenario import Scenario
+
+REPORTS = Path(__file__).resolve().parents[1] / "reports"
+COMMITTED = ("manipulation_paper", "mbm_panda", "mbm_panda_data_library",
+             "mbm_panda_family_holdout", "navigation_paper", "navigation_paper_dagger",
+             "navigation_paper_world_textons", "navigation_regimes")
+
+
+@pytest.mark.parametrize("name", COMMITTED)
+def test_a_committed_bundle_has_the_key_its_scenario_gives_today(name):
+    manifest = json.loads((REPORTS / name / "model" / "manifest.json").read_text())
+    scenario = Scenario.model_validate_json(json.dumps(manifest["scenario"]))
+    try:
+        domain = build_domain(scenario)
+    except (DatasetNotFound, ValueError) as error:
+        if "fetch" not in str(error):
+            raise
+        pytest.skip(f"needs a dataset: {error}")
+    assert evaluation_key(scenario, domain) == manifest["evaluation_key"]
+    assert list(domain.action_ids()) == manifest["action_ids"]
