@@ -31,7 +31,7 @@ from pydantic import ValidationError
 from toolbox import registry
 from toolbox.scenario import Scenario, ScenarioError
 from toolbox.scenario_yaml import MAX_SHOWN, dotted, line, read_yaml, shown
-from toolbox.schema import is_model, iter_models, tag_of, union_members
+from toolbox.schema import is_model, iter_models, tag_key, tag_of, union_members
 
 MAX_PROBLEMS = 20
 
@@ -147,17 +147,18 @@ def _format_error(path: Path, root: yaml.Node, error: dict) -> str:
     if kind == "missing":
         return line(where, f"{path_text}: required key is missing")
     if kind in ("union_tag_invalid", "union_tag_not_found"):
-        if complete and isinstance(node, yaml.MappingNode):
-            node = next((v for k, v in node.value if k.value == "kind"), node)
-            where = _position(path, node)
         ctx = error.get("ctx", {})
+        key = str(ctx.get("discriminator", "'kind'")).strip(" '\"")
+        if complete and isinstance(node, yaml.MappingNode):
+            node = next((v for k, v in node.value if k.value == key), node)
+            where = _position(path, node)
         expected = [t.strip(" '\"") for t in str(ctx.get("expected_tags", "")).split(",")]
-        expected = [t for t in expected if t]
+        expected = [t for t in expected if t] or _allowed_tags(loc, key)
         if kind == "union_tag_not_found":
-            return line(where, f"{path_text}: missing 'kind' (one of {', '.join(expected)})")
+            return line(where, f"{path_text}: missing {key!r} (one of {', '.join(expected)})")
         found = ctx.get("tag")
         hint = _did_you_mean(str(found), expected)
-        return line(where, f"{path_text}.kind: unknown kind {shown(found)}{hint}; expected one of "
+        return line(where, f"{path_text}.{key}: unknown {key} {shown(found)}{hint}; expected one of "
                             f"{', '.join(expected)}")
     found = error.get("input")
     message = re.sub(r"^Value error, ", "", error.get("msg", "invalid value"))
@@ -222,6 +223,19 @@ def _union_tags() -> set[str]:
 
 def _allowed_keys(loc: tuple) -> list[str]:
     """Field names of the model at ``loc`` (following union tags and list indices)."""
+    keys: list[str] = []
+    for cand in _models_at(loc):
+        keys.extend(k for k in cand.model_fields if k not in keys)
+    return keys
+
+
+def _allowed_tags(loc: tuple, key: str) -> list[str]:
+    """The variants (values of the discriminator ``key``) the union at ``loc`` accepts."""
+    return [tag_of(m) for m in _models_at(loc) if tag_key(m) == key]
+
+
+def _models_at(loc: tuple) -> list:
+    """The models a value at ``loc`` may be (following union tags and list indices)."""
     candidates: list = [Scenario]
     for part in loc:
         tagged = [c for c in candidates if is_model(c) and tag_of(c) == part]
@@ -235,8 +249,4 @@ def _allowed_keys(loc: tuple) -> list[str]:
             elif typing.get_origin(cand) in (list, tuple) and isinstance(part, int):
                 following += [m for a in typing.get_args(cand)[:1] for m in union_members(a)]
         candidates = following
-    keys: list[str] = []
-    for cand in candidates:
-        if is_model(cand):
-            keys.extend(k for k in cand.model_fields if k not in keys)
-    return keys
+    return [cand for cand in candidates if is_model(cand)]

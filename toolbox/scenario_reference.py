@@ -29,7 +29,7 @@ from pydantic.fields import FieldInfo
 from pydantic_core import to_jsonable_python
 
 from toolbox.scenario import Scenario
-from toolbox.schema import is_model, iter_models, tag_of, union_members
+from toolbox.schema import is_model, iter_models, tag_key, tag_of, union_members
 
 README_MARKERS = ("<!-- reference:start -->", "<!-- reference:end -->")
 
@@ -108,7 +108,7 @@ def _type_text(annotation) -> str:
     for m in members:
         if is_model(m):
             tag = tag_of(m)
-            parts.append(f"`{m.__name__}`" + (f" (kind `{tag}`)" if tag else ""))
+            parts.append(f"`{m.__name__}`" + (f" ({tag_key(m)} `{tag}`)" if tag else ""))
         elif m is type(None):
             parts.append("null")
         elif typing.get_origin(m) is Literal:
@@ -164,7 +164,7 @@ def _label(model: BaseModel) -> tuple[str, str]:
     if isinstance(name, str):
         return "name", name
     tag = tag_of(type(model))
-    return ("kind", tag) if tag else ("", type(model).__name__)
+    return (tag_key(type(model)), tag) if tag else ("", type(model).__name__)
 
 
 def _models_text(owner: type[BaseModel], field: FieldInfo, entries) -> str:

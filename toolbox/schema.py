@@ -10,7 +10,7 @@ it has one), which the README's field reference prints. Domain sections
 :class:`StrictModel` too.
 
 :func:`png_size` reads an image file's header for validators of referenced files.
-:func:`union_members`, :func:`iter_models` and :func:`tag_of` take a field's annotation apart
+:func:`union_members`, :func:`iter_models`, :func:`tag_key` and :func:`tag_of` take a field's annotation apart
 (unions, ``Annotated``, lists) for the loader's did-you-mean and the field reference.
 """
 
@@ -94,12 +94,26 @@ def union_members(annotation) -> list:
     return [annotation]
 
 
+DISCRIMINATORS = ("kind", "shape")
+"""Keys that choose a variant: ``kind`` everywhere, ``shape`` for obstacles written out."""
+
+
+def tag_key(model) -> str | None:
+    """The discriminator key of a tagged model (``kind`` or ``shape``; None if untagged)."""
+    fields = getattr(model, "model_fields", {})
+    for key in DISCRIMINATORS:
+        field = fields.get(key)
+        if field is not None and typing.get_origin(field.annotation) is typing.Literal:
+            return key
+    return None
+
+
 def tag_of(model) -> str | None:
-    """The ``kind`` literal of a tagged model (None for untagged ones)."""
-    field = getattr(model, "model_fields", {}).get("kind")
-    if field is None:
+    """The discriminator literal of a tagged model (None for untagged ones)."""
+    key = tag_key(model)
+    if key is None:
         return None
-    args = typing.get_args(field.annotation)
+    args = typing.get_args(model.model_fields[key].annotation)
     return str(args[0]) if args else None
 
 

@@ -21,8 +21,9 @@ from typing import Annotated, Literal
 
 from pydantic import BeforeValidator, Field, model_validator
 
+from toolbox.manipulation.fixed_obstacles import FixedObstacles, repeated_name, support_problem
 from toolbox.manipulation.robot_config import RobotConfig
-from toolbox.manipulation.scene_config import MoveItProblems
+from toolbox.manipulation.scene_config import SceneSource
 from toolbox.schema import ExistingFile, StrictModel
 
 
@@ -67,6 +68,7 @@ class TableConfig(StrictModel):
     size_m: Vec3 = Field(default=(0.9, 1.4, 0.05), description="Size (x, y, z) of the table box in metres; z is the thickness of its top.")
     center_xy_m: Vec2 = Field(default=(0.72, 0.0), description="Centre of the table in the world x-y plane (robot base at the origin), in metres.")
     top_z_m: float = Field(default=0.0, description="Height of the table's top surface in the world frame, in metres; the target and obstacles stand on it.")
+    add_box: bool = Field(default=True, description="Add the table box to every scene; false when obstacles.fixed holds your own table (the target then stands at top_z_m on it).")
 
 
 class TargetConfig(RangeModel):
@@ -191,11 +193,14 @@ class ObstacleConfig(StrictModel):
         ClutterFamily(weight=0.04),
     ), description="Structure families, each chosen by its kind; a scene draws one with probability proportional to its weight.")
     clutter: ClutterBoxes = Field(default=ClutterBoxes(), description="Size of the extra clutter boxes that the families add (their n_clutter).")
+    fixed: FixedObstacles = Field(default=(), description="Obstacles added to every scene as written (a shape of box, cylinder or sphere each), e.g. your own table, a shelf, a wall.")
 
     @model_validator(mode="after")
     def _some_weight(self) -> ObstacleConfig:
         if not self.families or sum(f.weight for f in self.families) <= 0.0:
             raise ValueError("obstacles.families needs at least one family with weight > 0")
+        if (name := repeated_name(self.fixed)) is not None:
+            raise ValueError(f"fixed: the name {name!r} is given twice; names must be unique")
         return self
 
 
@@ -365,7 +370,7 @@ class ManipulationConfig(RangeModel):
 
     kind: Literal["manipulation"] = "manipulation"
     robot: RobotConfig = Field(default=RobotConfig(), description="The arm: model file, base, planned joints, tool frame (default: the shipped 7-DOF iiwa14).")
-    scenes: MoveItProblems | None = Field(default=None, description="Scenes from problem files (kind moveit_problems: MotionBenchMaker's format); None = the procedural scenes of table, target and obstacles.")
+    scenes: SceneSource | None = Field(default=None, description="Scenes from files (kind moveit_problems: MotionBenchMaker's format; kind scene_files: SDFormat or model-directive files); None = the procedural scenes of table, target and obstacles.")
     table: TableConfig = Field(default=TableConfig(), description="The table the target and obstacles stand on.")
     target: TargetConfig = Field(default=TargetConfig(), description="The target box and the region of the table it is drawn from.")
     obstacles: ObstacleConfig = Field(default=ObstacleConfig(), description="Obstacle structure families and the extra clutter they add.")
@@ -386,3 +391,9 @@ class ManipulationConfig(RangeModel):
     fallback: FallbackConfig = Field(default=FallbackConfig(), description="The complete planner behind the list (reference action rrt_connect).")
     max_speed_rad_s: float = Field(default=1.0, gt=0.0)
     """Joint speed of the paper's execution-time proxy (the cost)."""
+
+    @model_validator(mode="after")
+    def _target_supported(self) -> ManipulationConfig:
+        if (problem := support_problem(self)) is not None:
+            raise ValueError(f"table.top_z_m: {problem}")
+        return self

@@ -28,6 +28,7 @@ from toolbox.manipulation.config import ChompConfig, ManipulationConfig
 from toolbox.manipulation.features import clearance, context_features, seed_features
 from toolbox.manipulation.postprocess import postprocess, stream_seed
 from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_model
+from toolbox.manipulation.scene_config import SceneFiles
 from toolbox.manipulation.scenes import Scene, sample_scene
 from toolbox.manipulation.seeds import (
     STRAIGHT_LINE,
@@ -96,6 +97,7 @@ class ManipulationDomain:
                 raise ConfigError(("seeds", "library_file"), str(error)) from None
             self._data = (fractions, residuals)
         self._models: OrderedDict[str, SceneModel] = OrderedDict()
+        self._files_checked = False
 
     # -- Domain protocol -------------------------------------------------------------------
 
@@ -123,7 +125,11 @@ class ManipulationDomain:
         return config
 
     def environment(self, split: str, index: int, seed: np.random.SeedSequence) -> Scene:
-        if self.config.scenes is not None:  # from problem files: the seed is not needed
+        if isinstance(self.config.scenes, SceneFiles):  # from files: the seed is not needed
+            from toolbox.manipulation.scene_files import checked_scene
+
+            return checked_scene(self, self.config.scenes, split, index)
+        if self.config.scenes is not None:
             from toolbox.manipulation.problem_scenes import problem_scene
 
             return problem_scene(self.config.scenes, split, index, self._kin, self.config.robot)
@@ -152,6 +158,13 @@ class ManipulationDomain:
         """How many environments ``split`` has (None: as many as asked, drawn from seeds)."""
         if self.config.scenes is None:
             return None
+        if isinstance(self.config.scenes, SceneFiles):  # every file parsed, start/goal checked
+            from toolbox.manipulation.scene_files import check_all
+
+            if not self._files_checked:
+                check_all(self, self.config.scenes)
+                self._files_checked = True
+            return len(getattr(self.config.scenes, split))
         from toolbox.manipulation.problem_scenes import split_problems
 
         return len(split_problems(self.config.scenes)[split])

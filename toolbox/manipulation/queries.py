@@ -6,7 +6,6 @@ did.
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import numpy as np
@@ -40,25 +39,35 @@ def query_scene(domain, files: list[str], start=None, goal=None) -> Scene:
     return _checked(domain, scene)
 
 
+def configuration_problem(kin, model, q: np.ndarray) -> tuple[str, str] | None:
+    """What is wrong with configuration ``q`` in a scene's model, or None: ("outside the joint
+    limits", which joint) or ("in collision", which bodies and how deep)."""
+    names = kin.joint_names
+    outside = np.flatnonzero((q < kin.q_lower - 1e-9) | (q > kin.q_upper + 1e-9))
+    if outside.size:
+        j = int(outside[0])
+        return "outside the joint limits", (f"{names[j]} = {q[j]:.4g}, limits "
+                                            f"[{kin.q_lower[j]:.4g}, {kin.q_upper[j]:.4g}]")
+    if not model.checker.CheckConfigCollisionFree(q):
+        clearance = model.checker.CalcRobotClearance(q, 0.0)
+        d = np.asarray(clearance.distances())
+        k = int(np.argmin(d)) if d.size else None
+        pair = "" if k is None else (
+            f"{model.plant.get_body(clearance.robot_indices()[k]).name()} and "
+            f"{model.plant.get_body(clearance.other_indices()[k]).name()}, {1e3 * d[k]:.1f} mm")
+        return "in collision", pair
+    return None
+
+
 def _checked(domain, scene: Scene) -> Scene:
     """``scene`` once its start and goal are inside the joint limits and collision-free."""
-    kin, names = domain._kin, domain._kin.joint_names
-    q_start, q_goal = scene.q_start, scene.q_goal
     model = domain.scene_model(scene)
-    for name, q in (("start", q_start), ("goal", q_goal)):
-        outside = np.flatnonzero((q < kin.q_lower - 1e-9) | (q > kin.q_upper + 1e-9))
-        if outside.size:
-            j = int(outside[0])
-            raise ValueError(f"The {name!r} parameter is outside the joint limits: {names[j]} = "
-                             f"{q[j]:.4g}, limits [{kin.q_lower[j]:.4g}, {kin.q_upper[j]:.4g}].")
-        if not model.checker.CheckConfigCollisionFree(q):
-            clearance = model.checker.CalcRobotClearance(q, 0.0)
-            d = np.asarray(clearance.distances())
-            k = int(np.argmin(d)) if d.size else None
-            pair = "" if k is None else (
-                f": {model.plant.get_body(clearance.robot_indices()[k]).name()} and "
-                f"{model.plant.get_body(clearance.other_indices()[k]).name()}, {1e3 * d[k]:.1f} mm")
-            raise ValueError(f"The {name!r} configuration is in collision{pair}.")
+    for name, q in (("start", scene.q_start), ("goal", scene.q_goal)):
+        problem = configuration_problem(domain._kin, model, q)
+        if problem is not None:
+            what, detail = problem
+            noun = "parameter" if what.startswith("outside") else "configuration"
+            raise ValueError(f"The {name!r} {noun} is {what}" + (f": {detail}." if detail else "."))
     return scene
 
 
@@ -66,13 +75,7 @@ def diagram_scene(domain, diagram, start, goal) -> Scene:
     """The scene of a Drake ``RobotDiagram`` (plant + scene graph) that holds the bundle's robot
     and the obstacles: every proximity geometry that is not the robot's becomes an obstacle
     (boxes, cylinders and spheres, with their poses in the diagram's default context)."""
-    from pydrake.geometry import Box as BoxShape
-    from pydrake.geometry import Cylinder as CylinderShape
-    from pydrake.geometry import Role
-    from pydrake.geometry import Sphere as SphereShape
-    from pydrake.math import RotationMatrix
-
-    from toolbox.manipulation.obstacles import Box, Cylinder, Sphere
+    from toolbox.manipulation.geometry_obstacles import UnsupportedGeometry, proximity_obstacles
 
     kin = domain._kin
     plant = diagram.plant()
@@ -81,35 +84,14 @@ def diagram_scene(domain, diagram, start, goal) -> Scene:
         raise ValueError(f"The 'diagram' parameter's robot does not match the model's: it has no "
                          f"joint {missing[0]!r} (the model plans {', '.join(kin.joint_names)}).")
     robot = plant.GetJointByName(kin.joint_names[0]).model_instance()
-    context = diagram.CreateDefaultContext()
-    scene_graph = diagram.scene_graph()
-    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
-    inspector = query.inspector()
-    obstacles = []
-    for geometry in inspector.GetAllGeometryIds(Role.kProximity):
-        body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
-        if body is not None and body.model_instance() == robot:
-            continue
-        X = query.GetPoseInWorld(geometry)
-        center = tuple(float(x) for x in X.translation())
-        q = RotationMatrix(X.rotation()).ToQuaternion()
-        wxyz = (q.w(), q.x(), q.y(), q.z())
-        label = re.sub(r"[^A-Za-z0-9_]+", "_", inspector.GetName(geometry).split("::")[-1])
-        shape, name = inspector.GetShape(geometry), f"{label}_{len(obstacles)}"
-        if isinstance(shape, BoxShape):
-            obstacles.append(Box(name, center, (shape.width(), shape.depth(), shape.height()),
-                                 quaternion_wxyz=wxyz))
-        elif isinstance(shape, CylinderShape):
-            obstacles.append(Cylinder(name, center, shape.radius(), shape.length(), wxyz))
-        elif isinstance(shape, SphereShape):
-            obstacles.append(Sphere(name, center, shape.radius()))
-        else:
-            raise ValueError(f"The 'diagram' parameter holds a {type(shape).__name__} "
-                             f"({inspector.GetName(geometry)}); obstacles must be boxes, "
-                             "cylinders or spheres.")
+    try:
+        obstacles = proximity_obstacles(diagram, diagram.CreateDefaultContext(), (robot,))
+    except UnsupportedGeometry as error:
+        raise ValueError(f"The 'diagram' parameter holds a {error.shape} ({error.geometry}); "
+                         "obstacles must be boxes, cylinders or spheres.") from None
     q_start, q_goal = _joints("start", start, kin.n_joints), _joints("goal", goal, kin.n_joints)
     return _checked(domain, Scene(
-        split="query", index=0, family="diagram", boxes=tuple(obstacles), target=None,
+        split="query", index=0, family="diagram", boxes=obstacles, target=None,
         q_start=q_start, q_goal=q_goal,
         p_pregrasp_m=tuple(float(x) for x in kin.tool_positions(q_goal[None])[0]),
         robot_model=domain.config.robot.model))
@@ -139,4 +121,4 @@ def record_query(domain, scene: Scene, result, path: str | Path) -> Path:
     return record_episode(episode, path)
 
 
-__all__ = ["diagram_scene", "query_scene", "record_query"]
+__all__ = ["configuration_problem", "diagram_scene", "query_scene", "record_query"]

@@ -73,16 +73,22 @@ def add_toolbox_packages(package_map: PackageMap) -> PackageMap:
     return package_map
 
 
-def robot_package_map(package_map: PackageMap, robot: RobotConfig) -> PackageMap:
-    """``package_map`` with ``toolbox_robots`` and the robot's own packages."""
+def add_packages(package_map: PackageMap, packages: dict[str, str]) -> PackageMap:
+    """``package_map`` with ``toolbox_robots`` and ``packages`` (NAME -> a folder, or its
+    ``package.xml``, as a path or ``dataset://`` URL)."""
     add_toolbox_packages(package_map)
-    for name, reference in robot.packages.items():
+    for name, reference in packages.items():
         path = resolve_reference(reference)
         if path.is_file():
             package_map.AddPackageXml(str(path))
         elif not package_map.Contains(name):
             package_map.Add(name, str(path))
     return package_map
+
+
+def robot_package_map(package_map: PackageMap, robot: RobotConfig) -> PackageMap:
+    """``package_map`` with ``toolbox_robots`` and the robot's own packages."""
+    return add_packages(package_map, robot.packages)
 
 
 def make_parser(plant: MultibodyPlant, robot: RobotConfig = DEFAULT_ROBOT) -> Parser:

@@ -4,6 +4,8 @@ Plain pydantic data (no Drake). ``None`` (the default) keeps the procedural scen
 ``table``/``target``/``obstacles``. :class:`MoveItProblems` reads MoveIt planning-scene and
 motion-plan request YAML files (the MotionBenchMaker benchmark's format): one environment per
 problem, start and goal from its request, obstacles (boxes, cylinders, spheres) from its scene.
+:class:`SceneFiles` reads environments from SDFormat (``.sdf``) and Drake model-directive
+(``.dmd.yaml``) files, with start and goal configurations given in the scenario.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from typing import Annotated, Literal
 from pydantic import BeforeValidator, Field, model_validator
 
 from toolbox.manipulation.robot_config import FolderReference
-from toolbox.schema import StrictModel
+from toolbox.schema import ExistingFile, StrictModel
 
 MBM_FAMILIES = ("bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage",
                 "table_pick", "table_under_pick")
@@ -24,6 +26,8 @@ def _list_to_tuple(value: object) -> object:
 
 
 Names = Annotated[tuple[str, ...], BeforeValidator(_list_to_tuple)]
+Joints = Annotated[tuple[float, ...], BeforeValidator(_list_to_tuple)]
+SCENE_SUFFIXES = (".sdf", ".dmd.yaml")
 
 
 class MoveItProblems(StrictModel):
@@ -53,6 +57,53 @@ class MoveItProblems(StrictModel):
         return self
 
 
-SceneSource = Annotated[MoveItProblems, Field(discriminator="kind")]
+def _file_entry(value: object) -> object:
+    """A bare path is an entry with the list's start and goal."""
+    return {"file": value} if isinstance(value, str) else value
 
-__all__ = ["MBM_FAMILIES", "MoveItProblems", "SceneSource"]
+
+class SceneFile(StrictModel):
+    """One environment: a scene file and, optionally, its own start and goal."""
+
+    file: ExistingFile = Field(description="An SDFormat (.sdf) or Drake model-directive (.dmd.yaml) file, relative to the scenario file; every proximity geometry in it is an obstacle.")
+    start_rad: Joints | None = Field(default=None, description="Start positions of the planned joints (rad or m); None = scenes.start_rad.")
+    goal_rad: Joints | None = Field(default=None, description="Goal positions of the planned joints (rad or m); None = scenes.goal_rad.")
+
+
+Entries = Annotated[tuple[Annotated[SceneFile, BeforeValidator(_file_entry)], ...],
+                    BeforeValidator(_list_to_tuple)]
+
+
+class SceneFiles(StrictModel):
+    """Environments from scene files: SDFormat or model directives parsed by Drake (no robot
+    in them), every box, cylinder and sphere collision geometry an obstacle at its pose in the
+    default context. An entry of ``train`` / ``test`` is a path or a mapping ``{file: ...,
+    start_rad: [...], goal_rad: [...]}``; environment ``i`` of a split is its entry ``i``."""
+
+    kind: Literal["scene_files"] = "scene_files"
+    train: Entries = Field(description="Training environments: scene files (paths relative to the scenario file) or {file, start_rad, goal_rad} mappings.")
+    test: Entries = Field(description="Test environments, like train.")
+    start_rad: Joints | None = Field(default=None, description="Start of every entry that gives none (planned joints, rad or m).")
+    goal_rad: Joints | None = Field(default=None, description="Goal of every entry that gives none (planned joints, rad or m).")
+    packages: dict[str, FolderReference] = Field(default_factory=dict, description="Packages the files' package:// URLs name (e.g. a model directive's add_model file): NAME -> a folder (or its package.xml).")
+
+    @model_validator(mode="after")
+    def _complete_entries(self) -> SceneFiles:
+        for split in ("train", "test"):
+            if not getattr(self, split):
+                raise ValueError(f"{split}: needs at least one scene file")
+            for i, entry in enumerate(getattr(self, split)):
+                if not entry.file.endswith(SCENE_SUFFIXES):
+                    raise ValueError(f"{split}.{i}: {entry.file}: expected an SDFormat (.sdf) or "
+                                     "model-directive (.dmd.yaml) file")
+                for key in ("start_rad", "goal_rad"):
+                    if getattr(entry, key) is None and getattr(self, key) is None:
+                        raise ValueError(f"{split}.{i}: no {key}: give scenes.{key} for every "
+                                         f"entry, or {key} in this entry")
+        return self
+
+
+SceneSource = Annotated[MoveItProblems | SceneFiles, Field(discriminator="kind")]
+
+__all__ = ["MBM_FAMILIES", "MoveItProblems", "SCENE_SUFFIXES", "SceneFile", "SceneFiles",
+           "SceneSource"]

@@ -7,8 +7,10 @@ not tilt the mixture), then the layout; a layout that breaks a rejection rule (s
 collision, no collision-free IK solution for the pre-grasp pose) is replaced by the next draw
 of the same stream, so scene ``i`` is the same whatever else was generated.
 
-Structures are laid out in the target's frame: ``u`` points from the robot base to the target
-(in the table plane), ``v`` is ``u`` turned +90° (the robot's left when it faces the target).
+The structures are laid out in :mod:`toolbox.manipulation.families`. The fixed obstacles of
+``obstacles.fixed`` join every scene as written (after the table and the target, before the
+structure); a draw whose target overlaps one of them is rejected. With ``table.add_box``
+false no table box is added: the target stands at ``table.top_z_m`` on the user's own table.
 """
 
 from __future__ import annotations
@@ -21,15 +23,9 @@ import numpy as np
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import SnoptSolver, SolverOptions
 
-from toolbox.manipulation.obstacles import Box, Obstacle, ObstacleSet, obstacles_to_sdf
-from toolbox.manipulation.config import (
-    CabinetFamily,
-    ClutterFamily,
-    DoorWallFamily,
-    ManipulationConfig,
-    RadialWallFamily,
-    WallEndFamily,
-)
+from toolbox.manipulation.config import ManipulationConfig
+from toolbox.manipulation.families import Frame, SceneRejected, structure, uniform
+from toolbox.manipulation.obstacles import Box, Obstacle, ObstacleSet, obstacles_to_sdf, signed_distance
 from toolbox.manipulation.features import clearance
 from toolbox.manipulation.trajopt import SafetyNetFired, safety_net
 from toolbox.manipulation.robot import ARM_URL, SceneModel, arm_kinematics, build_scene_model
@@ -83,172 +79,6 @@ class Scene:
             "attempts": self.attempts,
             "details": dict(self.details),
         }
-
-
-class SceneRejected(Exception):
-    """Internal: this draw breaks a rejection rule; draw again."""
-
-
-# ---------------------------------------------------------------------------------------
-# structure families
-
-
-@dataclass(frozen=True)
-class _Frame:
-    """The target's planar frame: origin at the target, u away from the base, v to its left."""
-
-    origin: np.ndarray  # (2,)
-    u: np.ndarray
-    v: np.ndarray
-    yaw: float
-
-    def box(self, name: str, along_u: float, along_v: float, size_u: float, size_v: float,
-            z_low: float, z_high: float) -> Box:
-        xy = self.origin + along_u * self.u + along_v * self.v
-        return Box(
-            name,
-            (float(xy[0]), float(xy[1]), 0.5 * (z_low + z_high)),
-            (float(size_u), float(size_v), float(z_high - z_low)),
-            float(self.yaw),
-        )
-
-
-def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
-    return float(rng.uniform(bounds[0], bounds[1]))
-
-
-def _wall_pieces(frame: _Frame, name: str, distance: float, thickness: float, z0: float,
-                 height: float, lateral_lo: float, lateral_hi: float) -> list[Box]:
-    width = lateral_hi - lateral_lo
-    if width <= 1e-3:
-        return []
-    return [frame.box(name, -distance, 0.5 * (lateral_lo + lateral_hi), thickness, width, z0,
-                      z0 + height)]
-
-
-def _door_wall(rng, fam: DoorWallFamily, frame: _Frame, z0: float) -> tuple[list[Box], dict]:
-    distance = _uniform(rng, fam.distance_m)
-    height = _uniform(rng, fam.height_m)
-    width = _uniform(rng, fam.width_m)
-    door_w = _uniform(rng, fam.door_width_m)
-    door_h = _uniform(rng, fam.door_height_m)
-    offset = _uniform(rng, fam.door_offset_m)
-    lo, hi = offset - 0.5 * door_w, offset + 0.5 * door_w
-    boxes = _wall_pieces(frame, "wall_right", distance, fam.thickness_m, z0, height, -width / 2, lo)
-    boxes += _wall_pieces(frame, "wall_left", distance, fam.thickness_m, z0, height, hi, width / 2)
-    if door_h < height - 1e-3:
-        boxes.append(frame.box("lintel", -distance, offset, fam.thickness_m, door_w,
-                               z0 + door_h, z0 + height))
-    return boxes, {"distance_m": distance, "height_m": height, "door_offset_m": offset,
-                   "door_width_m": door_w, "door_height_m": door_h}
-
-
-def _wall_end(rng, fam: WallEndFamily, frame: _Frame, z0: float) -> tuple[list[Box], dict]:
-    distance = _uniform(rng, fam.distance_m)
-    height = _uniform(rng, fam.height_m)
-    width = _uniform(rng, fam.width_m)
-    end = _uniform(rng, fam.end_offset_m)
-    side = 1.0 if rng.random() < 0.5 else -1.0  # +1: the way around is on the left (+v)
-    # the wall covers the other side; its end stays ``end`` clear of the base→target line,
-    # where the arm's goal posture crosses the wall's plane
-    lo, hi = (-end - width, -end) if side > 0 else (end, end + width)
-    boxes = _wall_pieces(frame, "wall", distance, fam.thickness_m, z0, height, lo, hi)
-    return boxes, {"distance_m": distance, "height_m": height, "open_side": side,
-                   "end_offset_m": end}
-
-
-def _radial_wall(rng, fam: RadialWallFamily, target_azimuth: float, start_azimuth: float,
-                 z0: float) -> tuple[list[Box], dict]:
-    gap = math.atan2(math.sin(target_azimuth - start_azimuth),
-                     math.cos(target_azimuth - start_azimuth))
-    if abs(gap) < fam.min_separation_rad:
-        raise SceneRejected("start and target too close in azimuth for a radial wall")
-    phi = start_azimuth + _uniform(rng, fam.azimuth_fraction) * gap
-    frame = _Frame(np.zeros(2), np.array([math.cos(phi), math.sin(phi)]),
-                   np.array([-math.sin(phi), math.cos(phi)]), phi)
-    height = _uniform(rng, fam.height_m)
-    r_in, r_out = _uniform(rng, fam.inner_radius_m), _uniform(rng, fam.outer_radius_m)
-    t = fam.thickness_m
-    details = {"azimuth_rad": phi, "height_m": height, "inner_radius_m": r_in,
-               "door_radius_m": 0.0}
-    segments = [(r_in, r_out)]
-    boxes: list[Box] = []
-    if rng.random() < fam.door_probability:
-        band = fam.door_radius_bands_m[int(rng.integers(len(fam.door_radius_bands_m)))]
-        r_door = _uniform(rng, band)
-        w = _uniform(rng, fam.door_width_m)
-        h = _uniform(rng, fam.door_height_m)
-        lo, hi = max(r_door - w / 2, r_in), min(r_door + w / 2, r_out)
-        segments = [(r_in, lo), (hi, r_out)]
-        if h < height - 1e-3:
-            boxes.append(frame.box("lintel", 0.5 * (lo + hi), 0.0, hi - lo, t, z0 + h, z0 + height))
-        details.update(door_radius_m=r_door, door_width_m=w, door_height_m=h)
-    for i, (a, b) in enumerate(segments):
-        if b - a > 1e-3:
-            boxes.append(frame.box(f"wall_{i}", 0.5 * (a + b), 0.0, b - a, t, z0, z0 + height))
-    return boxes, details
-
-
-def _cabinet(rng, fam: CabinetFamily, frame: _Frame, z0: float) -> tuple[list[Box], dict]:
-    w = _uniform(rng, fam.inner_width_m)
-    d = _uniform(rng, fam.inner_depth_m)
-    h = _uniform(rng, fam.inner_height_m)
-    t = fam.thickness_m
-    opening = fam.openings[int(rng.integers(len(fam.openings)))]
-    boxes = [frame.box("roof", 0.0, 0.0, d + 2 * t, w + 2 * t, z0 + h, z0 + h + t)]
-    boxes.append(frame.box("back", d / 2 + t / 2, 0.0, t, w + 2 * t, z0, z0 + h))
-    if opening != "front":
-        boxes.append(frame.box("front", -d / 2 - t / 2, 0.0, t, w + 2 * t, z0, z0 + h))
-    if opening != "left":
-        boxes.append(frame.box("side_left", 0.0, w / 2 + t / 2, d, t, z0, z0 + h))
-    if opening != "right":
-        boxes.append(frame.box("side_right", 0.0, -w / 2 - t / 2, d, t, z0, z0 + h))
-    code = {"front": 0.0, "left": 1.0, "right": -1.0}[opening]
-    return boxes, {"inner_width_m": w, "inner_depth_m": d, "inner_height_m": h, "opening": code}
-
-
-def _clutter_boxes(rng, n: int, size_m, height_m, radius_m, frame: _Frame, z0: float,
-                   target: Box, prefix: str) -> list[Box]:
-    boxes: list[Box] = []
-    keep_out = 0.5 * max(target.size_m[0], target.size_m[1]) + 0.04
-    for i in range(n):
-        for _ in range(20):
-            r = _uniform(rng, radius_m)
-            angle = float(rng.uniform(-math.pi, math.pi))
-            sx, sy = _uniform(rng, size_m), _uniform(rng, size_m)
-            along_u, along_v = r * math.cos(angle), r * math.sin(angle)
-            # keep the box's footprint off the target
-            if abs(along_u) - sx / 2 > keep_out or abs(along_v) - sy / 2 > keep_out:
-                break
-        else:
-            continue
-        h = _uniform(rng, height_m)
-        boxes.append(frame.box(f"{prefix}{i}", along_u, along_v, sx, sy, z0, z0 + h))
-    return boxes
-
-
-def _structure(rng, config: ManipulationConfig, family, frame: _Frame, target: Box,
-               z0: float, start_azimuth: float) -> tuple[list[Box], dict]:
-    if isinstance(family, RadialWallFamily):
-        boxes, details = _radial_wall(rng, family, frame.yaw, start_azimuth, z0)
-    elif isinstance(family, DoorWallFamily):
-        boxes, details = _door_wall(rng, family, frame, z0)
-    elif isinstance(family, WallEndFamily):
-        boxes, details = _wall_end(rng, family, frame, z0)
-    elif isinstance(family, CabinetFamily):
-        boxes, details = _cabinet(rng, family, frame, z0)
-    elif isinstance(family, ClutterFamily):
-        n = int(rng.integers(family.n_boxes[0], family.n_boxes[1] + 1))
-        boxes = _clutter_boxes(rng, n, family.size_m, family.height_m, family.radius_m, frame,
-                               z0, target, "clutter_")
-        return boxes, {"n_boxes": float(len(boxes))}
-    else:  # pragma: no cover - the union is closed
-        raise ValueError(f"unknown obstacle family {family!r}")
-    n = int(rng.integers(family.n_clutter[0], family.n_clutter[1] + 1))
-    extra = config.obstacles.clutter
-    boxes += _clutter_boxes(rng, n, extra.size_m, extra.height_m, extra.radius_m, frame, z0,
-                            target, "clutter_")
-    return boxes, details
 
 
 # ---------------------------------------------------------------------------------------
@@ -312,17 +142,27 @@ def _choose_family(rng, config: ManipulationConfig):
     return families[int(rng.choice(len(families), p=weights / weights.sum()))]
 
 
-def _table_and_target(rng, config: ManipulationConfig) -> tuple[Box, Box, float]:
+def _table_and_target(rng, config: ManipulationConfig) -> tuple[tuple[Box, ...], Box, float]:
+    """The table (none when ``table.add_box`` is false), the target and the table top's z."""
     table_cfg, target_cfg = config.table, config.target
     sx, sy, sz = table_cfg.size_m
     z0 = table_cfg.top_z_m
-    table = Box("table", (table_cfg.center_xy_m[0], table_cfg.center_xy_m[1], z0 - sz / 2),
-                (sx, sy, sz), 0.0)
-    tx, ty = _uniform(rng, target_cfg.x_range_m), _uniform(rng, target_cfg.y_range_m)
+    table = (Box("table", (table_cfg.center_xy_m[0], table_cfg.center_xy_m[1], z0 - sz / 2),
+                 (sx, sy, sz), 0.0),) if table_cfg.add_box else ()
+    tx, ty = uniform(rng, target_cfg.x_range_m), uniform(rng, target_cfg.y_range_m)
     size = target_cfg.size_m
     yaw = math.atan2(ty, tx)
     target = Box("target", (tx, ty, z0 + size[2] / 2), size, yaw)
     return table, target, z0
+
+
+def _overlaps(box: Box, obstacles: ObstacleSet, inset_m: float = 2e-3) -> bool:
+    """Whether any of ``obstacles`` reaches into ``box`` (a grid of points ``inset_m`` inside
+    its faces, so that the surface it stands on does not count)."""
+    half = [max(s / 2 - inset_m, 0.0) for s in box.size_m]
+    grid = np.stack(np.meshgrid(*(np.linspace(-h, h, 5) for h in half)), -1).reshape(-1, 3)
+    points = grid @ box.rotation().T + np.asarray(box.center_m)
+    return bool((signed_distance(points, obstacles)[0] < 0.0).any())
 
 
 FAMILY_DRAWS = 5
@@ -337,6 +177,8 @@ def sample_scene(
     kin = arm_kinematics(config.robot)
     n_joints = kin.n_joints
     rules = config.rejection
+    fixed = tuple(spec.obstacle() for spec in config.obstacles.fixed)
+    fixed_set = ObstacleSet.from_obstacles(fixed) if fixed else None
     last = "no attempt"
     # the family is drawn once, so that rejections do not tilt the mixture to easy families;
     # only when it cannot be placed in max_attempts draws is another family drawn (rare)
@@ -346,20 +188,23 @@ def sample_scene(
         table, target, z0 = _table_and_target(rng, config)
         xy = np.array(target.center_m[:2])
         u = xy / np.linalg.norm(xy)
-        frame = _Frame(xy, u, np.array([-u[1], u[0]]), math.atan2(u[1], u[0]))
+        frame = Frame(xy, u, np.array([-u[1], u[0]]), math.atan2(u[1], u[0]))
         q_start = np.array(config.start_q_rad, dtype=float)
-        q_start[0] += _uniform(rng, config.start_yaw_range_rad)
+        q_start[0] += uniform(rng, config.start_yaw_range_rad)
         if config.start_noise_rad > 0:
             q_start = q_start + rng.normal(0.0, config.start_noise_rad, n_joints)
         q_start = np.clip(q_start, kin.q_lower, kin.q_upper)
         p_start = kin.tool_positions(q_start[None])[0]
         try:
-            obstacles, details = _structure(rng, config, family, frame, target, z0,
+            obstacles, details = structure(rng, config, family, frame, target, z0,
                                             math.atan2(p_start[1], p_start[0]))
         except SceneRejected as why:
             last = str(why)
             continue
-        boxes = (table, target, *obstacles)
+        if fixed_set is not None and _overlaps(target, fixed_set):
+            last = "target overlaps a fixed obstacle"
+            continue
+        boxes = (*table, target, *fixed, *obstacles)
         box_set = ObstacleSet.from_obstacles(boxes)
         if clearance(kin, q_start, box_set)[0] < rules.start_clearance_m:
             last = "start in collision"

@@ -1,0 +1,92 @@
+"""Obstacles from Drake geometry: a diagram's proximity geometries as the toolbox's shapes, and
+scene files (SDFormat, model directives) parsed into a plant with no robot.
+
+Every proximity geometry (of bodies outside the skipped model instances) becomes a
+:class:`~toolbox.manipulation.shapes.Box`, :class:`~toolbox.manipulation.shapes.Cylinder` or
+:class:`~toolbox.manipulation.shapes.Sphere` at its world pose in the given context, named
+after the geometry (its last ``::`` part, then its index). A shape the numpy distance cannot
+measure (a mesh, a capsule, ...) raises :class:`UnsupportedGeometry` naming the geometry; a
+new shape kind is one entry of ``_CONVERTERS``.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+
+from pydrake.geometry import Box as BoxShape
+from pydrake.geometry import Cylinder as CylinderShape
+from pydrake.geometry import Role
+from pydrake.geometry import Sphere as SphereShape
+from pydrake.math import RotationMatrix
+from pydrake.planning import RobotDiagramBuilder
+
+from toolbox.manipulation.shapes import Box, Cylinder, Obstacle, Sphere
+
+_CONVERTERS = {
+    BoxShape: lambda name, center, wxyz, s: Box(name, center, (s.width(), s.depth(), s.height()),
+                                                quaternion_wxyz=wxyz),
+    CylinderShape: lambda name, center, wxyz, s: Cylinder(name, center, s.radius(), s.length(), wxyz),
+    SphereShape: lambda name, center, wxyz, s: Sphere(name, center, s.radius()),
+}
+"""Drake shape type -> (name, centre, quaternion wxyz, shape) -> the toolbox's obstacle."""
+
+
+class UnsupportedGeometry(ValueError):
+    """A proximity geometry whose shape has no obstacle kind (yet)."""
+
+    def __init__(self, geometry: str, shape: str) -> None:
+        super().__init__(f"geometry {geometry!r} is a {shape}; obstacles must be boxes, "
+                         "cylinders or spheres (meshes and other shapes are not supported yet)")
+        self.geometry, self.shape = geometry, shape
+
+
+def proximity_obstacles(diagram, context, skip_instances=()) -> tuple[Obstacle, ...]:
+    """The proximity geometries of a ``RobotDiagram`` (plant + scene graph) at ``context``,
+    except those of bodies in ``skip_instances`` (e.g. the robot), as obstacles."""
+    plant, scene_graph = diagram.plant(), diagram.scene_graph()
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+    inspector = query.inspector()
+    obstacles: list[Obstacle] = []
+    for geometry in inspector.GetAllGeometryIds(Role.kProximity):
+        body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
+        if body is not None and body.model_instance() in skip_instances:
+            continue
+        shape, full_name = inspector.GetShape(geometry), inspector.GetName(geometry)
+        convert = _CONVERTERS.get(type(shape))
+        if convert is None:
+            raise UnsupportedGeometry(full_name, type(shape).__name__)
+        X_WG = query.GetPoseInWorld(geometry)
+        q = RotationMatrix(X_WG.rotation()).ToQuaternion()
+        label = re.sub(r"[^A-Za-z0-9_]+", "_", full_name.split("::")[-1])
+        obstacles.append(convert(f"{label}_{len(obstacles)}",
+                                 tuple(float(x) for x in X_WG.translation()),
+                                 (q.w(), q.x(), q.y(), q.z()), shape))
+    return tuple(obstacles)
+
+
+@functools.cache
+def scene_file_obstacles(path: str, packages: tuple[tuple[str, str], ...] = ()) -> tuple[Obstacle, ...]:
+    """The obstacles of one SDFormat or model-directive file at the default context.
+
+    ``packages``: (name, folder or package.xml) pairs for its ``package://`` URLs (the
+    shipped ``toolbox_robots`` is known too). ``ValueError`` with Drake's first line when the
+    file does not parse; :class:`UnsupportedGeometry` for a shape with no obstacle kind.
+    """
+    from toolbox.manipulation.robot import add_packages
+
+    builder = RobotDiagramBuilder(time_step=0.0)
+    parser = builder.parser()
+    add_packages(parser.package_map(), dict(packages))
+    parser.SetAutoRenaming(True)
+    try:
+        parser.AddModels(path)
+        builder.plant().Finalize()
+    except RuntimeError as error:  # Drake's parser reports a bad file as RuntimeError
+        first = str(error).strip().splitlines()[0] if str(error).strip() else "cannot parse"
+        raise ValueError(f"{path}: Drake cannot parse it: {first}") from None
+    diagram = builder.Build()
+    return proximity_obstacles(diagram, diagram.CreateDefaultContext())
+
+
+__all__ = ["UnsupportedGeometry", "proximity_obstacles", "scene_file_obstacles"]
