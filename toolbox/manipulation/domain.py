@@ -67,6 +67,14 @@ def seed_postures(config: ManipulationConfig, n_joints: int) -> tuple | None:
 FALLBACK = "rrt_connect"
 #: bump when a change in this folder changes evaluations or features
 DOMAIN_VERSION = 2
+#: Fields added after evaluations were first stored, each with the value at which every
+#: evaluation is what it was before the field existed: at that value the field is left out of
+#: the evaluation key, so stored evaluations and saved models stay valid; any other value is
+#: in the key as usual. A new field with such a neutral default belongs here.
+NEUTRAL_VALUES: dict[tuple[str, ...], Any] = {
+    ("obstacles", "fixed"): [],
+    ("table", "add_box"): True,
+}
 _MODEL_CACHE_SIZE = 4
 
 
@@ -118,10 +126,18 @@ class ManipulationDomain:
 
     def _config_for_key(self) -> dict:
         """The configuration as evaluations depend on it: a library file by its content (the
-        sha256 beside it), not by where it lies, so a moved checkout reuses its evaluations."""
+        sha256 beside it), not by where it lies, so a moved checkout reuses its evaluations;
+        the fields of :data:`NEUTRAL_VALUES` left out at their neutral value."""
         config = self.config.model_dump(mode="json")
         if config["seeds"]["library_file"] is not None:
             config["seeds"]["library_file"] = "sha256"
+        for path, neutral in NEUTRAL_VALUES.items():
+            *parents, leaf = path
+            section = config
+            for name in parents:
+                section = section[name]
+            if section[leaf] == neutral:
+                del section[leaf]
         return config
 
     def environment(self, split: str, index: int, seed: np.random.SeedSequence) -> Scene:
