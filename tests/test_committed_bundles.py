@@ -4,14 +4,13 @@ scenario field must not change it: see ``NEUTRAL_VALUES`` of the manipulation do
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pytest
 
 from toolbox.datasets import DatasetNotFound
 from toolbox.evaluation import build_domain, evaluation_key
-from toolbox.scenario import Scenario
+from toolbox.model import Planner, _manifest
 
 REPORTS = Path(__file__).resolve().parents[1] / "reports"
 COMMITTED = ("manipulation_paper", "mbm_panda", "mbm_panda_data_library",
@@ -21,8 +20,9 @@ COMMITTED = ("manipulation_paper", "mbm_panda", "mbm_panda_data_library",
 
 @pytest.mark.parametrize("name", COMMITTED)
 def test_a_committed_bundle_has_the_key_its_scenario_gives_today(name):
-    manifest = json.loads((REPORTS / name / "model" / "manifest.json").read_text())
-    scenario = Scenario.model_validate_json(json.dumps(manifest["scenario"]))
+    folder = REPORTS / name / "model"
+    manifest = _manifest(folder)
+    scenario = Planner(folder, manifest, {}, None).scenario  # as a loaded bundle reads it
     try:
         domain = build_domain(scenario)
     except (DatasetNotFound, ValueError) as error:

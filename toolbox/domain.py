@@ -12,7 +12,7 @@ object; a worker process builds its own domain once from the plain scenario
 Every domain has the methods of :class:`Domain`. The optional capabilities are declared here
 as protocols and checked with ``isinstance``: :class:`BatchedEvaluation`,
 :class:`ClosedLoopDomain`, :class:`PolicyStatesDomain`, :class:`GroupedDomain`,
-:class:`ReportWording`, :class:`SecondaryMeasures`, and
+:class:`ReportWording`, :class:`SecondaryMeasures`, :class:`BundledFiles`, and
 environments that carry
 :class:`HasInfo`. A domain's report assets and live viewer are entries of its registration
 (:mod:`toolbox.registry`). :func:`toolbox.domain_check.check_domain` checks the contract.
@@ -119,6 +119,16 @@ class QueriesFromFiles(Protocol):
 
     def record_query(self, environment: Any, result: Any, path: str) -> Any:
         """Write a recording of ``result`` (a :class:`~toolbox.model.PlanResult`) to ``path``."""
+
+
+@runtime_checkable
+class BundledFiles(Protocol):
+    """A domain whose configuration names data files that a saved model must carry (a seed
+    library learned from data): the bundle keeps a copy and its scenario names the copy."""
+
+    def bundled_files(self) -> Mapping[tuple[str, ...], str]:
+        """Path of the field within the domain section (e.g. ``("seeds", "library_file")``) →
+        the file it names now."""
 
 
 @runtime_checkable

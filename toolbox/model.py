@@ -4,6 +4,7 @@ A bundle is a folder::
 
     model/manifest.json        what was learned, from what, with which versions; file checksums
     model/<method>.skops       each fitted method's estimator, in skops' format
+    model/data_<field>.<ext>   a data file the scenario names (a learned seed library), copied
 
 ``manifest.json`` holds the scenario (as run), the library's action ids, the reference ids,
 the objective and its normalizer, the domain's evaluation key (what the robot, scenes and
@@ -33,8 +34,8 @@ from typing import Any
 import numpy as np
 
 import toolbox
-from toolbox.domain import Domain, Evaluation, Features
-from toolbox.files import atomic_write_text
+from toolbox.domain import BundledFiles, Domain, Evaluation, Features
+from toolbox.files import atomic_write_bytes, atomic_write_text
 from toolbox.store import as_stored
 
 BUNDLE_SCHEMA = 1
@@ -89,9 +90,19 @@ def save_bundle(folder: Path, scenario, domain: Domain, fitted: list, normalizer
         methods.append({"name": method.name, "kind": method.kind, "role": method.role,
                         "file": name, "features": method.features, "n_fit": method.n_fit,
                         "n_predict": method.n_predict})
+    scenario_json = scenario.model_dump(mode="json")
+    if isinstance(domain, BundledFiles):  # data files travel with the bundle, named relatively
+        for path, source in domain.bundled_files().items():
+            name = f"data_{_slug('_'.join(path))}{''.join(Path(source).suffixes[-1:])}"
+            atomic_write_bytes(folder / name, Path(source).read_bytes())
+            files[name] = _sha256(folder / name)
+            section = scenario_json["domain"]
+            for key in path[:-1]:
+                section = section[key]
+            section[path[-1]] = name
     manifest = {
         "schema": BUNDLE_SCHEMA, "versions": versions(),
-        "scenario": scenario.model_dump(mode="json"), "scenario_hash": scenario.digest(),
+        "scenario": scenario_json, "scenario_hash": scenario.digest(),
         "domain": scenario.domain.kind, "evaluation_key": evaluation_key(scenario, domain),
         "action_ids": list(domain.action_ids()), "reference_ids": list(domain.reference_ids()),
         "objective": {"kind": scenario.objective.kind, "normalizer": normalizer},
@@ -144,7 +155,11 @@ class Planner:
         if self._scenario is None:
             from toolbox.scenario import Scenario
 
-            self._scenario = Scenario.model_validate_json(json.dumps(self.manifest["scenario"]))
+            bundled = [name for name in self.manifest["files"] if name.startswith("data_")]
+            _check_files(self.folder, self.manifest, bundled)
+            # files the bundle carries are named relative to it
+            self._scenario = Scenario.model_validate_json(json.dumps(self.manifest["scenario"]),
+                                                          context={"base_dir": str(self.folder)})
         return self._scenario
 
     @property
@@ -237,6 +252,11 @@ def _check(folder: Path, manifest: dict, names: list[str]) -> None:
     if differ:
         raise ValueError(f"{folder}: the bundle was written with {', '.join(differ)}; retrain with "
                          "python -m toolbox.run on this installation")
+    _check_files(folder, manifest, names)
+
+
+def _check_files(folder: Path, manifest: dict, names: list[str]) -> None:
+    """The files ``names`` must be listed, there and unchanged."""
     for name in names:
         digest = manifest["files"].get(name)
         path = folder / name

@@ -5,6 +5,8 @@ MotionBenchMaker Panda when it has been fetched)."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from pydrake.geometry import Box as BoxShape
@@ -233,3 +235,43 @@ def test_limit_overrides_reach_the_plant(robots):
     np.testing.assert_allclose(plant.GetVelocityUpperLimits(), [0.5, 0.6, 0.7, 0.8])
     np.testing.assert_allclose(plant.GetPositionUpperLimits(), [1.0, 1.1, 1.2, 0.1])
     np.testing.assert_allclose(arm_kinematics(robot).q_upper, [1.0, 1.1, 1.2, 0.1])
+
+
+@pytest.mark.parametrize("name", ["iiwa14 joint 7 held", "panda"])
+def test_postures_are_computed_for_a_robot_that_names_none(robots, name):
+    from toolbox.manipulation.config import ManipulationConfig, SeedLibraryConfig
+    from toolbox.manipulation.domain import seed_postures
+    from toolbox.manipulation.features import elbow_offset_m
+    from toolbox.manipulation.postures import ELBOW_FRACTION
+
+    robot = _robot(robots, name)
+    kin = arm_kinematics(robot)
+    extra = {"start_q_rad": (0.0, -0.3, 0.0, -1.9, 0.0, 1.2)} if kin.n_joints == 6 else {}
+    config = ManipulationConfig(robot=robot, seeds=SeedLibraryConfig(n_left=1, n_right=1), **extra)
+    left, right = seed_postures(config, kin)
+    reference = np.array(extra["start_q_rad"]) if extra else 0.5 * (kin.q_lower + kin.q_upper)
+    poses = kin.link_poses(reference[None])[0]
+    offset = ELBOW_FRACTION * np.linalg.norm(poses[6, :3, 3] - poses[2, :3, 3])
+    assert elbow_offset_m(kin, left) == pytest.approx(offset, abs=5e-3)
+    assert elbow_offset_m(kin, right) == pytest.approx(-offset, abs=5e-3)
+    assert kin.within_limits(np.stack([left, right])).all()
+    again = seed_postures(config, kin)
+    assert np.array_equal(again[0], left) and np.array_equal(again[1], right)
+    named = config.model_copy(update={"seeds": config.seeds.model_copy(
+        update={"left_posture_rad": tuple(reference)})})
+    assert np.array_equal(seed_postures(named, kin)[0], reference)  # a named one is kept
+
+
+def test_a_robot_without_an_elbow_is_told_to_name_its_postures(robots):
+    from toolbox.manipulation.config import ManipulationConfig, SeedLibraryConfig
+    from toolbox.manipulation.domain import seed_postures
+
+    robot = robots["toy urdf"]
+    kin = arm_kinematics(robot)
+    config = ManipulationConfig(robot=robot, start_q_rad=(0.0,) * kin.n_joints,
+                                seeds=SeedLibraryConfig(n_left=0, n_right=2))
+    with pytest.raises(ConfigError, match=re.escape("give seeds.right_posture_rad")) as error:
+        seed_postures(config, kin)
+    assert error.value.loc == ("seeds", "n_right")
+    direct = config.model_copy(update={"seeds": SeedLibraryConfig(n_left=0, n_right=0, n_direct=2)})
+    assert seed_postures(direct, kin) == (None, None)

@@ -86,3 +86,31 @@ def test_the_evaluation_key_follows_the_library_file_content_not_its_place(tmp_p
         assert domain.action_ids()[-2:] == ["data_00", "data_01"]
         keys.append(json.dumps(domain.evaluation_key(), sort_keys=True))
     assert keys[0] == keys[1] != keys[2]
+
+
+def test_a_saved_model_carries_its_library_file(tmp_path, small_config):
+    """The bundle keeps a copy of the library and names it relatively: it loads after the
+    original moved away, and a changed copy is refused."""
+    from toolbox.model import Planner, _manifest, save_bundle
+    from toolbox.registry import build_domain
+    from toolbox.scenario import Scenario
+
+    names = [f"iiwa_joint_{i}" for i in range(1, 8)]
+    original = save(tmp_path / "lib.json", np.array([0.5]), np.zeros((2, 1, 7)), [1, 1], names, {})
+    config = small_config.model_copy(update={"seeds": small_config.seeds.model_copy(
+        update={"library_file": str(original)})})
+    scenario = Scenario.model_validate({"name": "bundled", "random_seed": 1, "train": 2, "test": 2, "slots": 1,
+                                        "domain": config.model_dump(mode="json"),
+                                        "methods": [{"kind": "static_greedy"}]})
+    domain = build_domain(scenario.domain, scenario.random_seed)
+    folder = tmp_path / "run" / "model"
+    save_bundle(folder, scenario, domain, [], None)
+    original.unlink()
+    manifest = _manifest(folder)
+    assert manifest["scenario"]["domain"]["seeds"]["library_file"] == "data_seeds_library_file.json"
+    planner = Planner(folder, manifest, {"name": "none"}, None)
+    assert planner.domain.action_ids() == domain.action_ids()
+    assert planner.domain.evaluation_key() == domain.evaluation_key()
+    (folder / "data_seeds_library_file.json").write_text("{}")
+    with pytest.raises(ValueError, match="checksum mismatch"):
+        _ = Planner(folder, manifest, {"name": "none"}, None).scenario

@@ -155,6 +155,9 @@ def test_gradient_matches_finite_differences_away_from_edges():
     np.testing.assert_allclose(np.linalg.norm(g, axis=-1), 1.0)
 
 
+_ALIVE: list = []
+
+
 def _drake_scene(obstacles):
     from pydrake.geometry import Role
     from pydrake.multibody.parsing import Parser
@@ -172,6 +175,7 @@ def _drake_scene(obstacles):
     inspector = query.inspector()
     ids = {inspector.GetName(g).split("::")[-1]: g
            for g in inspector.GetAllGeometryIds(Role.kProximity)}
+    _ALIVE.append((diagram, context))  # the query object reads them: keep them alive
     return query, inspector, ids
 
 

@@ -27,7 +27,7 @@ from toolbox.manipulation.collision import execution_time_s
 from toolbox.manipulation.config import ChompConfig, ManipulationConfig
 from toolbox.manipulation.features import clearance, context_features, seed_features
 from toolbox.manipulation.postprocess import postprocess, stream_seed
-from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_model
+from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_model, load_scene
 from toolbox.manipulation.scene_config import SceneFiles
 from toolbox.manipulation.scenes import Scene, sample_scene
 from toolbox.manipulation.seeds import (
@@ -39,28 +39,41 @@ from toolbox.manipulation.seeds import (
     straight_line,
 )
 
-def seed_postures(config: ManipulationConfig, n_joints: int) -> tuple | None:
-    """The (left, right) posture waypoints of the seeds; None = the shipped iiwa14's."""
-    seeds = config.seeds
+def seed_postures(config: ManipulationConfig, kin) -> tuple | None:
+    """The (left, right) posture waypoints of the seeds; None = the shipped iiwa14's. A
+    posture another robot does not name is computed for it (:mod:`postures`) near its
+    ``start_q_rad`` when the scenario sets one, else near the middle of its joint ranges."""
+    seeds, n_joints = config.seeds, kin.n_joints
     if len(config.start_q_rad) != n_joints:
         raise ConfigError(("start_q_rad",), f"has {len(config.start_q_rad)} values; the robot "
                           f"plans {n_joints} joints")
     if seeds.left_posture_rad is None and seeds.right_posture_rad is None and (
             config.robot.is_default()):
         return None
-    postures = []
-    for side, value, count in (("left", seeds.left_posture_rad, seeds.n_left),
-                               ("right", seeds.right_posture_rad, seeds.n_right)):
-        if value is None and count > 0:
-            raise ConfigError(("seeds", f"n_{side}"), f"{count} seeds pass through the {side} "
-                              f"posture, but only the shipped iiwa14 has a default one: give "
-                              f"seeds.{side}_posture_rad or set n_{side}: 0 (n_direct seeds "
-                              "need no posture)")
+    named = {"left": seeds.left_posture_rad, "right": seeds.right_posture_rad}
+    for side, value in named.items():
         if value is not None and len(value) != n_joints:
             raise ConfigError(("seeds", f"{side}_posture_rad"), f"has {len(value)} values; the "
                               f"robot plans {n_joints} joints")
-        postures.append(None if value is None else np.asarray(value, dtype=float))
-    return tuple(postures)
+    wanted = {"left": seeds.n_left, "right": seeds.n_right}
+    computed = {}
+    if any(named[side] is None and wanted[side] > 0 for side in named):
+        from toolbox.manipulation.postures import computed_postures
+
+        reference = (np.asarray(config.start_q_rad, dtype=float)
+                     if "start_q_rad" in config.model_fields_set or config.robot.is_default()
+                     else 0.5 * (kin.q_lower + kin.q_upper))
+        try:
+            computed = dict(zip(("left", "right"), computed_postures(kin, reference)))
+        except ValueError as error:
+            side = "left" if named["left"] is None and wanted["left"] > 0 else "right"
+            raise ConfigError(("seeds", f"n_{side}"), f"{wanted[side]} seeds pass through the "
+                              f"{side} posture, which cannot be computed for this robot ({error}): "
+                              f"give seeds.{side}_posture_rad or set n_{side}: 0 (n_direct seeds "
+                              "need no posture)") from None
+    return tuple(None if named[side] is None and wanted[side] == 0 else
+                 np.asarray(named[side], dtype=float) if named[side] is not None else computed[side]
+                 for side in ("left", "right"))
 
 
 #: reference action id of the complete planner (OMPL RRTConnect), see fallback.py
@@ -93,7 +106,7 @@ class ManipulationDomain:
         self.config = config
         self.random_seed = random_seed
         self._kin = arm_kinematics(config.robot)
-        self._postures = seed_postures(config, self._kin.n_joints)
+        self._postures = seed_postures(config, self._kin)
         self._data, self._data_sha = None, None
         if config.seeds.library_file is not None:
             from toolbox.manipulation.data_library import load
@@ -105,6 +118,7 @@ class ManipulationDomain:
                 raise ConfigError(("seeds", "library_file"), str(error)) from None
             self._data = (fractions, residuals)
         self._models: OrderedDict[str, SceneModel] = OrderedDict()
+        self._shared: list | None = None  # [robot-only SceneModel, key of the scene loaded]
         self._files_checked = False
 
     # -- Domain protocol -------------------------------------------------------------------
@@ -139,6 +153,11 @@ class ManipulationDomain:
             if section[leaf] == neutral:
                 del section[leaf]
         return config
+
+    def bundled_files(self) -> dict[tuple[str, ...], str]:
+        """A learned seed library travels with the saved model (``BundledFiles``)."""
+        library = self.config.seeds.library_file
+        return {} if library is None else {("seeds", "library_file"): library}
 
     def environment(self, split: str, index: int, seed: np.random.SeedSequence) -> Scene:
         if isinstance(self.config.scenes, SceneFiles):  # from files: the seed is not needed
@@ -221,16 +240,22 @@ class ManipulationDomain:
         return self._kin.tool_positions(np.asarray(trajectory, dtype=float))
 
     def scene_model(self, environment: Scene) -> SceneModel:
-        """The scene's Drake objects, built in this process on first use and cached."""
+        """The scene's Drake objects: the model its sampling built (scenes drawn here keep
+        theirs, cached), else one robot-only model per process with the scene's obstacles
+        loaded into it (:func:`~toolbox.manipulation.robot.load_scene`: the robot is parsed
+        once, not per scene). A loaded model holds the last scene asked for."""
         key = self._model_key(environment)
         model = self._models.get(key)
-        if model is None:
-            model = build_scene_model(environment.to_sdf(), self.config.dense_check_step_rad,
-                                      self.config.robot)
-            self._remember(environment, model)
-        else:
+        if model is not None:
             self._models.move_to_end(key)
-        return model
+            return model
+        if self._shared is None:
+            self._shared = [build_scene_model(None, self.config.dense_check_step_rad,
+                                              self.config.robot), None]
+        if self._shared[1] != key:
+            load_scene(self._shared[0], environment.to_sdf())
+            self._shared[1] = key
+        return self._shared[0]
 
     def certifier(self, environment: Scene) -> Certifier:
         """A fresh certifier for one evaluation in this scene (its proofs are per evaluation)."""

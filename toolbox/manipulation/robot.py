@@ -292,6 +292,45 @@ def build_scene_model(scene_sdf: str | None, edge_step_rad: float,
     )
 
 
+#: the group of the obstacle shapes that :func:`load_scene` adds to a robot-only model
+SCENE_GROUP = "scene obstacles"
+
+
+def scene_shapes(scene_sdf: str, robot: RobotConfig = DEFAULT_ROBOT) -> list:
+    """Every proximity geometry of a scene's SDFormat as ``(shape, X_WG)``, read from a plant
+    that holds the scene alone: bit for bit what a plant loading the scene with the robot has."""
+    from pydrake.geometry import Role
+
+    builder = RobotDiagramBuilder(time_step=0.0)
+    plant = builder.plant()
+    parser = make_parser(plant, robot)
+    parser.SetAutoRenaming(True)
+    parser.AddModelsFromString(scene_sdf, "sdf")
+    plant.Finalize()
+    diagram = builder.Build()
+    scene_graph = diagram.scene_graph()
+    context = scene_graph.GetMyContextFromRoot(diagram.CreateDefaultContext())
+    query = scene_graph.get_query_output_port().Eval(context)
+    inspector = query.inspector()
+    # copies: the shapes and poses belong to this function's diagram, which dies on return
+    return [(inspector.GetShape(g).Clone(), RigidTransform(query.GetPoseInWorld(g)))
+            for g in inspector.GetAllGeometryIds(Role.kProximity)]
+
+
+def load_scene(model: SceneModel, scene_sdf: str) -> SceneModel:
+    """``model`` (built without a scene) with the obstacles of ``scene_sdf`` in place of the
+    ones loaded before: the checker's added shapes, on the world body, in every context it
+    has (distances and collisions are those of a model built with the scene; loading costs a
+    small parse, not the robot's). Objects taken from ``model`` before see the new scene."""
+    checker = model.checker
+    checker.RemoveAllAddedCollisionShapes(SCENE_GROUP)
+    world = model.plant.world_body()
+    for shape, X_WG in scene_shapes(scene_sdf, model.robot):
+        if not checker.AddCollisionShapeToBody(SCENE_GROUP, world, shape, X_WG):
+            raise ValueError(f"the checker refused a scene shape ({type(shape).__name__})")
+    return model
+
+
 @functools.cache
 def _kinematics(robot_json: str):
     from toolbox.manipulation.chain import read_kinematics
@@ -318,6 +357,8 @@ __all__ = [
     "add_robot",
     "add_toolbox_packages",
     "arm_kinematics",
+    "load_scene",
+    "scene_shapes",
     "build_robot_diagram",
     "build_scene_model",
     "chain_joints",

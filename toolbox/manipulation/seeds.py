@@ -10,7 +10,8 @@ The postures are real arm configurations in front of the robot, hand above the n
 edge, elbow swung to the left (right) of the shoulder–wrist plane; the right posture is the
 left one mirrored through the robot's xz plane (joints 1, 3, 5, 7 change sign). Both turn
 with the start's joint 1, so the prefix stays short whatever the start's yaw. These are the
-shipped iiwa14's; another robot names its own postures in the scenario (or uses direct seeds).
+shipped iiwa14's; another robot names its own postures in the scenario, or gets them
+computed (:mod:`toolbox.manipulation.postures`), or uses direct seeds.
 
 ``straight_line`` is the paper's "No Seed" baseline: straight from start to goal. A scene's
 seeds come as :class:`Seeds`: the straight line and the library, each by name.
