@@ -116,6 +116,26 @@ def test_a_problem_is_read_only_when_its_environment_is_built(tmp_path):
         problem_scene(source, "test", 1, kin, robot)
 
 
+def test_the_evaluation_key_follows_a_problem_folder_by_content(tmp_path):
+    import shutil
+
+    from toolbox.manipulation.config import ManipulationConfig
+    from toolbox.manipulation.domain import ManipulationDomain
+
+    def key(root):
+        source = MoveItProblems(problems=str(root), train_families=("shelf",), test_families=("table",))
+        return json.dumps(ManipulationDomain(ManipulationConfig(scenes=source), 1).evaluation_key(),
+                          sort_keys=True)
+
+    root = write_problems(tmp_path / "problems")
+    first = key(root)
+    shutil.copytree(root, tmp_path / "moved")
+    assert key(tmp_path / "moved") == first and str(root) not in first
+    scene = tmp_path / "moved" / "table" / "scene0001.yaml"
+    scene.write_text(scene.read_text().replace("0.6]", "0.61]"))
+    assert key(tmp_path / "moved") != first
+
+
 def test_bad_problem_input_names_its_key(tmp_path):
     root = write_problems(tmp_path / "problems")
     with pytest.raises(ConfigError) as error:

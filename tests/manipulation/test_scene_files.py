@@ -4,8 +4,10 @@ entry, bad input stops with one located line (exit 2, nothing written), and a sm
 
 from __future__ import annotations
 
+import json
 import math
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -197,3 +199,20 @@ def test_a_small_run_on_the_scene_files_example(tmp_path):
     results = pipeline.run(scenario, tmp_path / "out", workers=1)
     assert results["library"]["test"]["environments"] == 1
     assert (tmp_path / "out" / "scenes" / "test_000.sdf").read_text().count("<collision") == 2
+
+
+def test_the_evaluation_key_follows_the_scenes_content_not_their_place(files, tmp_path_factory):
+    from toolbox.manipulation.geometry_obstacles import scene_file_obstacles
+    from toolbox.registry import build_domain
+
+    def key(folder):
+        scenario = load_scenario(_write(folder))
+        return json.dumps(build_domain(scenario.domain, 1).evaluation_key(), sort_keys=True)
+
+    first = key(files)
+    moved = tmp_path_factory.mktemp("moved")
+    shutil.copytree(files, moved, dirs_exist_ok=True)
+    assert key(moved) == first and str(files) not in first
+    (moved / "parts" / "wall.sdf").write_text(PART.replace("0.6 0.04 0.9", "0.6 0.04 0.8"))
+    scene_file_obstacles.cache_clear()  # a part the directive file includes was edited
+    assert key(moved) != first

@@ -13,9 +13,12 @@ and cached there for the few scenes it is working on.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import time
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -74,6 +77,46 @@ def seed_postures(config: ManipulationConfig, kin) -> tuple | None:
     return tuple(None if named[side] is None and wanted[side] == 0 else
                  np.asarray(named[side], dtype=float) if named[side] is not None else computed[side]
                  for side in ("left", "right"))
+
+
+def _digest(chunks) -> str:
+    digest = hashlib.sha256()
+    for chunk in chunks:
+        digest.update(chunk)
+    return f"sha256:{digest.hexdigest()}"
+
+
+def _scene_files_by_content(scenes: dict) -> None:
+    """In the key, files of a scene source by their content, not their place: a scene file
+    by the obstacles Drake reads from it (so an edited part it includes counts), a problem
+    folder of one's own by its files' bytes (a dataset:// folder is pinned by its checksum).
+    A file that does not parse keeps its path (the run stops on it anyway)."""
+    if scenes["kind"] == "scene_files":
+        from toolbox.manipulation.geometry_obstacles import scene_file_obstacles
+
+        packages = tuple(sorted(scenes.pop("packages").items()))
+        for split in ("train", "test"):
+            for entry in scenes[split]:
+                try:
+                    obstacles = scene_file_obstacles(entry["file"], packages)
+                except ValueError:
+                    continue
+                entry["file"] = _digest([json.dumps([o.as_dict() for o in obstacles],
+                                                    sort_keys=True).encode()])
+    elif scenes["kind"] == "moveit_problems" and not scenes["problems"].startswith("dataset://"):
+        from toolbox.datasets import family_files
+
+        folder = Path(scenes["problems"])
+        chunks = []
+        for family in sorted({*scenes["train_families"], *scenes["test_families"]}):
+            try:
+                listed = family_files(folder / family)
+            except ValueError:
+                return
+            for files in listed:
+                for path in (files.scene_file, files.request_file):
+                    chunks += [f"{family}/{path.name}".encode(), path.read_bytes()]
+        scenes["problems"] = _digest(chunks)
 
 
 #: reference action id of the complete planner (OMPL RRTConnect), see fallback.py
@@ -145,6 +188,8 @@ class ManipulationDomain:
         config = self.config.model_dump(mode="json")
         if config["seeds"]["library_file"] is not None:
             config["seeds"]["library_file"] = "sha256"
+        if config["scenes"] is not None:
+            _scene_files_by_content(config["scenes"])
         for path, neutral in NEUTRAL_VALUES.items():
             *parents, leaf = path
             section = config
