@@ -113,7 +113,7 @@ methods:
 GOOD = "{shape: box, name: shelf, position_m: [1.0, 0, 0.4], size_m: [0.3, 0.9, 0.02]}"
 BAD = [
     ("unknown_shape", GOOD.replace("box", "boxx"),
-     ":10:17: domain.obstacles.fixed.0.shape: unknown shape 'boxx' (did you mean 'box'?); expected one of box, cylinder, sphere"),
+     ":10:17: domain.obstacles.fixed.0.shape: unknown shape 'boxx' (did you mean 'box'?); expected one of box, cylinder, sphere, mesh"),
     ("both_orientations", GOOD[:-1] + ", rpy_rad: [0, 0, 1], quaternion_wxyz: [1, 0, 0, 0]}",
      "domain.obstacles.fixed.0.quaternion_wxyz: give rpy_rad or quaternion_wxyz, not both"),
     ("non_unit_quaternion", GOOD[:-1] + ", quaternion_wxyz: [1, 1, 0, 0]}",
@@ -125,7 +125,11 @@ BAD = [
     ("misspelt_key", "{shape: sphere, name: ball, position_m: [1, 0, 0], radius: 0.1}",
      "domain.obstacles.fixed.0.radius: unknown key (did you mean 'radius_m'?)"),
     ("no_shape", "{name: ball, position_m: [1, 0, 0], radius_m: 0.1}",
-     "domain.obstacles.fixed.0: missing 'shape' (one of box, cylinder, sphere)"),
+     "domain.obstacles.fixed.0: missing 'shape' (one of box, cylinder, sphere, mesh)"),
+    ("missing_mesh", "{shape: mesh, name: bowl, position_m: [1, 0, 0], file: nowhere.obj}",
+     "domain.obstacles.fixed.0.file: file not found: "),
+    ("flat_mesh", "{shape: mesh, name: sheet, position_m: [1, 0, 0], file: flat.obj}",
+     "domain.obstacles.fixed.0.file: Convex 'fixed_sheet': vertices_m span no volume"),
     ("repeated_name", GOOD + "\n      - " + GOOD,
      "domain.obstacles.fixed: the name 'shelf' is given twice; names must be unique"),
     ("no_support", GOOD + "\n  table: {add_box: false}",
@@ -136,6 +140,7 @@ BAD = [
 
 @pytest.mark.parametrize("text, message", [b[1:] for b in BAD], ids=[b[0] for b in BAD])
 def test_bad_fixed_obstacles_give_one_located_line(tmp_path, text, message):
+    (tmp_path / "flat.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     path = tmp_path / "fixed.yaml"
     path.write_text(BASE.replace("{ENTRY}", text))
     with pytest.raises(ScenarioError, match=re.escape(message)) as error:
@@ -147,3 +152,29 @@ def test_the_good_entry_loads(tmp_path):
     path = tmp_path / "fixed.yaml"
     path.write_text(BASE.replace("{ENTRY}", GOOD))
     assert load_scenario(path).domain.obstacles.fixed[0].obstacle().name == "fixed_shelf"
+
+
+def test_a_fixed_mesh_is_its_hull_in_the_scene_and_the_certificate(tmp_path):
+    """A mesh box (an OBJ cube) on the straight path stops the straight line in Drake's
+    checker and in CHOMP's distance, like the box primitive it is."""
+    from toolbox.manipulation.obstacles import Convex
+
+    cube = tmp_path / "cube.obj"
+    corners = [(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]
+    faces = ["1 2 4 3", "5 7 8 6", "1 5 6 2", "3 4 8 7", "1 3 7 5", "2 6 8 4"]
+    cube.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in corners) + "".join(f"f {f}\n" for f in faces))
+    free_config = _config()
+    free, _ = sample_scene(free_config, "test", 0, SEED)
+    domain = ManipulationDomain(free_config, 1)
+    straight = domain.seeds(free).straight.waypoints
+    kin = domain._kin
+    p_mid = [float(x) for x in kin.tool_positions((0.5 * (free.q_start + free.q_goal))[None])[0]]
+    fixed = [{"shape": "mesh", "name": "crate", "position_m": p_mid, "file": str(cube),
+              "scale": [0.12, 0.12, 0.12], "rpy_rad": [0.0, 0.0, 0.3]}]
+    config = _config({**EMPTY_CLUTTER, "fixed": fixed})
+    blocked, _ = sample_scene(config, "test", 0, SEED)
+    crate = blocked.boxes[-1]
+    assert isinstance(crate, Convex) and crate.name == "fixed_crate" and len(crate.vertices_m) == 8
+    assert not certify(ManipulationDomain(config, 1).certifier(blocked), straight).success
+    assert clearance(kin, straight, blocked.obstacle_set()).min() < 0.0
+    assert "drake:declare_convex" in blocked.to_sdf()

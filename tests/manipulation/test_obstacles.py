@@ -9,6 +9,7 @@ import pytest
 from tests.manipulation import yaw_boxes_reference as legacy
 from toolbox.manipulation.obstacles import (
     Box,
+    Convex,
     Cylinder,
     ObstacleSet,
     Sphere,
@@ -252,7 +253,7 @@ def test_sets_pickle_and_empty_sets_answer_empty():
 
 
 def test_a_set_takes_only_obstacles():
-    with pytest.raises(ValueError, match="Obstacle 1 must be a Box, Cylinder or Sphere"):
+    with pytest.raises(ValueError, match="Obstacle 1 must be a Box, Cylinder, Sphere or Convex"):
         ObstacleSet.from_obstacles([Sphere("s", (0, 0, 0), 1.0),
                                     legacy.Box("old", (0, 0, 0), (1, 1, 1))])
 
@@ -267,3 +268,26 @@ def test_distance_alone_has_the_bits_of_the_distance_with_its_gradient():
         with_gradient, _ = signed_distance(points, obstacles, with_gradient=True)
         assert alone.shape == (30, 11, len(obstacles))
         assert np.array_equal(alone, with_gradient)
+
+
+def test_a_convex_hull_is_exact_inside_a_lower_bound_outside_and_its_gradient_a_face_normal():
+    """A unit cube as a Convex: inside (and straight out of a face) the box's exact distance;
+    beyond an edge or a corner at most it; the sparse gradient equals the dense one."""
+    rng = np.random.default_rng(8)
+    corners = [(x, y, z) for x in (-0.2, 0.2) for y in (-0.1, 0.1) for z in (-0.05, 0.05)]
+    q = _random_quaternion(rng)
+    hull = Convex("crate", (0.3, -0.1, 0.4), corners, "crate.obj", quaternion_wxyz=q)
+    box = Box("crate", (0.3, -0.1, 0.4), (0.4, 0.2, 0.1), quaternion_wxyz=q)
+    points = np.array(hull.center_m) + rng.uniform(-0.35, 0.35, (600, 3))
+    ours, grad = signed_distance(points, ObstacleSet.from_obstacles([hull]), with_gradient=True)
+    exact, _ = signed_distance(points, ObstacleSet.from_obstacles([box]))
+    local = (points - hull.center_m) @ hull.rotation()
+    in_slab = (np.abs(local) <= [0.2, 0.1, 0.05]).sum(axis=1) >= 2  # nearest point on a face
+    assert (exact[:, 0] < 0).sum() > 5 and in_slab.sum() > 50
+    np.testing.assert_allclose(ours[in_slab, 0], exact[in_slab, 0], atol=1e-12)
+    assert np.all(ours[:, 0] <= exact[:, 0] + 1e-12)
+    np.testing.assert_allclose(np.linalg.norm(grad[:, 0], axis=1), 1.0)
+    sparse = signed_distance_gradient(points, ObstacleSet.from_obstacles([box, hull]),
+                                      np.ones(len(points), dtype=int))
+    np.testing.assert_allclose(sparse, grad[:, 0], atol=1e-12)
+    assert pickle.loads(pickle.dumps(hull)) == hull

@@ -137,8 +137,9 @@ BAD_LOAD = [
 ]
 BAD_PREPARE = [
     ("unparsable", {"test": "broken.sdf"}, "domain.scenes.test.0: ", "broken.sdf: Drake cannot parse it: "),
-    ("mesh", {"test": "mesh.sdf"}, "domain.scenes.test.0: ",
-     "geometry 'room::tet' is a Mesh; obstacles must be boxes, cylinders or spheres"),
+    ("capsule", {"test": "capsule.sdf"}, "domain.scenes.test.0: ",
+     "geometry 'room::pill' is a Capsule; obstacles must be boxes, cylinders, spheres or meshes"),
+    ("flat_mesh", {"test": "bad_mesh.sdf"}, "domain.scenes.test.0: ", "vertices_m span no volume"),
     ("short_start", {"start": START[:6]}, "domain.scenes.start_rad: ",
      "has 6 values; the robot plans 7 joints"),
     ("start_outside_limits", {"other_start": [3.5] + OTHER_START[1:]}, "domain.scenes.train.1.start_rad: ",
@@ -154,6 +155,11 @@ def _bad_files(folder: Path) -> None:
     (folder / "tet.obj").write_text(MESH)
     (folder / "mesh.sdf").write_text(SDF.format(
         extra="<collision name='tet'><geometry><mesh><uri>tet.obj</uri></mesh></geometry></collision>"))
+    (folder / "capsule.sdf").write_text(SDF.format(
+        extra="<collision name='pill'><geometry><capsule><radius>0.02</radius><length>0.1</length></capsule></geometry></collision>"))
+    (folder / "flat.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    (folder / "bad_mesh.sdf").write_text(SDF.format(
+        extra="<collision name='flat'><geometry><mesh><uri>flat.obj</uri></mesh></geometry></collision>"))
     (folder / "block.sdf").write_text(SDF.format(
         extra="<collision name='block'><pose>0.5 0 0.3 0 0 0</pose><geometry><box><size>0.2 0.2 0.2</size></box></geometry></collision>"))
 
@@ -179,11 +185,43 @@ def test_bad_scene_files_stop_at_prepare_with_one_located_line(files, values, ke
 
 def test_the_command_line_exits_2_and_writes_nothing(files):
     _bad_files(files)
-    path, out = _write(files, test="mesh.sdf"), files / "out"
+    path, out = _write(files, test="capsule.sdf"), files / "out"
     done = subprocess.run([sys.executable, "-m", "toolbox.run", str(path), "--out", str(out)],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2, done.stderr[-1000:]
-    assert f"{path}:" in done.stderr and "is a Mesh" in done.stderr and not out.exists()
+    assert f"{path}:" in done.stderr and "is a Capsule" in done.stderr and not out.exists()
+
+
+def test_a_mesh_in_a_scene_file_is_its_convex_hull_for_chomp_and_the_checker(files):
+    """The mesh's hull (Drake's) is the obstacle: inside points have Drake's signed distance,
+    outside ones at most it; the exported scene gives the checker the same polytope."""
+    from pydrake.geometry import Role
+
+    from toolbox.manipulation.geometry_obstacles import scene_file_obstacles
+    from toolbox.manipulation.obstacles import Convex, ObstacleSet, obstacles_to_sdf, signed_distance
+    from toolbox.manipulation.robot import scene_shapes
+
+    _bad_files(files)
+    *_, tet = scene_file_obstacles(str(files / "mesh.sdf"))
+    assert isinstance(tet, Convex) and len(tet.vertices_m) == 4
+    np.testing.assert_allclose(tet.center_m, (0.1, 0.0, 0.0))
+    rng = np.random.default_rng(2)
+    points = np.array(tet.center_m) + rng.uniform(-0.02, 0.12, (400, 3))
+    ours = signed_distance(points, ObstacleSet.from_obstacles([tet]))[0][:, 0]
+    from pydrake.planning import RobotDiagramBuilder
+    builder = RobotDiagramBuilder(time_step=0.0)
+    builder.parser().AddModelsFromString(obstacles_to_sdf([tet]), "sdf")
+    builder.plant().Finalize()
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    sg = diagram.scene_graph()
+    query = sg.get_query_output_port().Eval(sg.GetMyContextFromRoot(context))
+    theirs = np.array([query.ComputeSignedDistanceToPoint(p, 10.0)[0].distance for p in points])
+    inside = theirs < 0
+    assert inside.sum() > 10 and (~inside).sum() > 10
+    np.testing.assert_allclose(ours[inside], theirs[inside], atol=1e-9)
+    assert np.all(ours[~inside] <= theirs[~inside] + 1e-9)
+    assert [type(s).__name__ for s, _ in scene_shapes(obstacles_to_sdf([tet]))] == ["Convex"]
 
 
 def test_a_small_run_on_the_scene_files_example(tmp_path):

@@ -1,7 +1,7 @@
 """Scenario section ``domain.obstacles.fixed``: obstacles written out in the scenario.
 
-Plain pydantic data (no Drake). Each entry is a box, a cylinder or a sphere chosen by its
-``shape`` key, with a ``name``, a ``position_m`` (its centre in the world frame) and an
+Plain pydantic data (Drake only reads a mesh's hull). Each entry is a box, a cylinder, a
+sphere or a mesh (its convex hull) chosen by its ``shape`` key, with a ``name``, a ``position_m`` (its centre in the world frame) and an
 orientation: ``rpy_rad`` (roll, pitch, yaw about the fixed x, y, z axes, Drake's
 ``RollPitchYaw``; default zeros) or ``quaternion_wxyz`` (unit norm), not both. The list is
 added to every procedurally sampled scene, where each obstacle is called ``fixed_NAME``; the
@@ -19,8 +19,8 @@ from typing import Annotated, Literal
 
 from pydantic import BeforeValidator, Field, PositiveFloat, model_validator
 
-from toolbox.manipulation.shapes import Box, Cylinder, Obstacle, Sphere
-from toolbox.schema import StrictModel
+from toolbox.manipulation.shapes import Box, Convex, Cylinder, Obstacle, Sphere
+from toolbox.schema import ExistingFile, StrictModel
 
 PREFIX = "fixed_"
 """A fixed obstacle ``NAME`` is ``fixed_NAME`` in the scene, apart from the generated ones."""
@@ -107,7 +107,32 @@ class FixedSphere(_Placed):
         return Sphere(self.scene_name, self.position_m, self.radius_m)
 
 
-FixedObstacle = Annotated[FixedBox | FixedCylinder | FixedSphere, Field(discriminator="shape")]
+class FixedMesh(_Placed):
+    """A mesh (OBJ), as its convex hull: the polytope Drake's collision checker sees and CHOMP
+    measures (:class:`~toolbox.manipulation.shapes.Convex`). ``position_m`` and the orientation
+    place the mesh's own frame."""
+
+    shape: Literal["mesh"] = "mesh"
+    file: ExistingFile = Field(description="The mesh file (OBJ), relative to the scenario file.")
+    scale: Size3 = Field(default=(1.0, 1.0, 1.0), description="Scale of the mesh along its own x, y, z axes.")
+
+    @model_validator(mode="after")
+    def _has_a_hull(self) -> FixedMesh:
+        self.obstacle()  # the hull is read here, so a bad mesh stops the load at its key
+        return self
+
+    def obstacle(self) -> Obstacle:
+        from toolbox.manipulation.geometry_obstacles import convex_from_mesh
+
+        try:
+            return convex_from_mesh(self.scene_name, self.file, self.scale, self.position_m,
+                                    self.quaternion())
+        except ValueError as error:
+            raise ValueError(f"file: {error}") from None
+
+
+FixedObstacle = Annotated[FixedBox | FixedCylinder | FixedSphere | FixedMesh,
+                          Field(discriminator="shape")]
 FixedObstacles = Annotated[tuple[FixedObstacle, ...], BeforeValidator(_list_to_tuple)]
 
 
@@ -129,6 +154,9 @@ def _inside(obstacle: Obstacle, point: tuple[float, float, float]) -> bool:
     if isinstance(obstacle, Cylinder):
         return math.hypot(local[0], local[1]) <= obstacle.radius_m and (
             abs(local[2]) <= obstacle.length_m / 2)
+    if isinstance(obstacle, Convex):
+        planes = obstacle.halfspaces()
+        return bool(((planes[:, :3] @ local + planes[:, 3]) <= 0.0).all())
     return math.sqrt(sum(v * v for v in local)) <= obstacle.radius_m
 
 

@@ -2,11 +2,13 @@
 scene files (SDFormat, model directives) parsed into a plant with no robot.
 
 Every proximity geometry (of bodies outside the skipped model instances) becomes a
-:class:`~toolbox.manipulation.shapes.Box`, :class:`~toolbox.manipulation.shapes.Cylinder` or
-:class:`~toolbox.manipulation.shapes.Sphere` at its world pose in the given context, named
-after the geometry (its last ``::`` part, then its index). A shape the numpy distance cannot
-measure (a mesh, a capsule, ...) raises :class:`UnsupportedGeometry` naming the geometry; a
-new shape kind is one entry of ``_CONVERTERS``.
+:class:`~toolbox.manipulation.shapes.Box`, :class:`~toolbox.manipulation.shapes.Cylinder`,
+:class:`~toolbox.manipulation.shapes.Sphere` or, for a mesh, the
+:class:`~toolbox.manipulation.shapes.Convex` of its hull (as Drake's checker sees a mesh) at
+its world pose in the given context, named after the geometry (its last ``::`` part, then its
+index). A shape the numpy distance cannot measure (a capsule, an ellipsoid, ...) raises
+:class:`UnsupportedGeometry` naming the geometry; a new shape kind is one entry of
+``_CONVERTERS``.
 """
 
 from __future__ import annotations
@@ -14,20 +16,49 @@ from __future__ import annotations
 import functools
 import re
 
+import numpy as np
 from pydrake.geometry import Box as BoxShape
+from pydrake.geometry import Convex as ConvexShape
 from pydrake.geometry import Cylinder as CylinderShape
+from pydrake.geometry import Mesh as MeshShape
 from pydrake.geometry import Role
 from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RotationMatrix
 from pydrake.planning import RobotDiagramBuilder
 
-from toolbox.manipulation.shapes import Box, Cylinder, Obstacle, Sphere
+from toolbox.manipulation.shapes import Box, Convex, Cylinder, Obstacle, Sphere
+
+def convex_from_mesh(name: str, file: str, scale=(1.0, 1.0, 1.0), center_m=(0.0, 0.0, 0.0),
+                     quaternion_wxyz=(1.0, 0.0, 0.0, 0.0)) -> Convex:
+    """The :class:`~toolbox.manipulation.shapes.Convex` obstacle of a mesh file (OBJ; the
+    formats Drake computes a convex hull of): the vertices of Drake's own hull of it, so the
+    numpy distance and the collision checker measure the same polytope. ``ValueError`` naming
+    the file when Drake cannot read it."""
+    scale = tuple(float(v) for v in (scale if np.ndim(scale) else (scale,) * 3))
+    try:
+        hull = MeshShape(str(file), np.array(scale)).GetConvexHull()
+    except RuntimeError as error:
+        first = str(error).strip().splitlines()[0] if str(error).strip() else "cannot read it"
+        raise ValueError(f"{file}: no convex hull: {first}") from None
+    vertices = tuple(tuple(float(x) for x in hull.vertex(i)) for i in range(hull.num_vertices()))
+    return Convex(name, tuple(float(x) for x in center_m), vertices, str(file), scale,
+                  tuple(float(x) for x in quaternion_wxyz))
+
+
+def _mesh_file(name: str, shape) -> str:
+    source = shape.source()
+    if not source.is_path():
+        raise ValueError(f"mesh {name!r} is held in memory; a scene obstacle's mesh must be a file")
+    return str(source.path())
+
 
 _CONVERTERS = {
     BoxShape: lambda name, center, wxyz, s: Box(name, center, (s.width(), s.depth(), s.height()),
                                                 quaternion_wxyz=wxyz),
     CylinderShape: lambda name, center, wxyz, s: Cylinder(name, center, s.radius(), s.length(), wxyz),
     SphereShape: lambda name, center, wxyz, s: Sphere(name, center, s.radius()),
+    MeshShape: lambda name, center, wxyz, s: convex_from_mesh(name, _mesh_file(name, s), s.scale3(), center, wxyz),
+    ConvexShape: lambda name, center, wxyz, s: convex_from_mesh(name, _mesh_file(name, s), s.scale3(), center, wxyz),
 }
 """Drake shape type -> (name, centre, quaternion wxyz, shape) -> the toolbox's obstacle."""
 
@@ -37,7 +68,7 @@ class UnsupportedGeometry(ValueError):
 
     def __init__(self, geometry: str, shape: str) -> None:
         super().__init__(f"geometry {geometry!r} is a {shape}; obstacles must be boxes, "
-                         "cylinders or spheres (meshes and other shapes are not supported yet)")
+                         "cylinders, spheres or meshes (their convex hull)")
         self.geometry, self.shape = geometry, shape
 
 
@@ -89,4 +120,4 @@ def scene_file_obstacles(path: str, packages: tuple[tuple[str, str], ...] = ()) 
     return proximity_obstacles(diagram, diagram.CreateDefaultContext())
 
 
-__all__ = ["UnsupportedGeometry", "proximity_obstacles", "scene_file_obstacles"]
+__all__ = ["UnsupportedGeometry", "convex_from_mesh", "proximity_obstacles", "scene_file_obstacles"]

@@ -1,4 +1,5 @@
-"""The exact signed distance from points to obstacles (boxes, cylinders, spheres; numpy).
+"""The signed distance from points to obstacles (boxes, cylinders, spheres: exact; convex
+meshes: exact inside, a lower bound outside beyond their edges; numpy).
 
 CHOMP and the features ask for the distance from many points to every obstacle at once:
 :func:`signed_distance` does it in one vectorized call per shape, with the gradient if asked,
@@ -25,6 +26,7 @@ import numpy as np
 from toolbox.manipulation.shapes import (
     SHAPES,
     Box,
+    Convex,
     Cylinder,
     Obstacle,
     Sphere,
@@ -43,14 +45,15 @@ class _Group:
     centers: np.ndarray  # (k, 3)
     sizes: np.ndarray  # (k, 3) box half sizes | (k, 2) cylinder radius, half length | (k, 1)
     rotations: np.ndarray  # (k, 3, 3), R_WL (yaw boxes keep cos and sin: [:, 0, 0], [:, 1, 0])
+    planes: np.ndarray | None = None  # convex: (k, m, 4) faces (n, b) in the local frame, padded
 
     @staticmethod
     def stack(obstacles: Sequence[Obstacle], columns: list[int], sizes, n_sizes: int,
-              rotations) -> _Group:
+              rotations, planes=None) -> _Group:
         return _Group(np.array(columns, dtype=int).reshape(-1),
                       np.array([obstacles[k].center_m for k in columns], dtype=float).reshape(-1, 3),
                       np.array(sizes, dtype=float).reshape(len(columns), n_sizes),
-                      np.array(rotations, dtype=float).reshape(-1, 3, 3))
+                      np.array(rotations, dtype=float).reshape(-1, 3, 3), planes)
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,7 +65,8 @@ class ObstacleSet:
     boxes: _Group
     cylinders: _Group
     spheres: _Group
-    kind_of_column: np.ndarray = field(repr=False)  # (K,) 0 yaw box, 1 box, 2 cylinder, 3 sphere
+    convexes: _Group
+    kind_of_column: np.ndarray = field(repr=False)  # (K,) 0 yaw box, 1 box, 2 cylinder, 3 sphere, 4 convex
     row_in_kind: np.ndarray = field(repr=False)  # (K,) the obstacle's row in its group
 
     @staticmethod
@@ -70,17 +74,17 @@ class ObstacleSet:
         obstacles = tuple(obstacles)
         kinds = []
         for k, obstacle in enumerate(obstacles):
-            if not isinstance(obstacle, (Box, Cylinder, Sphere)):
-                raise ValueError(f"Obstacle {k} must be a Box, Cylinder or Sphere of "
+            if not isinstance(obstacle, (Box, Cylinder, Sphere, Convex)):
+                raise ValueError(f"Obstacle {k} must be a Box, Cylinder, Sphere or Convex of "
                                  f"toolbox.manipulation.obstacles. Got {type(obstacle).__name__}.")
             kinds.append(0 if isinstance(obstacle, Box) and obstacle.is_yaw_only else
                          1 if isinstance(obstacle, Box) else 2 if isinstance(obstacle, Cylinder)
-                         else 3)
-        cols = [[k for k, kind in enumerate(kinds) if kind == g] for g in range(4)]
+                         else 3 if isinstance(obstacle, Sphere) else 4)
+        cols = [[k for k, kind in enumerate(kinds) if kind == g] for g in range(5)]
         rows = np.zeros(len(obstacles), dtype=int)
         for members in cols:
             rows[members] = np.arange(len(members))
-        yawed, turned, cyl, sph = ([obstacles[k] for k in members] for members in cols)
+        yawed, turned, cyl, sph, cvx = ([obstacles[k] for k in members] for members in cols)
         stack = _Group.stack
         return ObstacleSet(
             obstacles,
@@ -91,6 +95,8 @@ class ObstacleSet:
             stack(obstacles, cols[2], [(c.radius_m, 0.5 * c.length_m) for c in cyl], 2,
                   [c.rotation() for c in cyl]),
             stack(obstacles, cols[3], [s.radius_m for s in sph], 1, [np.eye(3)] * len(sph)),
+            stack(obstacles, cols[4], [0.0] * len(cvx), 1, [c.rotation() for c in cvx],
+                  _padded_planes([c.halfspaces() for c in cvx])),
             np.array(kinds, dtype=int), rows)
 
     def __len__(self) -> int:
@@ -155,6 +161,32 @@ def _yaw_box_gradient(points: np.ndarray, group: _Group, rows: np.ndarray) -> np
     out[:, 1] = sin * g[:, 0] + cos * g[:, 1]
     out[:, 2] = g[:, 2]
     return out
+
+
+def _padded_planes(planes: list[np.ndarray]) -> np.ndarray:
+    """Face lists of several hulls as one (k, m, 4) array, short lists padded with their own
+    first face (a repeated face changes no maximum)."""
+    m = max((len(p) for p in planes), default=1)
+    return np.array([np.vstack([p, np.repeat(p[:1], m - len(p), axis=0)]) for p in planes]
+                    ).reshape(len(planes), m, 4)
+
+
+def _convex_distance(offsets: np.ndarray, rot: np.ndarray, planes: np.ndarray,
+                     with_gradient: bool):
+    """Signed distance of points at ``offsets`` (..., 3) from the centres to convex hulls with
+    ``rot`` (..., 3, 3) and ``planes`` (..., m, 4), broadcast: the largest face distance
+    ``max_i n_i·p + b_i``. Inside (and wherever the nearest point lies on a face) this is the
+    exact distance; outside beyond an edge or a corner it is a lower bound (the true distance
+    is at most ~1.7x more there); the gradient is the world normal of that face."""
+    local = np.einsum("...ji,...j->...i", rot, offsets)  # R_WL^T r
+    face = np.einsum("...mi,...i->...m", planes[..., :3], local) + planes[..., 3]
+    best = np.argmax(face, axis=-1)
+    d = np.take_along_axis(face, best[..., None], axis=-1)[..., 0]
+    if not with_gradient:
+        return d, None
+    normals = np.broadcast_to(planes[..., :3], best.shape + planes.shape[-2:-1] + (3,))
+    normal = np.take_along_axis(normals, best[..., None, None], axis=-2)[..., 0, :]
+    return d, np.einsum("...ij,...j->...i", rot, normal)
 
 
 def _general_distance(rx, ry, rz, rot: np.ndarray, sizes: np.ndarray, kind: int,
@@ -267,6 +299,9 @@ def signed_distance(
             continue
         if kind == 0:
             d_k, g_k = _yaw_box_distance(flat, group, with_gradient)
+        elif kind == 4:
+            d_k, g_k = _convex_distance(flat[:, None, :] - group.centers, group.rotations,
+                                        group.planes, with_gradient)
         elif not with_gradient:
             d_k, g_k = _general_distance_only(flat, group, kind), None
         else:
@@ -298,6 +333,9 @@ def signed_distance_gradient(points: np.ndarray, obstacles: ObstacleSet,
         r = rows[mask]
         if kind == 0:
             out[mask] = _yaw_box_gradient(points[mask], group, r)
+        elif kind == 4:
+            out[mask] = _convex_distance(points[mask] - group.centers[r], group.rotations[r],
+                                         group.planes[r], True)[1]
         else:
             offset = points[mask] - group.centers[r]
             out[mask] = _general_distance(offset[:, 0], offset[:, 1], offset[:, 2],
@@ -305,13 +343,15 @@ def signed_distance_gradient(points: np.ndarray, obstacles: ObstacleSet,
     return out
 
 
-def _groups(obstacles: ObstacleSet) -> tuple[_Group, _Group, _Group, _Group]:
-    return obstacles.yaw_boxes, obstacles.boxes, obstacles.cylinders, obstacles.spheres
+def _groups(obstacles: ObstacleSet) -> tuple[_Group, ...]:
+    return (obstacles.yaw_boxes, obstacles.boxes, obstacles.cylinders, obstacles.spheres,
+            obstacles.convexes)
 
 
 __all__ = [
     "SHAPES",
     "Box",
+    "Convex",
     "Cylinder",
     "Obstacle",
     "ObstacleSet",

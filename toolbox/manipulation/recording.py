@@ -23,7 +23,7 @@ import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.planning import RobotDiagramBuilder
 
-from toolbox.manipulation.obstacles import Box, Cylinder
+from toolbox.manipulation.obstacles import Box, Convex, Cylinder
 from toolbox.manipulation.robot import DEFAULT_ROBOT, add_arm_and_scene, arm_kinematics
 from toolbox.manipulation.robot_config import RobotConfig
 from toolbox.report.meshcat import RED, Canvas, CameraView, Colour, Key, fit_distance, overlay
@@ -83,6 +83,11 @@ def bounding_box(obstacle) -> Box:
         half = 0.5 * np.asarray(obstacle.size_m)
     elif isinstance(obstacle, Cylinder):  # along its local z
         half = np.array([obstacle.radius_m, obstacle.radius_m, 0.5 * obstacle.length_m])
+    elif isinstance(obstacle, Convex):  # its hull's vertices, in the world
+        points = np.asarray(obstacle.vertices_m) @ R.T + np.asarray(obstacle.center_m)
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        return Box(obstacle.name, tuple(float(x) for x in 0.5 * (lo + hi)),
+                   tuple(float(x) for x in np.maximum(hi - lo, 1e-6)))
     else:
         half = np.full(3, obstacle.radius_m)
     extent = np.abs(R) @ half

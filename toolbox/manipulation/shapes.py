@@ -1,4 +1,5 @@
-"""Obstacles as plain data: boxes, cylinders and spheres with any pose (numpy, no Drake).
+"""Obstacles as plain data: boxes, cylinders, spheres and convex meshes with any pose (numpy,
+no Drake).
 
 Scenes come from the toolbox's own generator (boxes turned about the world z axis), from
 MotionBenchMaker (MoveIt boxes and cylinders with quaternion poses) and from explicit lists in
@@ -13,6 +14,7 @@ from __future__ import annotations
 import difflib
 import math
 import numbers
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import MISSING, dataclass
 from xml.sax.saxutils import escape
@@ -165,8 +167,59 @@ class Sphere:
                 "radius_m": self.radius_m}
 
 
-Obstacle = Box | Cylinder | Sphere
-SHAPES: dict[str, type] = {"box": Box, "cylinder": Cylinder, "sphere": Sphere}
+@dataclass(frozen=True)
+class Convex:
+    """A convex polytope: the convex hull of a mesh file (OBJ), as Drake's collision checker
+    sees a mesh. ``vertices_m`` are the hull's vertices in the mesh's own frame (``scale``
+    applied), which is posed at ``center_m`` / ``quaternion_wxyz``; ``file`` and ``scale``
+    are what the SDFormat scene names, so the checker's hull and this one are the same
+    points' hull. Build one from a mesh with
+    :func:`toolbox.manipulation.geometry_obstacles.convex_from_mesh`."""
+
+    name: str
+    center_m: tuple[float, float, float]
+    vertices_m: tuple[tuple[float, float, float], ...]
+    file: str
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    quaternion_wxyz: tuple[float, float, float, float] = _IDENTITY_WXYZ
+
+    def __post_init__(self) -> None:
+        owner = _owner("Convex", self.name)
+        object.__setattr__(self, "center_m", _reals(owner, "center_m", self.center_m, 3))
+        object.__setattr__(self, "scale", _reals(owner, "scale", self.scale, 3))
+        for axis, value in zip("xyz", self.scale):
+            _positive(owner, f"scale[{axis}]", value)
+        if isinstance(self.vertices_m, (str, bytes)) or not isinstance(
+                self.vertices_m, (Sequence, np.ndarray)) or len(self.vertices_m) < 4:
+            raise ValueError(f"{owner}: vertices_m must hold at least 4 points. Got "
+                             f"{self.vertices_m!r:.80}.")
+        vertices = tuple(_reals(owner, f"vertices_m[{i}]", v, 3) for i, v in enumerate(self.vertices_m))
+        object.__setattr__(self, "vertices_m", vertices)
+        points = np.array(vertices, dtype=float)
+        if np.linalg.matrix_rank(points[1:] - points[0], tol=1e-9) < 3:
+            raise ValueError(f"{owner}: vertices_m span no volume (a flat or degenerate hull).")
+        if not isinstance(self.file, str) or not self.file:
+            raise ValueError(f"{owner}: file must name the mesh file. Got {self.file!r}.")
+        object.__setattr__(self, "quaternion_wxyz", _unit_quaternion(owner, self.quaternion_wxyz))
+
+    def rotation(self) -> np.ndarray:
+        return quaternion_to_rotation(self.quaternion_wxyz)
+
+    def halfspaces(self) -> np.ndarray:
+        """The hull's faces as rows ``(n_x, n_y, n_z, b)`` in the mesh frame, ``n`` a unit
+        outward normal: a point ``p`` is inside where every ``n·p + b <= 0``."""
+        from scipy.spatial import ConvexHull
+
+        return ConvexHull(np.array(self.vertices_m, dtype=float)).equations
+
+    def as_dict(self) -> dict:
+        return {"shape": "convex", "name": self.name, "center_m": list(self.center_m),
+                "vertices_m": [list(v) for v in self.vertices_m], "file": self.file,
+                "scale": list(self.scale), "quaternion_wxyz": list(self.quaternion_wxyz)}
+
+
+Obstacle = Box | Cylinder | Sphere | Convex
+SHAPES: dict[str, type] = {"box": Box, "cylinder": Cylinder, "sphere": Sphere, "convex": Convex}
 
 
 def _owner(kind: str, name) -> str:
@@ -176,7 +229,7 @@ def _owner(kind: str, name) -> str:
 
 
 def from_dict(data: Mapping) -> Obstacle:
-    """The obstacle of an ``as_dict()`` mapping; ``shape`` ("box", "cylinder", "sphere")
+    """The obstacle of an ``as_dict()`` mapping; ``shape`` ("box", "cylinder", "sphere", "convex")
     defaults to "box", so today's box dicts load unchanged."""
     data = dict(data)
     shape = data.pop("shape", "box")
@@ -218,6 +271,11 @@ def _sdf_pose_and_geometry(obstacle: Obstacle) -> tuple[str, str]:
     if isinstance(obstacle, Cylinder):
         return pose, (f"<geometry><cylinder><radius>{float(obstacle.radius_m)!r}</radius>"
                       f"<length>{float(obstacle.length_m)!r}</length></cylinder></geometry>")
+    if isinstance(obstacle, Convex):
+        scale = " ".join(repr(float(v)) for v in obstacle.scale)
+        uri = obstacle.file if "://" in obstacle.file else f"file://{os.path.abspath(obstacle.file)}"
+        return pose, (f"<geometry><mesh><uri>{escape(uri)}</uri><scale>{scale}</scale>"
+                      "<drake:declare_convex/></mesh></geometry>")
     return pose, f"<geometry><sphere><radius>{float(obstacle.radius_m)!r}</radius></sphere></geometry>"
 
 
@@ -236,7 +294,8 @@ def obstacles_to_sdf(obstacles: Sequence[Obstacle], model_name: str = "scene", n
     lines = [
         '<?xml version="1.0"?>',
         f"<!-- {note} -->" if note else "<!-- toolbox manipulation scene -->",
-        '<sdf version="1.9">',
+        '<sdf version="1.9" xmlns:drake="http://drake.mit.edu">' if any(
+            isinstance(o, Convex) for o in obstacles) else '<sdf version="1.9">',
         f'  <model name="{escape(model_name, {chr(34): "&quot;"})}">',
         "    <static>true</static>",
         '    <link name="obstacles">',
@@ -256,6 +315,7 @@ def obstacles_to_sdf(obstacles: Sequence[Obstacle], model_name: str = "scene", n
 __all__ = [
     "SHAPES",
     "Box",
+    "Convex",
     "Cylinder",
     "Obstacle",
     "Sphere",
