@@ -1,6 +1,7 @@
 # Generalization to an unseen scene family: the Panda trains on 120 problems of six (20 each; train: 600 takes them all)
-# MotionBenchMaker families and is tested on the 100 of the seventh (cage; change
-# test_families and train_families for the others); 30 seeds, N = 1..5, OMPL RRTConnect (proven edges) measured on the same problems. Needs the problems and the robot once:
+# MotionBenchMaker families and is tested on the 100 of the seventh (cage; every family in turn:
+# python benchmarks/family_holdout.py --out DIR); 30 seeds, N = 1..5, OMPL RRTConnect (proven
+# edges) measured on the same problems. Needs the problems and the robot once:
 #   python -m toolbox.datasets fetch motionbenchmaker
 name: mbm_panda_family_holdout_cage
 description: >-

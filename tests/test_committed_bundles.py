@@ -13,7 +13,7 @@ from toolbox.evaluation import build_domain, evaluation_key
 from toolbox.model import Planner, _manifest
 
 REPORTS = Path(__file__).resolve().parents[1] / "reports"
-COMMITTED = ("manipulation_paper", "mbm_panda", "mbm_panda_data_library",
+COMMITTED = ("manipulation_paper", "mbm_panda", "mbm_panda_data_library", "mbm_panda_data_library_chomp100",
              "mbm_panda_family_holdout", "navigation_paper", "navigation_paper_dagger",
              "navigation_paper_world_textons", "navigation_regimes")
 

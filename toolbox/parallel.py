@@ -2,7 +2,7 @@
 
 * ``workers=1``: :class:`InProcessExecutor` runs each task when it is submitted.
 * ``workers=N``: a :class:`WorkerPool` of N processes started with the *spawn* method
-  (forking after scikit-learn's k-means or Drake's threads have started deadlocked here)
+  (forking after scikit-learn's k-means or Drake's threads have started deadlocked silently)
   and one BLAS/OpenMP thread each, so that N workers use N cores. When a worker dies the
   pool is replaced by a fresh one; the workers exit when the process that started them is
   gone, even after ``kill -9``.
