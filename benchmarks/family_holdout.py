@@ -11,6 +11,7 @@ is also written as ``OUT/summary.md`` and ``OUT/summary.json``.
 
     python benchmarks/family_holdout.py --out /tmp/holdouts            # all seven, ~1 h on 2 cores
     python benchmarks/family_holdout.py --families box cage --out /tmp/holdouts
+    python benchmarks/family_holdout.py --out /tmp/holdouts --summarize    # the table again
 """
 
 from __future__ import annotations
@@ -72,9 +73,9 @@ def summary(results_by_family: dict[str, dict]) -> tuple[str, dict]:
     for family, entry in figures.items():
         cells = []
         for name in names:
-            text = "/".join(f"{v:g}" for v in entry["failures"][name])
+            text = "/".join(f"{round(v)}" for v in entry["failures"][name])
             if name in entry["paired"]:
-                text += "<br>" + ", ".join(f"{m:+g} [{lo:+g}, {hi:+g}]"
+                text += "<br>" + ", ".join(f"{round(m):+d} [{round(lo):+d}, {round(hi):+d}]"
                                            for m, lo, hi in entry["paired"][name])
             cells.append(text)
         rows.append(f"| {family} | {entry['test']} | " + " | ".join(cells) + " |")
@@ -88,6 +89,8 @@ def main() -> int:
     parser.add_argument("--families", nargs="*", default=None,
                         help="held-out families (default: every family of the scenario)")
     parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--summarize", action="store_true",
+                        help="only write the table from the runs already in OUT")
     args = parser.parse_args()
 
     from toolbox.pipeline import run
@@ -103,11 +106,14 @@ def main() -> int:
     done = {}
     for family in families:
         variant = holdout_scenario(scenario, family)
-        print(f"== {family} held out: {variant.train} training problems of "
-              f"{', '.join(variant.domain.scenes.train_families)}", flush=True)
+        if not args.summarize:
+            print(f"== {family} held out: {variant.train} training problems of "
+                  f"{', '.join(variant.domain.scenes.train_families)}", flush=True)
         out = args.out / family
-        results = run(variant, out, workers=args.workers)
-        done[family] = results
+        if args.summarize:
+            done[family] = json.loads((out / "results.json").read_text(encoding="utf-8"))
+            continue
+        done[family] = run(variant, out, workers=args.workers)
     table, figures = summary(done)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "summary.md").write_text(table, encoding="utf-8")
