@@ -101,7 +101,11 @@ def main() -> int:
     except ScenarioError as error:
         print(error, file=sys.stderr)
         return 2
-    scenes = scenario.domain.scenes
+    scenes = getattr(scenario.domain, "scenes", None)
+    if getattr(scenes, "kind", None) != "moveit_problems":
+        print(f"{args.scenario}: not a scenario of MoveIt problem families "
+              "(domain.scenes: {kind: moveit_problems})", file=sys.stderr)
+        return 2
     families = args.families or list(dict.fromkeys([*scenes.train_families, *scenes.test_families]))
     done = {}
     for family in families:
@@ -113,7 +117,11 @@ def main() -> int:
         if args.summarize:
             done[family] = json.loads((out / "results.json").read_text(encoding="utf-8"))
             continue
-        done[family] = run(variant, out, workers=args.workers)
+        try:
+            done[family] = run(variant, out, workers=args.workers)
+        except ScenarioError as error:  # e.g. more test problems asked for than the family has
+            print(f"{family} held out: {error}", file=sys.stderr)
+            return 2
     table, figures = summary(done)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "summary.md").write_text(table, encoding="utf-8")

@@ -126,9 +126,9 @@ class BundledFiles(Protocol):
     """A domain whose configuration names data files that a saved model must carry (a seed
     library learned from data): the bundle keeps a copy and its scenario names the copy."""
 
-    def bundled_files(self) -> Mapping[tuple[str, ...], str]:
-        """Path of the field within the domain section (e.g. ``("seeds", "library_file")``) →
-        the file it names now."""
+    def bundled_files(self) -> Mapping[tuple, str]:
+        """Path of the field within the domain section (names, and indices into lists: e.g.
+        ``("seeds", "library_file")``) → the file it names now."""
 
 
 @runtime_checkable

@@ -93,7 +93,7 @@ def save_bundle(folder: Path, scenario, domain: Domain, fitted: list, normalizer
     scenario_json = scenario.model_dump(mode="json")
     if isinstance(domain, BundledFiles):  # data files travel with the bundle, named relatively
         for path, source in domain.bundled_files().items():
-            name = f"data_{_slug('_'.join(path))}{''.join(Path(source).suffixes[-1:])}"
+            name = f"data_{_slug('_'.join(map(str, path)))}{''.join(Path(source).suffixes[-1:])}"
             atomic_write_bytes(folder / name, Path(source).read_bytes())
             files[name] = _sha256(folder / name)
             section = scenario_json["domain"]

@@ -275,3 +275,28 @@ def test_a_robot_without_an_elbow_is_told_to_name_its_postures(robots):
     assert error.value.loc == ("seeds", "n_right")
     direct = config.model_copy(update={"seeds": SeedLibraryConfig(n_left=0, n_right=0, n_direct=2)})
     assert seed_postures(direct, kin) == (None, None)
+
+
+def test_computed_postures_survive_a_json_round_trip_and_turn_with_the_start(robots):
+    """A worker re-validates the config from JSON: it must compute the same postures; and a
+    posture found at the reference's yaw is the one the seeds get at that start yaw."""
+    from toolbox.manipulation.config import ManipulationConfig, SeedLibraryConfig
+    from toolbox.manipulation.domain import seed_postures
+    from toolbox.manipulation.postures import computed_postures
+    from toolbox.manipulation.seeds import postures_for_start
+
+    robot = robots["iiwa14 joint 7 held"]
+    kin = arm_kinematics(robot)
+    start = (1.0, -0.3, 0.0, -1.9, 0.0, 1.2)
+    config = ManipulationConfig(robot=robot, start_q_rad=start,
+                                seeds=SeedLibraryConfig(n_left=1, n_right=1))
+    postures = seed_postures(config, kin)
+    again = seed_postures(ManipulationConfig.model_validate_json(config.model_dump_json()), kin)
+    assert all(np.array_equal(a, b) for a, b in zip(postures, again))
+    turned = postures_for_start(np.array(start), postures)
+    solved = computed_postures(kin, np.array(start))
+    for a, b in zip(turned, solved):
+        np.testing.assert_allclose(a, b, atol=1e-12)
+    only_right = config.model_copy(update={"seeds": SeedLibraryConfig(n_left=0, n_right=1)})
+    left, right = seed_postures(only_right, kin)
+    assert left is None and np.array_equal(right, postures[1])

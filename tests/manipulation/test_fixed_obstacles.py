@@ -178,3 +178,64 @@ def test_a_fixed_mesh_is_its_hull_in_the_scene_and_the_certificate(tmp_path):
     assert not certify(ManipulationDomain(config, 1).certifier(blocked), straight).success
     assert clearance(kin, straight, blocked.obstacle_set()).min() < 0.0
     assert "drake:declare_convex" in blocked.to_sdf()
+
+
+def _cube(path, half=0.5):
+    corners = [(x, y, z) for x in (-half, half) for y in (-half, half) for z in (-half, half)]
+    faces = ["1 2 4 3", "5 7 8 6", "1 5 6 2", "3 4 8 7", "1 3 7 5", "2 6 8 4"]
+    path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in corners)
+                    + "".join(f"f {f}\n" for f in faces))
+    return path
+
+
+def test_a_fixed_mesh_is_in_the_key_by_content_and_travels_with_the_bundle(tmp_path):
+    import json
+    import shutil
+
+    from toolbox.model import Planner, _manifest, save_bundle
+    from toolbox.scenario import Scenario
+
+    def config(path):
+        return _config({**EMPTY_CLUTTER, "fixed": [{"shape": "mesh", "name": "crate", "file": str(path),
+                                                    "position_m": [1.2, 0.6, 0.1], "scale": [0.1, 0.1, 0.1]}]})
+
+    def key(path):
+        return json.dumps(ManipulationDomain(config(path), 1).evaluation_key(), sort_keys=True)
+
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    first = _cube(tmp_path / "a" / "crate.obj")
+    shutil.copy(first, tmp_path / "b" / "crate.obj")
+    assert key(first) == key(tmp_path / "b" / "crate.obj") and str(tmp_path) not in key(first)
+    assert key(_cube(tmp_path / "b" / "crate.obj", half=0.6)) != key(first)
+    scenario = Scenario.model_validate({"name": "mesh", "random_seed": 1, "train": 2, "test": 2,
+                                        "slots": 1, "domain": config(first).model_dump(mode="json"),
+                                        "methods": [{"kind": "static_greedy"}]})
+    domain = ManipulationDomain(scenario.domain, 1)
+    folder = tmp_path / "run" / "model"
+    save_bundle(folder, scenario, domain, [], None)
+    original = domain.evaluation_key()
+    first.unlink()
+    planner = Planner(folder, _manifest(folder), {"name": "none"}, None)
+    assert planner.domain.evaluation_key() == original
+    assert (folder / "data_obstacles_fixed_0_file.obj").is_file()
+
+
+def test_a_scene_that_fails_to_load_leaves_no_stale_model(tmp_path):
+    """The robot model shared by scenes from files: a scene whose mesh vanished raises, and the
+    scene asked for next (even the one loaded before) gets its own obstacles again."""
+    from toolbox.manipulation.obstacles import Box
+    from toolbox.manipulation.geometry_obstacles import convex_from_mesh
+    from toolbox.manipulation.scenes import Scene
+
+    domain = ManipulationDomain(_config(), 1)
+    q = np.array(domain.config.start_q_rad)
+    hand = tuple(float(x) for x in domain._kin.tool_positions(q[None])[0])
+    around_hand = Scene("query", 0, "x", (Box("block", hand, (0.3, 0.3, 0.3)),), None, q, q)
+    mesh = _cube(tmp_path / "gone.obj")
+    broken = Scene("query", 1, "x", (convex_from_mesh("gone", str(mesh), 0.1, (2.0, 0, 0)),), None, q, q)
+    assert not domain.scene_model(around_hand).checker.CheckConfigCollisionFree(q)
+    mesh.unlink()
+    with pytest.raises(RuntimeError):
+        domain.scene_model(broken)
+    assert not domain.scene_model(around_hand).checker.CheckConfigCollisionFree(q)

@@ -193,7 +193,7 @@ class ObstacleConfig(StrictModel):
         ClutterFamily(weight=0.04),
     ), description="Structure families, each chosen by its kind; a scene draws one with probability proportional to its weight.")
     clutter: ClutterBoxes = Field(default=ClutterBoxes(), description="Size of the extra clutter boxes that the families add (their n_clutter).")
-    fixed: FixedObstacles = Field(default=(), description="Obstacles added to every scene as written (a shape of box, cylinder or sphere each), e.g. your own table, a shelf, a wall.")
+    fixed: FixedObstacles = Field(default=(), description="Obstacles added to every scene as written (a shape of box, cylinder, sphere or mesh each), e.g. your own table, a shelf, a wall.")
 
     @model_validator(mode="after")
     def _some_weight(self) -> ObstacleConfig:
@@ -229,8 +229,8 @@ class SeedLibraryConfig(StrictModel):
     n_left: int = Field(default=15, ge=0, description="Seeds that pass through the left-arm posture (the first seed indices).")
     n_right: int = Field(default=15, ge=0, description="Seeds that pass through the right-arm posture (after the left ones).")
     n_direct: int = Field(default=0, ge=0, description="Seeds with no posture waypoint: start, exploration point, goal (after the right ones).")
-    left_posture_rad: Joints | None = Field(default=None, description="The left-arm posture waypoint (planned joints); None = the shipped iiwa14's, or for another robot one computed for it (elbow to the left of the shoulder-wrist plane, near start_q_rad when given, else mid-range).")
-    right_posture_rad: Joints | None = Field(default=None, description="The right-arm posture waypoint; None = the left one mirrored for the shipped iiwa14, or for another robot one computed for it (elbow to the right).")
+    left_posture_rad: Joints | None = Field(default=None, description="The left-arm posture waypoint (planned joints); None = the shipped iiwa14's when neither posture is named, else one computed for the robot (elbow to the left of the shoulder-wrist plane, near start_q_rad, or mid-range when start_q_rad is the iiwa14's default and the robot is not).")
+    right_posture_rad: Joints | None = Field(default=None, description="The right-arm posture waypoint; None = the shipped iiwa14's (the left one mirrored) when neither posture is named, else one computed for the robot (elbow to the right).")
     library_file: ExistingFile | None = Field(default=None, description="A seed library learned from data (python -m toolbox.manipulation.data_library): its seeds data_00... follow the others.")
     turn_postures_with_start: bool = Field(default=True, description="Turn both postures with the start's first joint, so the prefix stays short whatever the start's yaw.")
     perturbation_scale_rad: float = Field(default=0.6, ge=0.0, description="Standard deviation, per joint, of the fixed exploration offsets, in radians.")

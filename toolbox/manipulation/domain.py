@@ -34,6 +34,7 @@ from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_m
 from toolbox.manipulation.scene_config import SceneFiles
 from toolbox.manipulation.scenes import Scene, sample_scene
 from toolbox.manipulation.seeds import (
+    POSTURE_REFERENCE_YAW,
     STRAIGHT_LINE,
     Seed,
     Seeds,
@@ -60,23 +61,31 @@ def seed_postures(config: ManipulationConfig, kin) -> tuple | None:
                               f"robot plans {n_joints} joints")
     wanted = {"left": seeds.n_left, "right": seeds.n_right}
     computed = {}
-    if any(named[side] is None and wanted[side] > 0 for side in named):
+    needed = [side for side in named if named[side] is None and wanted[side] > 0]
+    if needed:
+        from toolbox.manipulation.config import DEFAULT_START_Q
         from toolbox.manipulation.postures import computed_postures
 
-        reference = (np.asarray(config.start_q_rad, dtype=float)
-                     if "start_q_rad" in config.model_fields_set or config.robot.is_default()
-                     else 0.5 * (kin.q_lower + kin.q_upper))
+        # by value, not by which fields were written: a worker re-validates the config from JSON
+        reference = (0.5 * (kin.q_lower + kin.q_upper) if tuple(config.start_q_rad) ==
+                     DEFAULT_START_Q and not config.robot.is_default()
+                     else np.asarray(config.start_q_rad, dtype=float))
         try:
-            computed = dict(zip(("left", "right"), computed_postures(kin, reference)))
+            computed = dict(zip(("left", "right"), computed_postures(kin, reference, needed)))
         except ValueError as error:
-            side = "left" if named["left"] is None and wanted["left"] > 0 else "right"
+            side = next(s for s in needed if s in str(error)) if any(
+                s in str(error) for s in needed) else needed[0]
             raise ConfigError(("seeds", f"n_{side}"), f"{wanted[side]} seeds pass through the "
                               f"{side} posture, which cannot be computed for this robot ({error}): "
                               f"give seeds.{side}_posture_rad or set n_{side}: 0 (n_direct seeds "
                               "need no posture)") from None
-    return tuple(None if named[side] is None and wanted[side] == 0 else
-                 np.asarray(named[side], dtype=float) if named[side] is not None else computed[side]
-                 for side in ("left", "right"))
+        if config.seeds.turn_postures_with_start:  # found at the reference's yaw: stored at
+            for side in computed:                   # the yaw the seeds turn them from
+                if computed[side] is not None:
+                    computed[side] = computed[side].copy()
+                    computed[side][0] -= reference[0] - POSTURE_REFERENCE_YAW
+    return tuple(np.asarray(named[side], dtype=float) if named[side] is not None
+                 else computed.get(side) for side in ("left", "right"))
 
 
 def _digest(chunks) -> str:
@@ -101,8 +110,9 @@ def _scene_files_by_content(scenes: dict) -> None:
                     obstacles = scene_file_obstacles(entry["file"], packages)
                 except ValueError:
                     continue
-                entry["file"] = _digest([json.dumps([o.as_dict() for o in obstacles],
-                                                    sort_keys=True).encode()])
+                shapes = [{k: v for k, v in o.as_dict().items() if k != "file"}  # a mesh by
+                          for o in obstacles]                                    # its hull
+                entry["file"] = _digest([json.dumps(shapes, sort_keys=True).encode()])
     elif scenes["kind"] == "moveit_problems" and not scenes["problems"].startswith("dataset://"):
         from toolbox.datasets import family_files
 
@@ -190,6 +200,9 @@ class ManipulationDomain:
             config["seeds"]["library_file"] = "sha256"
         if config["scenes"] is not None:
             _scene_files_by_content(config["scenes"])
+        for entry in config["obstacles"]["fixed"]:  # a mesh by its bytes, not its place
+            if entry.get("shape") == "mesh":
+                entry["file"] = _digest([Path(entry["file"]).read_bytes()])
         for path, neutral in NEUTRAL_VALUES.items():
             *parents, leaf = path
             section = config
@@ -199,10 +212,16 @@ class ManipulationDomain:
                 del section[leaf]
         return config
 
-    def bundled_files(self) -> dict[tuple[str, ...], str]:
-        """A learned seed library travels with the saved model (``BundledFiles``)."""
-        library = self.config.seeds.library_file
-        return {} if library is None else {("seeds", "library_file"): library}
+    def bundled_files(self) -> dict[tuple, str]:
+        """A learned seed library and the mesh files of fixed obstacles travel with the saved
+        model (``BundledFiles``). Scene files do not (a model-directive file names others)."""
+        out: dict[tuple, str] = {}
+        if self.config.seeds.library_file is not None:
+            out[("seeds", "library_file")] = self.config.seeds.library_file
+        for i, entry in enumerate(self.config.obstacles.fixed):
+            if getattr(entry, "shape", None) == "mesh":
+                out[("obstacles", "fixed", i, "file")] = entry.file
+        return out
 
     def environment(self, split: str, index: int, seed: np.random.SeedSequence) -> Scene:
         if isinstance(self.config.scenes, SceneFiles):  # from files: the seed is not needed
@@ -298,6 +317,7 @@ class ManipulationDomain:
             self._shared = [build_scene_model(None, self.config.dense_check_step_rad,
                                               self.config.robot), None]
         if self._shared[1] != key:
+            self._shared[1] = None  # until the new scene is in (a failed load leaves none)
             load_scene(self._shared[0], environment.to_sdf())
             self._shared[1] = key
         return self._shared[0]

@@ -176,8 +176,8 @@ def _convex_distance(offsets: np.ndarray, rot: np.ndarray, planes: np.ndarray,
     """Signed distance of points at ``offsets`` (..., 3) from the centres to convex hulls with
     ``rot`` (..., 3, 3) and ``planes`` (..., m, 4), broadcast: the largest face distance
     ``max_i n_i·p + b_i``. Inside (and wherever the nearest point lies on a face) this is the
-    exact distance; outside beyond an edge or a corner it is a lower bound (the true distance
-    is at most ~1.7x more there); the gradient is the world normal of that face."""
+    exact distance; outside beyond an edge or a corner it is only a lower bound (far below
+    the true distance off a sharp tip); the gradient is the world normal of that face."""
     local = np.einsum("...ji,...j->...i", rot, offsets)  # R_WL^T r
     face = np.einsum("...mi,...i->...m", planes[..., :3], local) + planes[..., 3]
     best = np.argmax(face, axis=-1)

@@ -31,8 +31,10 @@ def _shoulder_wrist_m(kin, q: np.ndarray) -> float:
     return float(np.linalg.norm(poses[6, :3, 3] - poses[2, :3, 3]))
 
 
-def computed_postures(kin, q_reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(left, right) posture waypoints for ``kin``'s arm near ``q_reference``.
+def computed_postures(kin, q_reference: np.ndarray, sides=("left", "right")
+                      ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(left, right) posture waypoints for ``kin``'s arm near ``q_reference`` (None for a side
+    not in ``sides``).
 
     Raises ``ValueError`` (with what to write instead) when the arm has fewer than six
     joints, the reference's shoulder–wrist plane is undefined (the arm points straight up)
@@ -59,7 +61,10 @@ def computed_postures(kin, q_reference: np.ndarray) -> tuple[np.ndarray, np.ndar
         return float(dq @ dq + HAND_WEIGHT * dp @ dp)
 
     out = []
-    for side in (1.0, -1.0):
+    for name, side in (("left", 1.0), ("right", -1.0)):
+        if name not in sides:
+            out.append(None)
+            continue
         target = side * ELBOW_FRACTION * sw
         nudge = np.zeros_like(start)
         nudge[0::2] = -0.1 * side  # break the symmetry of a planar reference, the same way each time

@@ -74,7 +74,8 @@ def _checked(domain, scene: Scene) -> Scene:
 def diagram_scene(domain, diagram, start, goal) -> Scene:
     """The scene of a Drake ``RobotDiagram`` (plant + scene graph) that holds the bundle's robot
     and the obstacles: every proximity geometry that is not the robot's becomes an obstacle
-    (boxes, cylinders and spheres, with their poses in the diagram's default context)."""
+    (boxes, cylinders, spheres and meshes as their convex hulls, with their poses in the
+    diagram's default context)."""
     from toolbox.manipulation.geometry_obstacles import UnsupportedGeometry, proximity_obstacles
 
     kin = domain._kin
@@ -86,9 +87,12 @@ def diagram_scene(domain, diagram, start, goal) -> Scene:
     robot = plant.GetJointByName(kin.joint_names[0]).model_instance()
     try:
         obstacles = proximity_obstacles(diagram, diagram.CreateDefaultContext(), (robot,))
-    except UnsupportedGeometry as error:
+    except ValueError as error:  # an unsupported shape, a mesh that is not a file or is flat
+        if not isinstance(error, UnsupportedGeometry):
+            raise ValueError(f"The 'diagram' parameter holds an obstacle that cannot be used: "
+                             f"{error}") from None
         raise ValueError(f"The 'diagram' parameter holds a {error.shape} ({error.geometry}); "
-                         "obstacles must be boxes, cylinders or spheres.") from None
+                         "obstacles must be boxes, cylinders, spheres or meshes (their convex hull).") from None
     q_start, q_goal = _joints("start", start, kin.n_joints), _joints("goal", goal, kin.n_joints)
     return _checked(domain, Scene(
         split="query", index=0, family="diagram", boxes=obstacles, target=None,

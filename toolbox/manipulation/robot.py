@@ -323,9 +323,10 @@ def load_scene(model: SceneModel, scene_sdf: str) -> SceneModel:
     has (distances and collisions are those of a model built with the scene; loading costs a
     small parse, not the robot's). Objects taken from ``model`` before see the new scene."""
     checker = model.checker
+    shapes = scene_shapes(scene_sdf, model.robot)  # a scene that does not parse changes nothing
     checker.RemoveAllAddedCollisionShapes(SCENE_GROUP)
     world = model.plant.world_body()
-    for shape, X_WG in scene_shapes(scene_sdf, model.robot):
+    for shape, X_WG in shapes:
         if not checker.AddCollisionShapeToBody(SCENE_GROUP, world, shape, X_WG):
             raise ValueError(f"the checker refused a scene shape ({type(shape).__name__})")
     return model

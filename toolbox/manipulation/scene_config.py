@@ -76,8 +76,8 @@ Entries = Annotated[tuple[Annotated[SceneFile, BeforeValidator(_file_entry)], ..
 
 class SceneFiles(StrictModel):
     """Environments from scene files: SDFormat or model directives parsed by Drake (no robot
-    in them), every box, cylinder and sphere collision geometry an obstacle at its pose in the
-    default context. An entry of ``train`` / ``test`` is a path or a mapping ``{file: ...,
+    in them), every box, cylinder, sphere and mesh (its convex hull) collision geometry an
+    obstacle at its pose in the default context. An entry of ``train`` / ``test`` is a path or a mapping ``{file: ...,
     start_rad: [...], goal_rad: [...]}``; environment ``i`` of a split is its entry ``i``."""
 
     kind: Literal["scene_files"] = "scene_files"

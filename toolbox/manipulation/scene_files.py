@@ -2,8 +2,9 @@
 model-directive files, one environment per entry of ``train`` / ``test``.
 
 A file is parsed by Drake into a plant with no robot
-(:func:`~toolbox.manipulation.geometry_obstacles.scene_file_obstacles`); its box, cylinder and
-sphere collision geometries are the scene's obstacles, at their poses in the default context.
+(:func:`~toolbox.manipulation.geometry_obstacles.scene_file_obstacles`, cached per path
+within a process); its box, cylinder, sphere and mesh (convex hull) collision geometries are
+the scene's obstacles, at their poses in the default context.
 The start and goal are the entry's own or the list's; :func:`checked_scene` refuses one of the
 wrong length, outside the joint limits or in collision with one line at its key. The scene's
 family (its group in the comparisons) is the file's name without its suffix.
