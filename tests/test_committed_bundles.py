@@ -1,6 +1,6 @@
 """Every committed reference report's saved model stays loadable by this toolbox: the
 evaluation key that its scenario gives today is the one the run wrote into the bundle (a new
-scenario field must not change it: see ``NEUTRAL_VALUES`` of the manipulation domain)."""
+scenario field must not change it: see ``toolbox.manipulation.config_key.NEUTRAL_VALUES``)."""
 
 from __future__ import annotations
 

@@ -2,7 +2,8 @@
 
 Loads ``MODEL_DIR`` (the ``model/`` folder a run writes) and builds the query's environment:
 from FILEs when given (for the arm: a MoveIt planning scene and a motion-plan request, e.g. a
-MotionBenchMaker problem, with ``--start``/``--goal`` to override the request's), else
+MotionBenchMaker problem, with ``--start``/``--goal`` to override the request's; or one
+SDFormat / model-directive scene file with ``--start`` and ``--goal``), else
 environment ``--index`` K of a split of the scenario it was trained by (default: test). Prints
 the method's list, the actions tried in order until one succeeded, where it succeeded, and the
 timings; ``--meshcat out.html`` also writes a recording of the query. Exit status 0 when an
@@ -25,8 +26,8 @@ def _floats(text: str) -> list[float]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m toolbox.plan", description=__doc__.split("\n\n")[0])
     parser.add_argument("model", help="a run's model folder, e.g. reports/quickstart_manipulation/model")
-    parser.add_argument("files", nargs="*", help="the query's files (the arm: SCENE.yaml REQUEST.yaml)")
-    parser.add_argument("--start", type=_floats, default=None, help="start joints, comma-separated")
+    parser.add_argument("files", nargs="*", help="the query's files (the arm: SCENE.yaml REQUEST.yaml, or SCENE.sdf / SCENE.dmd.yaml with --start and --goal)")
+    parser.add_argument("--start", type=_floats, default=None, help="start joints, comma-separated (--start=-0.1,... when the first is negative)")
     parser.add_argument("--goal", type=_floats, default=None, help="goal joints, comma-separated")
     parser.add_argument("--meshcat", default=None, metavar="OUT.html", help="write a recording of the query")
     parser.add_argument("--index", type=int, default=0, help="environment index (default 0)")

@@ -240,7 +240,7 @@ def test_limit_overrides_reach_the_plant(robots):
 @pytest.mark.parametrize("name", ["iiwa14 joint 7 held", "panda"])
 def test_postures_are_computed_for_a_robot_that_names_none(robots, name):
     from toolbox.manipulation.config import ManipulationConfig, SeedLibraryConfig
-    from toolbox.manipulation.domain import seed_postures
+    from toolbox.manipulation.postures import seed_postures
     from toolbox.manipulation.features import elbow_offset_m
     from toolbox.manipulation.postures import ELBOW_FRACTION
 
@@ -264,7 +264,7 @@ def test_postures_are_computed_for_a_robot_that_names_none(robots, name):
 
 def test_a_robot_without_an_elbow_is_told_to_name_its_postures(robots):
     from toolbox.manipulation.config import ManipulationConfig, SeedLibraryConfig
-    from toolbox.manipulation.domain import seed_postures
+    from toolbox.manipulation.postures import seed_postures
 
     robot = robots["toy urdf"]
     kin = arm_kinematics(robot)
@@ -281,7 +281,7 @@ def test_computed_postures_survive_a_json_round_trip_and_turn_with_the_start(rob
     """A worker re-validates the config from JSON: it must compute the same postures; and a
     posture found at the reference's yaw is the one the seeds get at that start yaw."""
     from toolbox.manipulation.config import ManipulationConfig, SeedLibraryConfig
-    from toolbox.manipulation.domain import seed_postures
+    from toolbox.manipulation.postures import seed_postures
     from toolbox.manipulation.postures import computed_postures
     from toolbox.manipulation.seeds import postures_for_start
 

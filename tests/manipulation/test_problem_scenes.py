@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from toolbox.domain import ConfigError
-from toolbox.manipulation.obstacles import Box, Cylinder
+from toolbox.manipulation.obstacles import Box, Cylinder, obstacles_to_sdf
 from toolbox.manipulation.problem_scenes import problem_scene, shapes, split_problems
 from toolbox.manipulation.scene_config import MoveItProblems
 
@@ -193,6 +193,18 @@ def test_a_run_on_problem_files_and_a_split_too_small(tmp_path):
                           text=True, timeout=300)
     assert done.returncode in (0, 1), done.stderr[-2000:]
     assert "listed" in done.stdout and (tmp_path / "q.html").stat().st_size > 100_000
+    sdf = tmp_path / "shelf.sdf"  # the same query as one SDFormat scene file
+    from toolbox.manipulation.problem_scenes import shapes
+    from toolbox.datasets import read_problem
+    sdf.write_text(obstacles_to_sdf(shapes(read_problem(scene, request), ("world",))))
+    start = ",".join(str(v) for v in START)
+    goal = ",".join(str(v) for v in read_problem(scene, request).goal_positions(JOINTS))
+    done = subprocess.run(plan[:4] + [str(sdf), "--start", start, "--goal", goal],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode in (0, 1), done.stderr[-2000:]
+    assert "listed" in done.stdout and "shelf.sdf" in done.stdout
+    done = subprocess.run(plan[:4] + [str(sdf)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2 and "give both 'start' and 'goal'" in done.stderr
     blocked = tmp_path / "blocked.yaml"  # a box around the arm's base: the start collides
     blocked.write_text(SCENE.format(frame="world", x=0.0).replace("[0.3, 0.6, 0.04]", "[0.6, 0.6, 0.6]"))
     for files, extra, message in (

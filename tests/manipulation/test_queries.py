@@ -40,3 +40,25 @@ def test_a_diagram_with_another_robot_is_refused(small_config, tmp_path):
     domain = ManipulationDomain(small_config, random_seed=0)
     with pytest.raises(ValueError, match="robot does not match the model's: it has no joint 'iiwa_joint_1'"):
         domain.query_environment(diagram=diagram, start=np.zeros(7), goal=np.zeros(7))
+
+
+def test_a_scene_file_is_a_query_with_a_start_and_a_goal(known_scene, small_config, tmp_path):
+    scene, _ = known_scene
+    domain = ManipulationDomain(small_config, random_seed=0)
+    path = tmp_path / "scene.sdf"
+    path.write_text(scene.to_sdf())
+    query = domain.query_environment([str(path)], scene.q_start, scene.q_goal)
+    points = np.random.default_rng(1).uniform([0, -0.6, -0.1], [1.2, 0.6, 1.2], size=(300, 3))
+    np.testing.assert_allclose(np.sort(signed_distance(points, query.obstacle_set())[0], axis=1),
+                               np.sort(signed_distance(points, scene.obstacle_set())[0], axis=1),
+                               atol=2e-6)
+    with pytest.raises(ValueError, match="give both 'start' and 'goal'"):
+        domain.query_environment([str(path)], scene.q_start, None)
+    with pytest.raises(ValueError, match="does not exist"):
+        domain.query_environment([str(tmp_path / "nowhere.sdf")], scene.q_start, scene.q_goal)
+    checker = domain.scene_model(query).checker
+    inside = next(q for q in (scene.q_start + f * (scene.q_goal - scene.q_start)
+                              for f in np.linspace(0.1, 0.9, 17))
+                  if not checker.CheckConfigCollisionFree(q))  # the box on the straight line
+    with pytest.raises(ValueError, match="'start' configuration is in collision"):
+        domain.query_environment([str(path)], inside, scene.q_goal)

@@ -13,12 +13,9 @@ and cached there for the few scenes it is working on.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import time
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -28,13 +25,14 @@ from toolbox.manipulation import chomp, trajopt
 from toolbox.manipulation.certify import Certifier, certify
 from toolbox.manipulation.collision import execution_time_s
 from toolbox.manipulation.config import ChompConfig, ManipulationConfig
+from toolbox.manipulation.config_key import config_for_key
 from toolbox.manipulation.features import clearance, context_features, seed_features
 from toolbox.manipulation.postprocess import postprocess, stream_seed
+from toolbox.manipulation.postures import seed_postures
 from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_model, load_scene
 from toolbox.manipulation.scene_config import SceneFiles
 from toolbox.manipulation.scenes import Scene, sample_scene
 from toolbox.manipulation.seeds import (
-    POSTURE_REFERENCE_YAW,
     STRAIGHT_LINE,
     Seed,
     Seeds,
@@ -43,104 +41,10 @@ from toolbox.manipulation.seeds import (
     straight_line,
 )
 
-def seed_postures(config: ManipulationConfig, kin) -> tuple | None:
-    """The (left, right) posture waypoints of the seeds; None = the shipped iiwa14's. A
-    posture another robot does not name is computed for it (:mod:`postures`) near its
-    ``start_q_rad`` when the scenario sets one, else near the middle of its joint ranges."""
-    seeds, n_joints = config.seeds, kin.n_joints
-    if len(config.start_q_rad) != n_joints:
-        raise ConfigError(("start_q_rad",), f"has {len(config.start_q_rad)} values; the robot "
-                          f"plans {n_joints} joints")
-    if seeds.left_posture_rad is None and seeds.right_posture_rad is None and (
-            config.robot.is_default()):
-        return None
-    named = {"left": seeds.left_posture_rad, "right": seeds.right_posture_rad}
-    for side, value in named.items():
-        if value is not None and len(value) != n_joints:
-            raise ConfigError(("seeds", f"{side}_posture_rad"), f"has {len(value)} values; the "
-                              f"robot plans {n_joints} joints")
-    wanted = {"left": seeds.n_left, "right": seeds.n_right}
-    computed = {}
-    needed = [side for side in named if named[side] is None and wanted[side] > 0]
-    if needed:
-        from toolbox.manipulation.config import DEFAULT_START_Q
-        from toolbox.manipulation.postures import computed_postures
-
-        # by value, not by which fields were written: a worker re-validates the config from JSON
-        reference = (0.5 * (kin.q_lower + kin.q_upper) if tuple(config.start_q_rad) ==
-                     DEFAULT_START_Q and not config.robot.is_default()
-                     else np.asarray(config.start_q_rad, dtype=float))
-        try:
-            computed = dict(zip(("left", "right"), computed_postures(kin, reference, needed)))
-        except ValueError as error:
-            side = next(s for s in needed if s in str(error)) if any(
-                s in str(error) for s in needed) else needed[0]
-            raise ConfigError(("seeds", f"n_{side}"), f"{wanted[side]} seeds pass through the "
-                              f"{side} posture, which cannot be computed for this robot ({error}): "
-                              f"give seeds.{side}_posture_rad or set n_{side}: 0 (n_direct seeds "
-                              "need no posture)") from None
-        if config.seeds.turn_postures_with_start:  # found at the reference's yaw: stored at
-            for side in computed:                   # the yaw the seeds turn them from
-                if computed[side] is not None:
-                    computed[side] = computed[side].copy()
-                    computed[side][0] -= reference[0] - POSTURE_REFERENCE_YAW
-    return tuple(np.asarray(named[side], dtype=float) if named[side] is not None
-                 else computed.get(side) for side in ("left", "right"))
-
-
-def _digest(chunks) -> str:
-    digest = hashlib.sha256()
-    for chunk in chunks:
-        digest.update(chunk)
-    return f"sha256:{digest.hexdigest()}"
-
-
-def _scene_files_by_content(scenes: dict) -> None:
-    """In the key, files of a scene source by their content, not their place: a scene file
-    by the obstacles Drake reads from it (so an edited part it includes counts), a problem
-    folder of one's own by its files' bytes (a dataset:// folder is pinned by its checksum).
-    A file that does not parse keeps its path (the run stops on it anyway)."""
-    if scenes["kind"] == "scene_files":
-        from toolbox.manipulation.geometry_obstacles import scene_file_obstacles
-
-        packages = tuple(sorted(scenes.pop("packages").items()))
-        for split in ("train", "test"):
-            for entry in scenes[split]:
-                try:
-                    obstacles = scene_file_obstacles(entry["file"], packages)
-                except ValueError:
-                    continue
-                shapes = [{k: v for k, v in o.as_dict().items() if k != "file"}  # a mesh by
-                          for o in obstacles]                                    # its hull
-                entry["file"] = _digest([json.dumps(shapes, sort_keys=True).encode()])
-    elif scenes["kind"] == "moveit_problems" and not scenes["problems"].startswith("dataset://"):
-        from toolbox.datasets import family_files
-
-        folder = Path(scenes["problems"])
-        chunks = []
-        for family in sorted({*scenes["train_families"], *scenes["test_families"]}):
-            try:
-                listed = family_files(folder / family)
-            except ValueError:
-                return
-            for files in listed:
-                for path in (files.scene_file, files.request_file):
-                    chunks += [f"{family}/{path.name}".encode(), path.read_bytes()]
-        scenes["problems"] = _digest(chunks)
-
-
 #: reference action id of the complete planner (OMPL RRTConnect), see fallback.py
 FALLBACK = "rrt_connect"
 #: bump when a change in this folder changes evaluations or features
 DOMAIN_VERSION = 2
-#: Fields added after evaluations were first stored, each with the value at which every
-#: evaluation is what it was before the field existed: at that value the field is left out of
-#: the evaluation key, so stored evaluations and saved models stay valid; any other value is
-#: in the key as usual. A new field with such a neutral default belongs here.
-NEUTRAL_VALUES: dict[tuple[str, ...], Any] = {
-    ("obstacles", "fixed"): [],
-    ("table", "add_box"): True,
-}
 _MODEL_CACHE_SIZE = 4
 
 
@@ -187,30 +91,9 @@ class ManipulationDomain:
             "domain": "manipulation",
             "version": DOMAIN_VERSION,
             "random_seed": self.random_seed,
-            "config": self._config_for_key(),
+            "config": config_for_key(self.config),
             **({"library_sha256": self._data_sha} if self._data_sha else {}),
         }
-
-    def _config_for_key(self) -> dict:
-        """The configuration as evaluations depend on it: a library file by its content (the
-        sha256 beside it), not by where it lies, so a moved checkout reuses its evaluations;
-        the fields of :data:`NEUTRAL_VALUES` left out at their neutral value."""
-        config = self.config.model_dump(mode="json")
-        if config["seeds"]["library_file"] is not None:
-            config["seeds"]["library_file"] = "sha256"
-        if config["scenes"] is not None:
-            _scene_files_by_content(config["scenes"])
-        for entry in config["obstacles"]["fixed"]:  # a mesh by its bytes, not its place
-            if entry.get("shape") == "mesh":
-                entry["file"] = _digest([Path(entry["file"]).read_bytes()])
-        for path, neutral in NEUTRAL_VALUES.items():
-            *parents, leaf = path
-            section = config
-            for name in parents:
-                section = section[name]
-            if section[leaf] == neutral:
-                del section[leaf]
-        return config
 
     def bundled_files(self) -> dict[tuple, str]:
         """A learned seed library and the mesh files of fixed obstacles travel with the saved

@@ -17,7 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from toolbox.domain import ConfigError
 from toolbox.manipulation.features import elbow_offset_m
+from toolbox.manipulation.seeds import POSTURE_REFERENCE_YAW
 
 ELBOW_FRACTION = 0.42
 """Elbow offset from the shoulder–wrist plane, as a fraction of the shoulder–wrist distance."""
@@ -80,4 +82,48 @@ def computed_postures(kin, q_reference: np.ndarray, sides=("left", "right")
     return out[0], out[1]
 
 
-__all__ = ["ELBOW_FRACTION", "computed_postures"]
+def seed_postures(config, kin) -> tuple | None:
+    """The (left, right) posture waypoints of the seeds; None = the shipped iiwa14's. A
+    posture another robot does not name is computed for it (:func:`computed_postures`) near its
+    ``start_q_rad`` when the scenario sets one, else near the middle of its joint ranges."""
+    seeds, n_joints = config.seeds, kin.n_joints
+    if len(config.start_q_rad) != n_joints:
+        raise ConfigError(("start_q_rad",), f"has {len(config.start_q_rad)} values; the robot "
+                          f"plans {n_joints} joints")
+    if seeds.left_posture_rad is None and seeds.right_posture_rad is None and (
+            config.robot.is_default()):
+        return None
+    named = {"left": seeds.left_posture_rad, "right": seeds.right_posture_rad}
+    for side, value in named.items():
+        if value is not None and len(value) != n_joints:
+            raise ConfigError(("seeds", f"{side}_posture_rad"), f"has {len(value)} values; the "
+                              f"robot plans {n_joints} joints")
+    wanted = {"left": seeds.n_left, "right": seeds.n_right}
+    computed = {}
+    needed = [side for side in named if named[side] is None and wanted[side] > 0]
+    if needed:
+        from toolbox.manipulation.config import DEFAULT_START_Q
+
+        # by value, not by which fields were written: a worker re-validates the config from JSON
+        reference = (0.5 * (kin.q_lower + kin.q_upper) if tuple(config.start_q_rad) ==
+                     DEFAULT_START_Q and not config.robot.is_default()
+                     else np.asarray(config.start_q_rad, dtype=float))
+        try:
+            computed = dict(zip(("left", "right"), computed_postures(kin, reference, needed)))
+        except ValueError as error:
+            side = next(s for s in needed if s in str(error)) if any(
+                s in str(error) for s in needed) else needed[0]
+            raise ConfigError(("seeds", f"n_{side}"), f"{wanted[side]} seeds pass through the "
+                              f"{side} posture, which cannot be computed for this robot ({error}): "
+                              f"give seeds.{side}_posture_rad or set n_{side}: 0 (n_direct seeds "
+                              "need no posture)") from None
+        if config.seeds.turn_postures_with_start:  # found at the reference's yaw: stored at
+            for side in computed:                   # the yaw the seeds turn them from
+                if computed[side] is not None:
+                    computed[side] = computed[side].copy()
+                    computed[side][0] -= reference[0] - POSTURE_REFERENCE_YAW
+    return tuple(np.asarray(named[side], dtype=float) if named[side] is not None
+                 else computed.get(side) for side in ("left", "right"))
+
+
+__all__ = ["ELBOW_FRACTION", "computed_postures", "seed_postures"]

@@ -22,14 +22,19 @@ def _joints(name: str, value, n: int) -> np.ndarray:
 
 
 def query_scene(domain, files: list[str], start=None, goal=None) -> Scene:
-    """The environment of ``files`` = ``[scene.yaml, request.yaml]`` (MoveIt format); ``start``
-    and ``goal`` override the request's. ``ValueError`` naming the parameter when the start or
-    goal is outside the joint limits or in collision, or the files are not a problem."""
+    """The environment of ``files``: ``[scene.yaml, request.yaml]`` (MoveIt format; ``start``
+    and ``goal`` override the request's), or one SDFormat / model-directive scene file
+    (``start`` and ``goal`` needed). ``ValueError`` naming the parameter when the start or goal
+    is outside the joint limits or in collision, or the files are neither."""
     from toolbox.datasets import read_problem
+    from toolbox.manipulation.scene_config import SCENE_SUFFIXES
 
+    if len(files) == 1 and str(files[0]).endswith(SCENE_SUFFIXES):
+        return _checked(domain, _scene_file_query(domain, str(files[0]), start, goal))
     if len(files) != 2:
         raise ValueError("The 'files' parameter must be [SCENE.yaml, REQUEST.yaml] (a MoveIt "
-                         f"planning scene and a motion-plan request). Got {len(files)} file(s).")
+                         "planning scene and a motion-plan request) or one SDFormat (.sdf) or "
+                         f"model-directive (.dmd.yaml) scene file. Got {len(files)} file(s).")
     problem = read_problem(*files)
     n = domain._kin.n_joints
     scene = scene_of_problem(problem, "query", 0, domain._kin, domain.config.robot,
@@ -37,6 +42,30 @@ def query_scene(domain, files: list[str], start=None, goal=None) -> Scene:
                              None if start is None else _joints("start", start, n),
                              None if goal is None else _joints("goal", goal, n))
     return _checked(domain, scene)
+
+
+def _scene_file_query(domain, path: str, start, goal) -> Scene:
+    """One scene file's obstacles (as ``scenes: {kind: scene_files}`` reads them) with the
+    given start and goal."""
+    from pathlib import Path
+
+    from toolbox.manipulation.geometry_obstacles import UnsupportedGeometry, scene_file_obstacles
+
+    n = domain._kin.n_joints
+    if start is None or goal is None:
+        raise ValueError(f"A scene file holds no start or goal: give both 'start' and 'goal' "
+                         f"({n} joint positions each).")
+    if not Path(path).is_file():
+        raise ValueError(f"The scene file {path} does not exist.")
+    try:
+        obstacles = scene_file_obstacles(str(Path(path).resolve()))
+    except UnsupportedGeometry as error:
+        raise ValueError(f"{path}: {error}") from None
+    q_start, q_goal = _joints("start", start, n), _joints("goal", goal, n)
+    return Scene(split="query", index=0, family=Path(path).name, boxes=obstacles, target=None,
+                 q_start=q_start, q_goal=q_goal,
+                 p_pregrasp_m=tuple(float(x) for x in domain._kin.tool_positions(q_goal[None])[0]),
+                 robot_model=domain.config.robot.model)
 
 
 def configuration_problem(kin, model, q: np.ndarray) -> tuple[str, str] | None:

@@ -1,0 +1,90 @@
+"""The manipulation configuration as its evaluations depend on it (the evaluation key).
+
+The key is the configuration's dump with three rules that keep it about content, not place or
+history: files by their content (a seed library by its sha256, a fixed mesh by its bytes, a
+scene file by the obstacles Drake reads from it, a problem folder of one's own by its files'
+bytes), and fields added after evaluations were first stored left out at their neutral value
+(:data:`NEUTRAL_VALUES`). Plain data and file reads; Drake only parses scene files.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+#: Fields added after evaluations were first stored, each with the value at which every
+#: evaluation is what it was before the field existed: at that value the field is left out of
+#: the evaluation key, so stored evaluations and saved models stay valid; any other value is
+#: in the key as usual. A new field with such a neutral default belongs here.
+NEUTRAL_VALUES: dict[tuple[str, ...], Any] = {
+    ("obstacles", "fixed"): [],
+    ("table", "add_box"): True,
+}
+
+
+def _digest(chunks) -> str:
+    digest = hashlib.sha256()
+    for chunk in chunks:
+        digest.update(chunk)
+    return f"sha256:{digest.hexdigest()}"
+
+
+def _scene_files_by_content(scenes: dict) -> None:
+    """In the key, files of a scene source by their content, not their place: a scene file
+    by the obstacles Drake reads from it (so an edited part it includes counts), a problem
+    folder of one's own by its files' bytes (a dataset:// folder is pinned by its checksum).
+    A file that does not parse keeps its path (the run stops on it anyway)."""
+    if scenes["kind"] == "scene_files":
+        from toolbox.manipulation.geometry_obstacles import scene_file_obstacles
+
+        packages = tuple(sorted(scenes.pop("packages").items()))
+        for split in ("train", "test"):
+            for entry in scenes[split]:
+                try:
+                    obstacles = scene_file_obstacles(entry["file"], packages)
+                except ValueError:
+                    continue
+                shapes = [{k: v for k, v in o.as_dict().items() if k != "file"}  # a mesh by
+                          for o in obstacles]                                    # its hull
+                entry["file"] = _digest([json.dumps(shapes, sort_keys=True).encode()])
+    elif scenes["kind"] == "moveit_problems" and not scenes["problems"].startswith("dataset://"):
+        from toolbox.datasets import family_files
+
+        folder = Path(scenes["problems"])
+        chunks = []
+        for family in sorted({*scenes["train_families"], *scenes["test_families"]}):
+            try:
+                listed = family_files(folder / family)
+            except ValueError:
+                return
+            for files in listed:
+                for path in (files.scene_file, files.request_file):
+                    chunks += [f"{family}/{path.name}".encode(), path.read_bytes()]
+        scenes["problems"] = _digest(chunks)
+
+
+def config_for_key(manipulation) -> dict:
+    """The configuration as evaluations depend on it: a library file by its content (the
+    sha256 beside it), not by where it lies, so a moved checkout reuses its evaluations;
+    the fields of :data:`NEUTRAL_VALUES` left out at their neutral value."""
+    config = manipulation.model_dump(mode="json")
+    if config["seeds"]["library_file"] is not None:
+        config["seeds"]["library_file"] = "sha256"
+    if config["scenes"] is not None:
+        _scene_files_by_content(config["scenes"])
+    for entry in config["obstacles"]["fixed"]:  # a mesh by its bytes, not its place
+        if entry.get("shape") == "mesh":
+            entry["file"] = _digest([Path(entry["file"]).read_bytes()])
+    for path, neutral in NEUTRAL_VALUES.items():
+        *parents, leaf = path
+        section = config
+        for name in parents:
+            section = section[name]
+        if section[leaf] == neutral:
+            del section[leaf]
+    return config
+
+
+__all__ = ["NEUTRAL_VALUES", "config_for_key"]
