@@ -1,11 +1,12 @@
 # The arm at a table of your own written out in the scenario (domain.obstacles.fixed), with a
-# shelf beyond the targets and a wall on the left, plus procedural clutter near the target.
+# shelf beyond the targets, a wall on the left, a lamp and a crate (an OBJ mesh, as its convex
+# hull) on the right, plus procedural clutter near the target.
 # The procedural table is off (table.add_box: false): the target stands at table.top_z_m on
 # the fixed table. 12 training and 8 test scenes: about a minute on two cores.
 name: fixed_table_clutter
 description: >-
   A 7-DOF arm (iiwa14) reaches over targets on a table written out in the scenario, with a
-  fixed shelf and wall and 1-4 random clutter boxes per scene. CHOMP optimizes each of 30
+  fixed shelf, wall, lamp and mesh crate and 1-4 random clutter boxes per scene. CHOMP optimizes each of 30
   seeds; success is certified on Drake's collision checker.
 random_seed: 11
 train: 12
@@ -27,6 +28,7 @@ domain:
         size_m: [0.6, 0.04, 0.6]
         rpy_rad: [0.0, 0.0, 0.3]
       - {shape: cylinder, name: lamp, position_m: [0.35, -0.6, 0.3], radius_m: 0.03, length_m: 0.6}
+      - {shape: mesh, name: crate, file: meshes/crate.obj, position_m: [0.5, -0.5, 0.0], scale: [0.15, 0.15, 0.2]}
   fallback: {enabled: false}
 methods:
   - {kind: conseqopt_regressor, name: ConSeqOpt regression}
