@@ -75,7 +75,8 @@ class ManipulationDomain:
                 raise ConfigError(("seeds", "library_file"), str(error)) from None
             self._data = (fractions, residuals)
         self._models: OrderedDict[str, SceneModel] = OrderedDict()
-        self._shared: list | None = None  # [robot-only SceneModel, key of the scene loaded]
+        self._loaded: SceneModel | None = None  # robot-only, holding one scene's obstacles
+        self._loaded_key: str | None = None  # which scene's
         self._files_checked = False
 
     # -- Domain protocol -------------------------------------------------------------------
@@ -196,14 +197,14 @@ class ManipulationDomain:
         if model is not None:
             self._models.move_to_end(key)
             return model
-        if self._shared is None:
-            self._shared = [build_scene_model(None, self.config.dense_check_step_rad,
-                                              self.config.robot), None]
-        if self._shared[1] != key:
-            self._shared[1] = None  # until the new scene is in (a failed load leaves none)
-            load_scene(self._shared[0], environment.to_sdf())
-            self._shared[1] = key
-        return self._shared[0]
+        if self._loaded is None:
+            self._loaded = build_scene_model(None, self.config.dense_check_step_rad,
+                                             self.config.robot)
+        if self._loaded_key != key:
+            self._loaded_key = None  # until the new scene is in (a failed load leaves none)
+            load_scene(self._loaded, environment.to_sdf())
+            self._loaded_key = key
+        return self._loaded
 
     def certifier(self, environment: Scene) -> Certifier:
         """A fresh certifier for one evaluation in this scene (its proofs are per evaluation)."""

@@ -108,20 +108,17 @@ def seed_postures(config, kin) -> tuple | None:
         reference = (0.5 * (kin.q_lower + kin.q_upper) if tuple(config.start_q_rad) ==
                      DEFAULT_START_Q and not config.robot.is_default()
                      else np.asarray(config.start_q_rad, dtype=float))
-        try:
-            computed = dict(zip(("left", "right"), computed_postures(kin, reference, needed)))
-        except ValueError as error:
-            side = next(s for s in needed if s in str(error)) if any(
-                s in str(error) for s in needed) else needed[0]
-            raise ConfigError(("seeds", f"n_{side}"), f"{wanted[side]} seeds pass through the "
-                              f"{side} posture, which cannot be computed for this robot ({error}): "
-                              f"give seeds.{side}_posture_rad or set n_{side}: 0 (n_direct seeds "
-                              "need no posture)") from None
-        if config.seeds.turn_postures_with_start:  # found at the reference's yaw: stored at
-            for side in computed:                   # the yaw the seeds turn them from
-                if computed[side] is not None:
-                    computed[side] = computed[side].copy()
-                    computed[side][0] -= reference[0] - POSTURE_REFERENCE_YAW
+        for side in needed:
+            try:
+                posture = computed_postures(kin, reference, (side,))[side == "right"]
+            except ValueError as error:
+                raise ConfigError(("seeds", f"n_{side}"), f"{wanted[side]} seeds pass through "
+                                  f"the {side} posture, which cannot be computed for this robot "
+                                  f"({error}): give seeds.{side}_posture_rad or set n_{side}: 0 "
+                                  "(n_direct seeds need no posture)") from None
+            if config.seeds.turn_postures_with_start:  # found at the reference's yaw: stored
+                posture[0] -= reference[0] - POSTURE_REFERENCE_YAW  # at the seeds' turning yaw
+            computed[side] = posture
     return tuple(np.asarray(named[side], dtype=float) if named[side] is not None
                  else computed.get(side) for side in ("left", "right"))
 

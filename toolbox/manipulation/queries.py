@@ -49,7 +49,7 @@ def _scene_file_query(domain, path: str, start, goal) -> Scene:
     given start and goal."""
     from pathlib import Path
 
-    from toolbox.manipulation.geometry_obstacles import UnsupportedGeometry, scene_file_obstacles
+    from toolbox.manipulation.scene_files import scene_of_file
 
     n = domain._kin.n_joints
     if start is None or goal is None:
@@ -57,15 +57,8 @@ def _scene_file_query(domain, path: str, start, goal) -> Scene:
                          f"({n} joint positions each).")
     if not Path(path).is_file():
         raise ValueError(f"The scene file {path} does not exist.")
-    try:
-        obstacles = scene_file_obstacles(str(Path(path).resolve()))
-    except UnsupportedGeometry as error:
-        raise ValueError(f"{path}: {error}") from None
-    q_start, q_goal = _joints("start", start, n), _joints("goal", goal, n)
-    return Scene(split="query", index=0, family=Path(path).name, boxes=obstacles, target=None,
-                 q_start=q_start, q_goal=q_goal,
-                 p_pregrasp_m=tuple(float(x) for x in domain._kin.tool_positions(q_goal[None])[0]),
-                 robot_model=domain.config.robot.model)
+    return scene_of_file(str(Path(path).resolve()), "query", 0, _joints("start", start, n),
+                         _joints("goal", goal, n), domain._kin, domain.config.robot)
 
 
 def configuration_problem(kin, model, q: np.ndarray) -> tuple[str, str] | None:

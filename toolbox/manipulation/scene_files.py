@@ -39,21 +39,29 @@ def _configuration(source: SceneFiles, split: str, index: int, key: str, n_joint
 
 def file_scene(source: SceneFiles, split: str, index: int, kin, robot) -> Scene:
     """Environment ``index`` of ``split`` (its start and goal not yet checked)."""
-    from toolbox.manipulation.geometry_obstacles import UnsupportedGeometry, scene_file_obstacles
-
     entries = getattr(source, split)
     if index >= len(entries):
         raise ConfigError(("scenes", split), f"the {split} split has {len(entries)} scene "
                           f"files; environment {index} does not exist")
-    path = entries[index].file
-    try:
-        obstacles = scene_file_obstacles(path, tuple(sorted(source.packages.items())))
-    except UnsupportedGeometry as error:
-        raise ConfigError(("scenes", split, index), f"{path}: {error}") from None
-    except ValueError as error:
-        raise ConfigError(("scenes", split, index), str(error)) from None
     q_start, _ = _configuration(source, split, index, "start_rad", kin.n_joints)
     q_goal, _ = _configuration(source, split, index, "goal_rad", kin.n_joints)
+    try:
+        return scene_of_file(entries[index].file, split, index, q_start, q_goal, kin, robot,
+                             tuple(sorted(source.packages.items())))
+    except ValueError as error:
+        raise ConfigError(("scenes", split, index), str(error)) from None
+
+
+def scene_of_file(path: str, split: str, index: int, q_start, q_goal, kin, robot,
+                  packages: tuple = ()) -> Scene:
+    """The scene of one scene file with the given start and goal (not yet checked);
+    ``ValueError`` naming the file when Drake cannot read it or it holds an unusable shape."""
+    from toolbox.manipulation.geometry_obstacles import UnsupportedGeometry, scene_file_obstacles
+
+    try:
+        obstacles = scene_file_obstacles(path, packages)
+    except UnsupportedGeometry as error:
+        raise ValueError(f"{path}: {error}") from None
     return Scene(split=split, index=index, family=_family(path), boxes=obstacles, target=None,
                  q_start=q_start, q_goal=q_goal,
                  p_pregrasp_m=tuple(float(x) for x in kin.tool_positions(q_goal[None])[0]),
@@ -86,4 +94,4 @@ def check_all(domain, source: SceneFiles) -> None:
             checked_scene(domain, source, split, index)
 
 
-__all__ = ["check_all", "checked_scene", "file_scene"]
+__all__ = ["check_all", "checked_scene", "file_scene", "scene_of_file"]
