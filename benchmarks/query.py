@@ -6,7 +6,9 @@ the way a user would: features of the environment, the method's list for ``--bud
 actions, and (``plan``) evaluating the listed actions in order until one succeeds. It prints
 
 - the bundle's load time (manifest, checksums, skops) and the domain's build time;
-- median and p90 of the prediction alone and of the whole query, per query;
+- median and p90 of the prediction alone and of the whole query, per query; for a domain with
+  a post-processing stage also of the query to a certified path without it (features,
+  prediction and optimizing the listed actions in order until one is certified);
 - the run's own figures for the same test environments (``results.json``:
   ``predict_ms_per_query`` and ``query_latency_ms``, whose evaluation part is the stored
   evaluation time of the listed actions), and the ratio loaded / in-run;
@@ -59,7 +61,10 @@ def main() -> int:
     run_lists = results["methods"][planner.name]["test_lists"]
     n = min(args.queries, results["sizes"]["test"])
     environments = [planner.environment("test", i) for i in range(n)]
-    predict, total, same = [], [], 0
+    from toolbox.domain import QueryEvaluation
+
+    staged = isinstance(planner.domain, QueryEvaluation)
+    predict, total, bare, same = [], [], [], 0
     for i, environment in enumerate(environments):
         features = planner.domain.features(environment)
         t0 = time.perf_counter()
@@ -68,6 +73,8 @@ def main() -> int:
         same += listed == [ids[j] for j in run_lists[i][: args.budget]]
         result = planner.plan(environment, args.budget)
         total.append(result.timings["total_s"])
+    for environment in environments if staged else ():  # a loop of its own: no scene is warm
+        bare.append(planner.plan(environment, args.budget, postprocess=False).timings["total_s"])
     in_run = results["methods"][planner.name]
     print(f"{planner.name} on {results['scenario']['name']}: {n} test queries, budget {args.budget}, one core")
     print(f"  load bundle          {1e3 * load_s:8.1f} ms; build domain {1e3 * domain_s:8.1f} ms")
@@ -75,6 +82,8 @@ def main() -> int:
     print(f"  prediction (in run)  median {in_run['predict_ms_per_query']['median']:8.2f} ms "
           f"(ratio {1e3 * np.median(predict) / in_run['predict_ms_per_query']['median']:.2f})")
     print(f"  whole query (loaded) {_ms(total)}")
+    if staged:
+        print(f"  without post-processing (certified optimizer output) {_ms(bare)}")
     q = in_run.get("query_latency_ms", {})
     if q.get("median") is not None and args.budget == results["sizes"]["slots"]:
         print(f"  whole query (in run) median {q['median']:8.2f} ms, p90 {q['p90']:8.2f} ms "

@@ -138,3 +138,10 @@ def test_a_bundle_shipped_without_some_methods_loads_the_others(run, tmp_path):
     assert toolbox.load(copy, "ConSeqOpt").name == "ConSeqOpt"
     with pytest.raises(ValueError, match=r"SCP\.skops: listed in the manifest but missing"):
         toolbox.load(copy, "SCP")
+
+
+def test_plan_without_post_processing_is_refused_where_a_domain_has_none(run):
+    _, model = run
+    planner = toolbox.load(model, "ConSeqOpt")
+    with pytest.raises(ValueError, match="'postprocess' parameter can be False only"):
+        planner.plan(planner.environment("test", 0), budget=3, postprocess=False)

@@ -122,6 +122,18 @@ class QueriesFromFiles(Protocol):
 
 
 @runtime_checkable
+class QueryEvaluation(Protocol):
+    """A domain that evaluates an action for a query (:meth:`toolbox.model.Planner.plan`)
+    with the same judgement as in a run, leaving out what only a report reads, and can leave
+    out its post-processing when the caller does its own."""
+
+    def evaluate_for_query(self, environment: Any, action_id: str, postprocess: bool = True) -> Evaluation:
+        """One action's evaluation: the same success and (with ``postprocess``) the same result
+        as :meth:`Domain.evaluate`; without it, the result the judgement certified before
+        post-processing."""
+
+
+@runtime_checkable
 class BundledFiles(Protocol):
     """A domain whose configuration names data files that a saved model must carry (a seed
     library learned from data): the bundle keeps a copy and its scenario names the copy."""

@@ -210,8 +210,21 @@ class Planner:
         """The first ``budget`` actions of the method's list for one environment."""
         return self.select_from_features(self.domain.features(environment), budget)
 
-    def plan(self, environment: Any, budget: int | None = None) -> PlanResult:
-        """List ``budget`` actions, then evaluate them in order until one succeeds."""
+    def plan(self, environment: Any, budget: int | None = None, *,
+             postprocess: bool = True) -> PlanResult:
+        """List ``budget`` actions, then evaluate them in order until one succeeds.
+
+        A domain with :class:`~toolbox.domain.QueryEvaluation` judges each action as in a run
+        but skips what only a report reads; ``postprocess=False`` then returns the certified
+        optimizer output without the post-processing stage (for callers that shortcut and
+        time paths themselves). A domain without that capability has no such stage, and
+        ``postprocess=False`` is refused there."""
+        from toolbox.domain import QueryEvaluation
+
+        queryable = isinstance(self.domain, QueryEvaluation)
+        if not postprocess and not queryable:
+            raise ValueError("The 'postprocess' parameter can be False only for a domain with "
+                             f"a post-processing stage; {type(self.domain).__name__} has none.")
         t0 = time.perf_counter()
         features = self.domain.features(environment)
         t1 = time.perf_counter()
@@ -220,7 +233,8 @@ class Planner:
         tried, last = [], None
         for action in actions:
             tried.append(action)
-            last = self.domain.evaluate(environment, [action])[0]
+            last = (self.domain.evaluate_for_query(environment, action, postprocess) if queryable
+                    else self.domain.evaluate(environment, [action])[0])
             if last.success:
                 break
         t3 = time.perf_counter()

@@ -35,6 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--budget", type=int, default=None, help="actions to list (default: the run's N)")
     parser.add_argument("--method", default=None, help="method name (default: the first learned one)")
     parser.add_argument("--select-only", action="store_true", help="list the actions, evaluate none")
+    parser.add_argument("--no-postprocess", action="store_true", help="return the certified optimizer output, without shortcuts and timing (domains with a post-processing stage)")
     args = parser.parse_args(argv)
     from toolbox.domain import QueriesFromFiles
     from toolbox.model import load
@@ -56,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.select_only:
             print(f"{planner.name}: {', '.join(planner.select(environment, args.budget))}")
             return 0
-        result = planner.plan(environment, args.budget)
+        result = planner.plan(environment, args.budget, postprocess=not args.no_postprocess)
         if args.meshcat:
             if not isinstance(planner.domain, QueriesFromFiles):
                 raise ValueError(f"the {planner.scenario.domain.kind} domain records no queries")

@@ -146,3 +146,24 @@ def test_seeds_are_named_the_straight_line_and_the_library(domain, scene):
     # the features read the library in action order and the straight line for the context
     features = domain.features(scene)
     assert features.F.shape[0] == len(seeds.library)
+
+
+def test_a_query_evaluation_is_the_runs_judgement_without_report_measures(domain, scene):
+    from toolbox.domain import QueryEvaluation
+
+    assert isinstance(domain, QueryEvaluation)
+    ids = domain.reference_ids() + domain.action_ids()
+    for action, ev in zip(ids, domain.evaluate(scene, ids)):
+        query = domain.evaluate_for_query(scene, action)
+        assert (query.success, query.cost) == (ev.success, ev.cost), action
+        np.testing.assert_array_equal(query.arrays["trajectory"], ev.arrays["trajectory"])
+        np.testing.assert_array_equal(query.arrays["toppra_s"], ev.arrays["toppra_s"])
+        assert np.isnan(query.arrays["toppra_raw_s"][0])  # a report measure: not timed
+        assert "TOPPRA found no" not in query.status or "TOPPRA found no" in ev.status
+        raw = domain.evaluate_for_query(scene, action, postprocess=False)
+        assert raw.success == ev.success, action
+        if raw.success:  # the certified optimizer output, before shortcuts: never faster
+            assert "not post-processed" in raw.status and raw.cost >= ev.cost - 1e-9
+            assert certify(domain.certifier(scene), raw.arrays["trajectory"].astype(float)).success
+    with pytest.raises(ValueError, match="unknown action id 'left_99'"):
+        domain.evaluate_for_query(scene, "left_99")

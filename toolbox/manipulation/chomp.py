@@ -95,7 +95,7 @@ def obstacle_gradient(
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Obstacle cost gradient in joint space for each configuration.
 
-    Returns (gradient (B, n), cost (B,), smallest sphere clearance).
+    Returns (gradient (B, n), cost (B,), smallest sphere clearance at each configuration (B,)).
     """
     poses = kin.link_poses(q)
     centers = kin.sphere_centers(q, poses)  # (B, S, 3)
@@ -118,13 +118,29 @@ def obstacle_gradient(
     suffix_pxv = np.cumsum(by_link_pxv[:, ::-1], axis=1)[:, ::-1][:, 1:]  # (B, n, 3)
     suffix_v = np.cumsum(by_link_v[:, ::-1], axis=1)[:, ::-1][:, 1:]
     grad = kin.joint_space_gradient(poses, suffix_pxv, suffix_v)
-    clearance = float(d.min()) if d.size else np.inf
-    return grad, costs, clearance
+    clearances = d.min(axis=(1, 2)) if d.size else np.full(n_b, np.inf)
+    return grad, costs, clearances
 
 
 def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet) -> float:
     """Smallest sphere-to-box clearance over all configurations ``q``."""
     return float(clearance(kin, q, boxes).min())
+
+
+def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: np.ndarray,
+                     boxes: ObstacleSet, threshold: float, first: int = 4) -> bool:
+    """Whether every edge midpoint of ``full`` clears the boxes by ``threshold``: the
+    ``first`` midpoints beside the least clear interior waypoints are checked before the
+    rest, so a run that is not clear yet usually pays for a few midpoints, not all of them
+    (the answer is the same as checking all at once)."""
+    mids = 0.5 * (full[1:] + full[:-1])
+    beside = np.minimum(np.concatenate([[np.inf], waypoint_clearance]),
+                        np.concatenate([waypoint_clearance, [np.inf]]))  # per midpoint
+    order = np.argsort(beside, kind="stable")
+    head, rest = order[:first], order[first:]
+    if min_clearance(kin, mids[head], boxes) < threshold:
+        return False
+    return not len(rest) or min_clearance(kin, mids[rest], boxes) >= threshold
 
 
 def optimize(
@@ -150,14 +166,13 @@ def optimize(
     lo, hi = kin.q_lower + limit_margin_rad, kin.q_upper - limit_margin_rad
     status = "iteration limit"
     iterations = 0
-    clearance = np.inf
     for iterations in range(1, config.max_iterations + 1):
-        g_obs, _, clearance = obstacle_gradient(kin, xi, boxes, config.epsilon_m)
-        if config.early_stop and clearance >= config.early_stop_clearance_m and iterations > 1:
+        g_obs, _, clearances = obstacle_gradient(kin, xi, boxes, config.epsilon_m)
+        if (config.early_stop and iterations > 1
+                and clearances.min() >= config.early_stop_clearance_m):
             # clear at the waypoints; check the midpoints too before stopping
-            full = np.vstack([q_start, xi, q_goal])
-            mids = 0.5 * (full[1:] + full[:-1])
-            if min_clearance(kin, mids, boxes) >= config.early_stop_clearance_m:
+            if _midpoints_clear(kin, np.vstack([q_start, xi, q_goal]), clearances, boxes,
+                                config.early_stop_clearance_m):
                 status = "clear"
                 iterations -= 1
                 break

@@ -27,7 +27,8 @@ from toolbox.manipulation.collision import execution_time_s
 from toolbox.manipulation.config import ChompConfig, ManipulationConfig
 from toolbox.manipulation.config_key import config_for_key
 from toolbox.manipulation.features import clearance, context_features, seed_features
-from toolbox.manipulation.postprocess import postprocess, stream_seed
+from toolbox.manipulation.postprocess import postprocess as run_postprocess
+from toolbox.manipulation.postprocess import stream_seed
 from toolbox.manipulation.postures import seed_postures
 from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_model, load_scene
 from toolbox.manipulation.scene_config import SceneFiles
@@ -75,6 +76,7 @@ class ManipulationDomain:
                 raise ConfigError(("seeds", "library_file"), str(error)) from None
             self._data = (fractions, residuals)
         self._models: OrderedDict[str, SceneModel] = OrderedDict()
+        self._last_seeds: tuple[Scene, Seeds] | None = None
         self._loaded: SceneModel | None = None  # robot-only, holding one scene's obstacles
         self._loaded_key: str | None = None  # which scene's
         self._files_checked = False
@@ -168,20 +170,27 @@ class ManipulationDomain:
     def features(self, environment: Scene) -> Features:
         seeds = self.seeds(environment)
         boxes = environment.obstacle_set()
-        F = seed_features(self._kin, seeds.library, environment.q_goal, boxes)
-        X = context_features(self._kin, environment.goal_point(),
-                             environment.q_start, environment.q_goal, seeds.straight, boxes)
+        rows = seed_features(self._kin, (seeds.straight, *seeds.library), environment.q_goal, boxes)
+        F = rows[1:]  # one batched call: the straight line's row goes into the context
+        X = context_features(self._kin, environment.goal_point(), environment.q_start,
+                             environment.q_goal, seeds.straight, boxes, rows[0])
         return Features(X=X, F=F)
 
     # -- helpers the report and the benchmark use ------------------------------------------
 
     def seeds(self, environment: Scene) -> Seeds:
-        """The scene's straight-line seed and its library seeds (in ``action_ids`` order)."""
+        """The scene's straight-line seed and its library seeds (in ``action_ids`` order);
+        kept for the last scene asked for (a query asks for its features and then each seed)."""
+        last = self._last_seeds
+        if last is not None and last[0] is environment:
+            return last[1]
         n = self.config.seeds.n_waypoints
         library = build_library(self.config.seeds, environment.q_start, environment.q_goal,
                                 self._kin.q_lower, self._kin.q_upper, self._postures, self._data)
-        return Seeds(straight=straight_line(environment.q_start, environment.q_goal, n),
-                     library=tuple(library))
+        seeds = Seeds(straight=straight_line(environment.q_start, environment.q_goal, n),
+                      library=tuple(library))
+        self._last_seeds = (environment, seeds)
+        return seeds
 
     def tool_path(self, trajectory: np.ndarray) -> np.ndarray:
         """Tool point positions along a (n, joints) joint trajectory, (n, 3)."""
@@ -210,8 +219,10 @@ class ManipulationDomain:
         """A fresh certifier for one evaluation in this scene (its proofs are per evaluation)."""
         return Certifier(self.scene_model(environment), self.config.certification)
 
-    def evaluate_seed(self, environment: Scene, seed: Seed) -> Evaluation:
-        """Optimize one seed; certify, post-process and certify the result again."""
+    def evaluate_seed(self, environment: Scene, seed: Seed, *, postprocess: bool = True,
+                      report_measures: bool = True) -> Evaluation:
+        """Optimize one seed; certify, post-process and certify the result again (see
+        :meth:`judge` for the two keywords)."""
         t0 = time.perf_counter()
         certifier = self.certifier(environment)
         opt = self.config.optimizer
@@ -225,9 +236,25 @@ class ManipulationDomain:
                 trajectory, opt_status = result.trajectory, result.status
         except RuntimeError as error:  # a solver that throws is a failed optimization
             return self._failure(seed.waypoints, f"optimizer error: {error}", t0)
-        return self.judge(environment, seed.action_id, certifier, trajectory, opt_status, t0)
+        return self.judge(environment, seed.action_id, certifier, trajectory, opt_status, t0,
+                          postprocess=postprocess, report_measures=report_measures)
 
-    def evaluate_fallback(self, environment: Scene) -> Evaluation:
+    def evaluate_for_query(self, environment: Scene, action_id: str,
+                           postprocess: bool = True) -> Evaluation:
+        """One action for a query: the run's judgement without the raw path's TOPPRA timing
+        (a report measure); ``postprocess=False`` returns the certified optimizer output."""
+        if action_id == FALLBACK:
+            return self.evaluate_fallback(environment, postprocess=postprocess,
+                                          report_measures=False)
+        seeds = self.seeds(environment)
+        if action_id not in seeds.ids():
+            raise ValueError(f"unknown action id {action_id!r}; choose from "
+                             f"{sorted(set(seeds.ids()) | set(self.reference_ids()))}")
+        return self.evaluate_seed(environment, seeds.by_id(action_id), postprocess=postprocess,
+                                  report_measures=False)
+
+    def evaluate_fallback(self, environment: Scene, *, postprocess: bool = True,
+                          report_measures: bool = True) -> Evaluation:
         """OMPL RRTConnect from start to goal, then the same judgement as every seed.
 
         ``cost`` is the execution time of its post-processed path (the penalty if it fails);
@@ -244,12 +271,18 @@ class ManipulationDomain:
                                seed=int(seed) % (2**31 - 1) + 1)
         if not result.success:
             return self._failure(result.trajectory, result.status, t0)
-        return self.judge(environment, FALLBACK, certifier, result.trajectory, result.status, t0)
+        return self.judge(environment, FALLBACK, certifier, result.trajectory, result.status, t0,
+                          postprocess=postprocess, report_measures=report_measures)
 
     def judge(self, environment: Scene, action_id: str, certifier: Certifier,
-              trajectory: np.ndarray, status: str, t0: float) -> Evaluation:
+              trajectory: np.ndarray, status: str, t0: float, *, postprocess: bool = True,
+              report_measures: bool = True) -> Evaluation:
         """The one judgement of every planner's result: certify it, post-process it (certified
-        shortcuts, TOPPRA timing), certify the final trajectory; cost = its proxy time."""
+        shortcuts, TOPPRA timing), certify the final trajectory; cost = its proxy time.
+
+        ``postprocess=False`` stops after the first certificate (the cost is then the raw
+        path's proxy time); ``report_measures=False`` leaves out the raw path's TOPPRA timing,
+        which only a report reads. Neither changes success or the post-processed path."""
         trajectory = np.asarray(trajectory, dtype=float)
         # least clear edges first: a colliding result is then rejected after a query or two
         mids = 0.5 * (trajectory[1:] + trajectory[:-1])
@@ -257,12 +290,20 @@ class ManipulationDomain:
         raw = certify(certifier, trajectory, edge_order=order)
         if not raw.success:
             return self._failure(trajectory, f"{status}; {raw.status}", t0)
-        post = postprocess(certifier, trajectory,
-                           stream_seed(self.random_seed, environment.key, action_id),
-                           self.config.postprocess, self.config.max_speed_rad_s)
+        if not postprocess:
+            nan = np.array([np.nan])
+            return Evaluation(float(execution_time_s(trajectory, self.config.max_speed_rad_s)),
+                              True, time.perf_counter() - t0,
+                              f"{status}; certified ({raw.queries} queries); not post-processed",
+                              {"trajectory": trajectory.astype(np.float32), "toppra_s": nan,
+                               "toppra_raw_s": nan, "proxy_raw_s": nan})
+        post = run_postprocess(certifier, trajectory,
+                               stream_seed(self.random_seed, environment.key, action_id),
+                               self.config.postprocess, self.config.max_speed_rad_s,
+                               time_raw=report_measures)
         final_traj, final = post.trajectory, certify(certifier, post.trajectory)
         note = f"{post.shortcuts} shortcuts"
-        if not (np.isfinite(post.toppra_s) and np.isfinite(post.toppra_raw_s)):
+        if not (np.isfinite(post.toppra_s) and (np.isfinite(post.toppra_raw_s) or not report_measures)):
             note += "; TOPPRA found no parameterization"
         if not final.success:  # cannot happen with proven shortcuts; keep the raw path then
             final_traj, note = trajectory, f"post-processed path {final.status}: raw kept"

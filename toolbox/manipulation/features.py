@@ -116,8 +116,10 @@ def context_features(
     q_goal: np.ndarray,
     straight_line: Seed,
     boxes: ObstacleSet,
+    straight_line_features: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Context vector of a scene (see the module docstring)."""
+    """Context vector of a scene (see the module docstring); ``straight_line_features``, the
+    straight line's row of :func:`seed_features` when the caller has it already."""
     xy = np.asarray(target_center[:2], dtype=float)
     u = xy / max(np.linalg.norm(xy), 1e-9)
     v = np.array([-u[1], u[0]])
@@ -129,7 +131,8 @@ def context_features(
                 probes.append([p[0], p[1], z])
     d, _ = signed_distance(np.array(probes), boxes)
     probe = d.min(axis=1) if d.shape[-1] else np.full(len(probes), 1.0)
-    sl = seed_features(kin, [straight_line], q_goal, boxes)[0]
+    sl = (seed_features(kin, [straight_line], q_goal, boxes)[0] if straight_line_features is None
+          else np.asarray(straight_line_features, dtype=float))
     return np.concatenate([
         np.asarray(target_center, dtype=float), q_start, q_goal,
         [elbow_offset_m(kin, q_goal)], sl, np.minimum(probe, 1.0),

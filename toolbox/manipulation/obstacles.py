@@ -239,13 +239,16 @@ def _general_distance(rx, ry, rz, rot: np.ndarray, sizes: np.ndarray, kind: int,
 
 def _general_distance_only(flat: np.ndarray, group: _Group, kind: int) -> np.ndarray:
     """:func:`_general_distance` without the gradient, bit for bit, from points ``flat``
-    (n, 3): the same operations in the same order, done in place on (n, k) buffers (this is
-    CHOMP's and the features' hot path; the expressions allocate a temporary per operation)."""
+    (n, 3): the same operations in the same order, done in place on (k, n) buffers and
+    returned as an (n, k) view (this is CHOMP's and the features' hot path; the expressions
+    allocate a temporary per operation, and an (n, k) layout runs numpy's inner loops over
+    only k obstacles). Every operation is elementwise, so the layout changes no bit."""
     if kind == 3:
         return _general_distance(*(flat[:, i:i + 1] - group.centers[:, i] for i in range(3)),
                                  group.rotations, group.sizes, kind, False)[0]
-    r = [flat[:, i:i + 1] - group.centers[:, i] for i in range(3)]
-    rot, sizes = group.rotations, group.sizes
+    points = flat.T
+    r = [points[i][None, :] - group.centers[:, i, None] for i in range(3)]
+    rot, sizes = group.rotations[..., None], group.sizes[..., None]
     local, term = [], np.empty_like(r[0])
     for j in range(3):  # R_WL^T r, summed as (r0 R0j + r1 R1j) + r2 R2j
         lj = r[0] * rot[:, 0, j]
@@ -273,7 +276,7 @@ def _general_distance_only(flat: np.ndarray, group: _Group, kind: int) -> np.nda
             outside += v
     np.sqrt(outside, out=outside)
     outside += np.minimum(q_max, 0.0, out=q_max)
-    return outside
+    return outside.T
 
 
 def signed_distance(

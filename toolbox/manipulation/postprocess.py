@@ -198,12 +198,15 @@ class Postprocessed:
 
 
 def postprocess(certifier: Certifier, raw: np.ndarray, seed: np.random.SeedSequence,
-                config: PostprocessConfig, max_speed_rad_s: float) -> Postprocessed:
-    """Shortcut a certified trajectory and time both it and the raw one."""
+                config: PostprocessConfig, max_speed_rad_s: float,
+                time_raw: bool = True) -> Postprocessed:
+    """Shortcut a certified trajectory and time both it and (``time_raw``) the raw one; the
+    raw path's timing is a measure for reports and changes nothing else."""
     start = certifier.queries
     rng = np.random.default_rng(seed)
     path, taken = shortcut(certifier, raw, rng, config) if config.shortcut else (_dedupe(raw), 0)
-    toppra_raw = toppra_duration(certifier, raw, config) if config.toppra else float("nan")
+    toppra_raw = (toppra_duration(certifier, raw, config) if config.toppra and time_raw
+                  else float("nan"))
     toppra = toppra_duration(certifier, path, config) if config.toppra else float("nan")
     return Postprocessed(path, taken, execution_time_s(path, max_speed_rad_s),
                          execution_time_s(raw, max_speed_rad_s), toppra, toppra_raw,

@@ -15,6 +15,8 @@ false no table box is added: the target stands at ``table.top_z_m`` on the user'
 
 from __future__ import annotations
 
+import functools
+
 import logging
 import math
 from dataclasses import dataclass, field
@@ -56,6 +58,11 @@ class Scene:
         return np.array(self.target.center_m if self.target is not None else self.p_pregrasp_m)
 
     def obstacle_set(self) -> ObstacleSet:
+        """The obstacles stacked for vectorized distances (built once per scene)."""
+        return self._obstacle_set
+
+    @functools.cached_property
+    def _obstacle_set(self) -> ObstacleSet:
         return ObstacleSet.from_obstacles(self.boxes)
 
     def to_sdf(self) -> str:
