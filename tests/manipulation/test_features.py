@@ -9,6 +9,7 @@ from toolbox.manipulation.features import (
     clearance,
     context_features,
     seed_features,
+    whole_seed_features,
 )
 from toolbox.manipulation.seeds import build_library, straight_line
 
@@ -46,6 +47,39 @@ def test_feature_values(known_scene, library, kin):
     mid = 0.5 * (scene.q_start + scene.q_goal)
     assert row[6] == pytest.approx(clearance(kin, mid, boxes)[0])
     assert row[6] < 0.0, "the known scene's box sits on the straight line"
+
+
+def test_whole_seed_features_measure_every_waypoint(known_scene, library, kin):
+    scene, _ = known_scene
+    boxes = scene.obstacle_set()
+    line = straight_line(scene.q_start, scene.q_goal, 25)
+    W = whole_seed_features(kin, [line, *library], boxes)
+    assert W.shape == (len(library) + 1, 3) and np.all(np.isfinite(W))
+    for seed, (smallest, penetration, fraction) in zip([line, *library], W):
+        c = clearance(kin, seed.waypoints, boxes)
+        assert smallest == c.min() and fraction == np.mean(c < 0)
+        assert penetration == pytest.approx(np.maximum(-c, 0).sum())
+    assert W[0, 0] < 0 and W[0, 1] > 0 and 0 < W[0, 2] < 1  # the box sits on the straight line
+    assert whole_seed_features(kin, [], boxes).shape == (0, 3)
+
+
+def test_the_option_adds_three_columns_and_enters_the_key_only_when_set():
+    from toolbox.manipulation.config import ManipulationConfig
+    from toolbox.manipulation.config_key import config_for_key
+    from toolbox.manipulation.domain import ManipulationDomain
+
+    base = '{"seeds": {"n_left": 1, "n_right": 1, "n_waypoints": 16}'
+    plain = ManipulationConfig.model_validate_json(base + "}")
+    more = ManipulationConfig.model_validate_json(base + ', "features": {"seed_clearance": true}}')
+    assert "features" not in config_for_key(plain)
+    assert config_for_key(more)["features"] == {"seed_clearance": True}
+    a, b = ManipulationDomain(plain, random_seed=3), ManipulationDomain(more, random_seed=3)
+    scene = a.environment("train", 0, np.random.SeedSequence(4))
+    fa, fb = a.features(scene), b.features(scene)
+    np.testing.assert_array_equal(fb.F[:, :17], fa.F)
+    np.testing.assert_array_equal(fb.X, fa.X)
+    np.testing.assert_array_equal(fb.F[:, 17:], whole_seed_features(
+        a._kin, a.seeds(scene).library, scene.obstacle_set()))
 
 
 def test_left_and_right_seeds_disagree_on_the_side_feature(known_scene, library, kin):

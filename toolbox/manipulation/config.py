@@ -316,6 +316,16 @@ class FallbackConfig(StrictModel):
     which solved more cabinet scenes of the default families than 0.2–1.0 rad."""
 
 
+class FeatureConfig(StrictModel):
+    """Features beyond the paper's 17 per seed (``features.py``)."""
+
+    seed_clearance: bool = False
+    """Three more per-seed features measured over every waypoint of the seed, not only at its
+    quarter points: the smallest sphere clearance, the summed penetration depth and the
+    fraction of waypoints in collision (CHOMP's sphere model). Off, a run's features are the
+    paper's."""
+
+
 class CertificationConfig(StrictModel):
     """How success is proven (``certify.py``): every edge of a final trajectory is covered by
     clearance balls from the checker's signed distances and the arm's motion bound."""
@@ -382,6 +392,7 @@ class ManipulationConfig(RangeModel):
     rejection: RejectionConfig = Field(default=RejectionConfig(), description="Rules a sampled scene must pass, with the pre-grasp IK settings.")
     seeds: SeedLibraryConfig = Field(default=SeedLibraryConfig(), description="The seed library: the actions the methods put in order.")
     optimizer: Optimizer = Field(default=ChompConfig(), description="Local optimizer run from every seed, chosen by its kind (chomp or kinematic_trajopt).")
+    features: FeatureConfig = Field(default=FeatureConfig(), description="Features beyond the paper's 17 per seed.")
     dense_check_step_rad: float = Field(default=0.02, gt=0.0)
     """Edge step of the checker's sampled edge check (``collision.dense_check``): a quick
     test only; success is decided by ``certification``."""

@@ -21,6 +21,7 @@ from typing import Any
 NEUTRAL_VALUES: dict[tuple[str, ...], Any] = {
     ("obstacles", "fixed"): [],
     ("table", "add_box"): True,
+    ("features",): {"seed_clearance": False},
 }
 
 

@@ -26,7 +26,8 @@ from toolbox.manipulation.certify import Certifier, certify
 from toolbox.manipulation.collision import execution_time_s
 from toolbox.manipulation.config import ChompConfig, ManipulationConfig
 from toolbox.manipulation.config_key import config_for_key
-from toolbox.manipulation.features import clearance, context_features, seed_features
+from toolbox.manipulation.features import (clearance, context_features, seed_features,
+                                           whole_seed_features)
 from toolbox.manipulation.postprocess import postprocess as run_postprocess
 from toolbox.manipulation.postprocess import stream_seed
 from toolbox.manipulation.postures import seed_postures
@@ -172,6 +173,8 @@ class ManipulationDomain:
         boxes = environment.obstacle_set()
         rows = seed_features(self._kin, (seeds.straight, *seeds.library), environment.q_goal, boxes)
         F = rows[1:]  # one batched call: the straight line's row goes into the context
+        if self.config.features.seed_clearance:
+            F = np.hstack([F, whole_seed_features(self._kin, seeds.library, boxes)])
         X = context_features(self._kin, environment.goal_point(), environment.q_start,
                              environment.q_goal, seeds.straight, boxes, rows[0])
         return Features(X=X, F=F)

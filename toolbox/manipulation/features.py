@@ -13,6 +13,12 @@ Per seed (one row of F, in this order):
         (1 match, 0 mismatch, 0.5 when the goal's elbow is within ``NEUTRAL_ELBOW_M`` of the
         shoulder–wrist plane)
 
+With ``features.seed_clearance`` three more per seed follow (:func:`whole_seed_features`):
+
+ 17     the smallest sphere clearance over every waypoint of the seed (m)
+ 18     the summed penetration depth over its waypoints (m)
+ 19     the fraction of its waypoints in collision
+
 The context vector X (for Algorithm 1) holds what the scene looks like from the robot: target
 position, start and goal configurations, the goal's elbow side, the straight-line seed's 17
 features, and the distance field probed at fixed points in the target's frame.
@@ -35,6 +41,7 @@ SEED_FEATURE_NAMES = (
     "explore_q1", "explore_q2", "explore_q3", "explore_q4",
     "goal_q1", "goal_q2", "goal_q3", "goal_q4", "same_side_as_goal",
 )
+WHOLE_SEED_FEATURE_NAMES = ("min_clearance_m", "penetration_sum_m", "fraction_in_collision")
 NEUTRAL_ELBOW_M = 0.03
 #: probe points of the context vector, in the target's frame (u away from base, v left, z up)
 PROBE_U_M = (-0.3, -0.15, 0.0)
@@ -106,6 +113,21 @@ def seed_features(
             [joint_length, task_length], tool[-len(seeds) + i], field[i], _first4(seed.explore),
             _first4(q_goal), [same],
         ]))
+    return np.array(rows, dtype=float)
+
+
+def whole_seed_features(kin: ArmKinematics, seeds: Sequence[Seed], boxes: ObstacleSet) -> np.ndarray:
+    """The seeds' clearance over every waypoint, (n_seeds, 3): the smallest sphere
+    clearance, the summed penetration depth and the fraction of waypoints in collision."""
+    if not seeds:
+        return np.zeros((0, len(WHOLE_SEED_FEATURE_NAMES)))
+    paths = [np.asarray(s.waypoints, dtype=float) for s in seeds]
+    c = clearance(kin, np.concatenate(paths), boxes)
+    bounds = np.cumsum([0] + [len(p) for p in paths])
+    rows = []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        ci = c[a:b]
+        rows.append([ci.min(), np.maximum(-ci, 0.0).sum(), float((ci < 0.0).mean())])
     return np.array(rows, dtype=float)
 
 
