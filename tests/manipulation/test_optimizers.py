@@ -128,3 +128,49 @@ def test_kinematic_trajopt_names_its_safety_net(known_scene, line, kin):
     assert "safety net fired" in result.status and not result.solver_success
     assert result.time_s < 1.0 and result.trajectory.shape == (20, 7)
     np.testing.assert_allclose(result.trajectory[[0, -1]], [scene.q_start, scene.q_goal])
+
+
+def _hop(known_scene, line, kin, eps):
+    """Waypoints of the straight line clear by ``eps`` (CHOMP's spheres) on either side of the
+    box: the edge between the middle two cuts through it."""
+    scene, _ = known_scene
+    from toolbox.manipulation.features import clearance
+
+    clear = clearance(kin, line.waypoints, scene.obstacle_set()) >= eps
+    a = int(np.argmin(clear)) - 1
+    b = len(clear) - int(np.argmin(clear[::-1]))
+    return np.stack([line.waypoints[a - 1], line.waypoints[a], line.waypoints[b], line.waypoints[b + 1]])
+
+
+def test_edge_samples_see_an_edge_through_an_obstacle_and_match_finite_differences(known_scene, line, kin):
+    scene, _ = known_scene
+    boxes = scene.obstacle_set()
+    eps = 0.01
+    hop = _hop(known_scene, line, kin, eps)
+    start, xi, goal = hop[0], hop[1:-1], hop[-1]
+    assert chomp.obstacle_gradient(kin, xi, boxes, eps)[2].min() >= eps  # clear waypoints:
+    assert not np.any(chomp.obstacle_gradient(kin, xi, boxes, eps)[0])   # no push at all
+    grad, clear, inside = chomp._with_edge_samples(kin, start, xi, goal, boxes, eps, 3)
+    assert inside < 0 and np.all(clear >= eps) and np.any(grad)
+
+    def cost(x):  # the sampled obstacle cost, each edge's samples weighted like a waypoint
+        full = np.vstack([start, x, goal])
+        t = np.arange(1, 4) / 4
+        inner = (full[:-1, None] * (1 - t)[None, :, None] + full[1:, None] * t[None, :, None])
+        q = np.vstack([x, inner.reshape(-1, 7)])
+        return chomp.obstacle_gradient(kin, q, boxes, eps)[1].sum() / 4
+
+    for i in range(len(xi)):
+        for j in range(7):
+            dq = np.zeros_like(xi)
+            dq[i, j] = 1e-6
+            numeric = (cost(xi + dq) - cost(xi - dq)) / 2e-6
+            assert grad[i, j] == pytest.approx(numeric, abs=1e-6)
+
+
+def test_chomp_with_edge_samples_clears_the_edges(known_scene, line, kin):
+    scene, model = known_scene
+    config = ChompConfig(max_iterations=60, edge_samples=3)
+    result = chomp.optimize(line.waypoints, kin, scene.obstacle_set(), config)
+    _assert_physical(result.trajectory, scene, kin, model)
+    assert result.status == "clear"

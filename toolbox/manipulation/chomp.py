@@ -143,6 +143,25 @@ def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: n
     return not len(rest) or min_clearance(kin, mids[rest], boxes) >= threshold
 
 
+def _with_edge_samples(kin: ArmKinematics, q_start: np.ndarray, xi: np.ndarray,
+                       q_goal: np.ndarray, boxes: ObstacleSet, eps: float, samples: int):
+    """:func:`obstacle_gradient` at the waypoints and at ``samples`` evenly spaced
+    configurations inside every edge (the fixed end edges too), each sample's gradient spread
+    onto its edge's two waypoints by its interpolation weights; divided by ``1 + samples``, so a
+    smooth field pushes a waypoint as hard as without samples. Returns (gradient (n, J), the
+    waypoints' clearances (n,), the samples' smallest clearance)."""
+    n, J = xi.shape
+    full = np.vstack([q_start, xi, q_goal])
+    t = np.arange(1, samples + 1) / (samples + 1)
+    inside = full[:-1, None, :] * (1.0 - t)[None, :, None] + full[1:, None, :] * t[None, :, None]
+    g, _, c = obstacle_gradient(kin, np.vstack([xi, inside.reshape(-1, J)]), boxes, eps)
+    g_edge = g[n:].reshape(n + 1, samples, J)
+    spread = np.zeros((n + 2, J))
+    spread[:-1] += np.einsum("emj,m->ej", g_edge, 1.0 - t)
+    spread[1:] += np.einsum("emj,m->ej", g_edge, t)
+    return (g[:n] + spread[1:-1]) / (1 + samples), c[:n], float(c[n:].min())
+
+
 def optimize(
     seed_waypoints: np.ndarray,
     kin: ArmKinematics,
@@ -167,9 +186,14 @@ def optimize(
     status = "iteration limit"
     iterations = 0
     for iterations in range(1, config.max_iterations + 1):
-        g_obs, _, clearances = obstacle_gradient(kin, xi, boxes, config.epsilon_m)
+        if config.edge_samples:
+            g_obs, clearances, inside = _with_edge_samples(kin, q_start, xi, q_goal, boxes,
+                                                           config.epsilon_m, config.edge_samples)
+        else:
+            g_obs, _, clearances = obstacle_gradient(kin, xi, boxes, config.epsilon_m)
+            inside = np.inf
         if (config.early_stop and iterations > 1
-                and clearances.min() >= config.early_stop_clearance_m):
+                and min(clearances.min(), inside) >= config.early_stop_clearance_m):
             # clear at the waypoints; check the midpoints too before stopping
             if _midpoints_clear(kin, np.vstack([q_start, xi, q_goal]), clearances, boxes,
                                 config.early_stop_clearance_m):

@@ -267,6 +267,11 @@ class ChompConfig(StrictModel):
     """Clearance below which a sphere pays obstacle cost (CHOMP's ε)."""
     max_step_rad: float = Field(default=0.12, gt=0.0)
     """Largest change of any waypoint in one iteration."""
+    edge_samples: int = Field(default=0, ge=0, le=16)
+    """Configurations sampled inside every edge whose obstacle gradient is spread onto the
+    edge's two waypoints by their interpolation weights: CHOMP then sees an edge that cuts
+    through a thin obstacle between two clear waypoints (a shelf board, a cage bar). 0: the
+    waypoints only (each sample adds about one waypoint's cost per iteration)."""
     early_stop: bool = True
     """Stop once every sphere clears every box by ``early_stop_clearance_m`` at the waypoints
     and at the edge midpoints (CHOMP's own model; the certificate still decides success)."""

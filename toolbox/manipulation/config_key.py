@@ -22,6 +22,7 @@ NEUTRAL_VALUES: dict[tuple[str, ...], Any] = {
     ("obstacles", "fixed"): [],
     ("table", "add_box"): True,
     ("features",): {"seed_clearance": False},
+    ("optimizer", "edge_samples"): 0,
 }
 
 
@@ -83,7 +84,7 @@ def config_for_key(manipulation) -> dict:
         section = config
         for name in parents:
             section = section[name]
-        if section[leaf] == neutral:
+        if leaf in section and section[leaf] == neutral:  # absent: another kind's field
             del section[leaf]
     return config
 
