@@ -92,7 +92,7 @@ def _link_onehot(kin: ArmKinematics) -> np.ndarray:
 
 def obstacle_gradient(
     kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet, eps: float
-) -> tuple[np.ndarray, np.ndarray, float]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Obstacle cost gradient in joint space for each configuration.
 
     Returns (gradient (B, n), cost (B,), smallest sphere clearance at each configuration (B,)).
@@ -144,7 +144,8 @@ def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: n
 
 
 def _with_edge_samples(kin: ArmKinematics, q_start: np.ndarray, xi: np.ndarray,
-                       q_goal: np.ndarray, boxes: ObstacleSet, eps: float, samples: int):
+                       q_goal: np.ndarray, boxes: ObstacleSet, eps: float,
+                       samples: int) -> tuple[np.ndarray, np.ndarray, float]:
     """:func:`obstacle_gradient` at the waypoints and at ``samples`` evenly spaced
     configurations inside every edge (the fixed end edges too), each sample's gradient spread
     onto its edge's two waypoints by its interpolation weights; divided by ``1 + samples``, so a

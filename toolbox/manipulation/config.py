@@ -21,6 +21,8 @@ from typing import Annotated, Literal
 
 from pydantic import BeforeValidator, Field, model_validator
 
+from toolbox.manipulation.evaluation_config import (CertificationConfig, FallbackConfig, FeatureConfig,
+                                                   PostprocessConfig)
 from toolbox.manipulation.fixed_obstacles import FixedObstacles, repeated_name, support_problem
 from toolbox.manipulation.robot_config import RobotConfig
 from toolbox.manipulation.scene_config import SceneSource
@@ -300,84 +302,6 @@ class KinematicTrajoptConfig(StrictModel):
 
 
 Optimizer = Annotated[ChompConfig | KinematicTrajoptConfig, Field(discriminator="kind")]
-
-
-class FallbackConfig(StrictModel):
-    """The complete planner behind the list: OMPL RRTConnect with proven edges (reference
-    action ``rrt_connect``), evaluated on every scene when ``enabled``; its path goes through
-    the same post-processing and certificate as every other result."""
-
-    enabled: bool = Field(default=True, description="Offer the rrt_connect reference action and evaluate it on every scene.")
-    max_queries: int = Field(default=20000, ge=1)
-    """Budget of collision queries (state checks plus edge-proof queries) after which the
-    planner gives up: the limit that binds, so that a plan does not depend on load (a failing
-    plan takes about 2.4 s on one quiet core of a 2-core machine)."""
-    edge_queries: int = Field(default=400, ge=1)
-    """Queries one motion's proof may use; a motion that needs more counts as invalid."""
-    time_limit_s: float = Field(default=60.0, gt=0.0)
-    """A wall-clock safety net; the status says so when it fires (results then depend on load)."""
-    range_rad: float | None = Field(default=None, gt=0.0)
-    """RRTConnect's extension step; None keeps OMPL's (a fifth of the space's extent, ~2.7 rad),
-    which solved more cabinet scenes of the default families than 0.2–1.0 rad."""
-
-
-class FeatureConfig(StrictModel):
-    """Features beyond the paper's 17 per seed (``features.py``)."""
-
-    seed_clearance: bool = False
-    """Three more per-seed features measured over every waypoint of the seed, not only at its
-    quarter points: the smallest sphere clearance, the summed penetration depth and the
-    fraction of waypoints in collision (CHOMP's sphere model). Off, a run's features are the
-    paper's."""
-
-
-class CertificationConfig(StrictModel):
-    """How success is proven (``certify.py``): every edge of a final trajectory is covered by
-    clearance balls from the checker's signed distances and the arm's motion bound."""
-
-    margin_m: float = Field(default=1e-4, gt=0.0)
-    """Distance every robot body keeps from everything (and from itself) on a certified edge:
-    a safety margin for the distance query's numerical error."""
-    min_step_rad: float = Field(default=1e-4, gt=0.0)
-    """Shortest sub-edge (largest joint change) the proof splits to; an edge with a part that
-    cannot be covered at this step is not certified (it passes closer than about
-    ``margin_m`` + motion bound x ``min_step_rad``)."""
-    max_influence_m: float = Field(default=0.3, gt=0.0)
-    """Largest distance asked of the checker per query (more reports more pairs, slower)."""
-    max_queries: int = Field(default=20000, ge=1)
-    """Distance queries one trajectory's certificate may use; beyond: not certified."""
-    limit_tolerance_rad: float = Field(default=1e-6, ge=0.0)
-    """Joint-limit tolerance at the waypoints."""
-
-
-class PostprocessConfig(StrictModel):
-    """The one post-processing stage of every certified trajectory (``postprocess.py``):
-    certified shortcuts, then TOPPRA timing (recorded; the cost stays the 1 rad/s proxy)."""
-
-    shortcut: bool = Field(default=True, description="Apply certified random shortcuts; false keeps the raw path (repeated points removed).")
-    shortcut_attempts: int = Field(default=30, ge=0)
-    """Random shortcut attempts per trajectory (a fixed count: no clock involved)."""
-    shortcut_min_gain_rad: float = Field(default=1e-3, ge=0.0)
-    """A shortcut is tried only if it saves at least this much proxy length (rad)."""
-    shortcut_snap_rad: float = Field(default=0.01, ge=0.0)
-    """A shortcut end this close (proxy length, rad) to a vertex starts at the vertex."""
-    shortcut_edge_queries: int = Field(default=60, ge=1)
-    """Distance queries one shortcut edge may use before it is given up."""
-    shortcut_max_queries: int = Field(default=1000, ge=1)
-    """Distance queries all shortcuts of one trajectory may use."""
-    toppra: bool = True
-    """Time both the raw and the post-processed path with TOPPRA."""
-    acceleration_limit_rad_s2: float = Field(default=10.0, gt=0.0)
-    """Joint acceleration limit where the robot model has none (the arm's URDF has none)."""
-    blend_fraction: float = Field(default=0.45, gt=0.0, lt=0.5)
-    """Largest corner blend as a fraction of the shorter neighbouring edge."""
-    toppra_max_err_rad: float = Field(default=0.01, gt=0.0)
-    """TOPPRA grid (``CalcGridPoints``): largest interpolation error. With the two below and a
-    point in every blend's middle, durations came out 2–9% longer than on a 2000-point grid."""
-    toppra_max_seg_rad: float = Field(default=0.5, gt=0.0)
-    """TOPPRA grid: largest gap between grid points (path parameter, rad)."""
-    toppra_min_points: int = Field(default=8, ge=2)
-    """TOPPRA grid: fewest grid points."""
 
 
 class ManipulationConfig(RangeModel):
