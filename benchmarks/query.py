@@ -60,20 +60,22 @@ def main() -> int:
     ids = results["action_ids"]
     run_lists = results["methods"][planner.name]["test_lists"]
     n = min(args.queries, results["sizes"]["test"])
-    environments = [planner.environment("test", i) for i in range(n)]
     from toolbox.domain import QueryEvaluation
+
+    def fresh():  # environments built anew: nothing a domain keeps per environment is warm
+        return [planner.environment("test", i) for i in range(n)]
 
     staged = isinstance(planner.domain, QueryEvaluation)
     predict, total, bare, same = [], [], [], 0
-    for i, environment in enumerate(environments):
+    for i, environment in enumerate(fresh()):
         features = planner.domain.features(environment)
         t0 = time.perf_counter()
         listed = planner.select_from_features(features, args.budget)
         predict.append(time.perf_counter() - t0)
         same += listed == [ids[j] for j in run_lists[i][: args.budget]]
-        result = planner.plan(environment, args.budget)
-        total.append(result.timings["total_s"])
-    for environment in environments if staged else ():  # a loop of its own: no scene is warm
+    for environment in fresh():
+        total.append(planner.plan(environment, args.budget).timings["total_s"])
+    for environment in fresh() if staged else ():
         bare.append(planner.plan(environment, args.budget, postprocess=False).timings["total_s"])
     in_run = results["methods"][planner.name]
     print(f"{planner.name} on {results['scenario']['name']}: {n} test queries, budget {args.budget}, one core")

@@ -145,3 +145,5 @@ def test_plan_without_post_processing_is_refused_where_a_domain_has_none(run):
     planner = toolbox.load(model, "ConSeqOpt")
     with pytest.raises(ValueError, match="'postprocess' parameter can be False only"):
         planner.plan(planner.environment("test", 0), budget=3, postprocess=False)
+    with pytest.raises(ValueError, match="'postprocess' parameter must be a bool"):
+        planner.plan(planner.environment("test", 0), budget=3, postprocess="no")

@@ -12,8 +12,8 @@ object; a worker process builds its own domain once from the plain scenario
 Every domain has the methods of :class:`Domain`. The optional capabilities are declared here
 as protocols and checked with ``isinstance``: :class:`BatchedEvaluation`,
 :class:`ClosedLoopDomain`, :class:`PolicyStatesDomain`, :class:`GroupedDomain`,
-:class:`ReportWording`, :class:`SecondaryMeasures`, :class:`BundledFiles`, and
-environments that carry
+:class:`ReportWording`, :class:`SecondaryMeasures`, :class:`BundledFiles`,
+:class:`QueriesFromFiles`, :class:`QueryEvaluation`, and environments that carry
 :class:`HasInfo`. A domain's report assets and live viewer are entries of its registration
 (:mod:`toolbox.registry`). :func:`toolbox.domain_check.check_domain` checks the contract.
 """

@@ -217,14 +217,17 @@ class Planner:
         A domain with :class:`~toolbox.domain.QueryEvaluation` judges each action as in a run
         but skips what only a report reads; ``postprocess=False`` then returns the certified
         optimizer output without the post-processing stage (for callers that shortcut and
-        time paths themselves). A domain without that capability has no such stage, and
-        ``postprocess=False`` is refused there."""
+        time paths themselves). For a domain without that capability every action is judged
+        by its ``evaluate``, and ``postprocess=False`` is refused."""
         from toolbox.domain import QueryEvaluation
 
         queryable = isinstance(self.domain, QueryEvaluation)
+        if not isinstance(postprocess, bool):
+            raise ValueError(f"The 'postprocess' parameter must be a bool. Got {postprocess!r} instead.")
         if not postprocess and not queryable:
-            raise ValueError("The 'postprocess' parameter can be False only for a domain with "
-                             f"a post-processing stage; {type(self.domain).__name__} has none.")
+            raise ValueError("The 'postprocess' parameter can be False only for a domain that "
+                             f"implements toolbox.domain.QueryEvaluation; {type(self.domain).__name__} "
+                             "does not (it has no post-processing to leave out).")
         t0 = time.perf_counter()
         features = self.domain.features(environment)
         t1 = time.perf_counter()

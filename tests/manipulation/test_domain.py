@@ -164,6 +164,11 @@ def test_a_query_evaluation_is_the_runs_judgement_without_report_measures(domain
         assert raw.success == ev.success, action
         if raw.success:  # the certified optimizer output, before shortcuts: never faster
             assert "not post-processed" in raw.status and raw.cost >= ev.cost - 1e-9
+            assert raw.arrays["proxy_raw_s"][0] == raw.cost
             assert certify(domain.certifier(scene), raw.arrays["trajectory"].astype(float)).success
     with pytest.raises(ValueError, match="unknown action id 'left_99'"):
         domain.evaluate_for_query(scene, "left_99")
+    without = ManipulationDomain(domain.config.model_copy(
+        update={"fallback": domain.config.fallback.model_copy(update={"enabled": False})}), 3)
+    with pytest.raises(ValueError, match="unknown action id 'rrt_connect'"):
+        without.evaluate_for_query(scene, "rrt_connect")  # no fallback when it is off

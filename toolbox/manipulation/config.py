@@ -275,8 +275,9 @@ class ChompConfig(StrictModel):
     through a thin obstacle between two clear waypoints (a shelf board, a cage bar). 0: the
     waypoints only (each sample adds about one waypoint's cost per iteration)."""
     early_stop: bool = True
-    """Stop once every sphere clears every box by ``early_stop_clearance_m`` at the waypoints
-    and at the edge midpoints (CHOMP's own model; the certificate still decides success)."""
+    """Stop once every sphere clears every box by ``early_stop_clearance_m`` at the waypoints,
+    at the edge samples (``edge_samples``) and at the edge midpoints (CHOMP's own model; the
+    certificate still decides success)."""
     early_stop_clearance_m: float = Field(default=0.015, ge=0.0, description="Clearance every sphere must keep from every box for early_stop to end a run, in metres.")
 
 

@@ -21,7 +21,7 @@ from typing import Any
 NEUTRAL_VALUES: dict[tuple[str, ...], Any] = {
     ("obstacles", "fixed"): [],
     ("table", "add_box"): True,
-    ("features",): {"seed_clearance": False},
+    ("features", "seed_clearance"): False,
     ("optimizer", "edge_samples"): 0,
 }
 
@@ -84,8 +84,15 @@ def config_for_key(manipulation) -> dict:
         section = config
         for name in parents:
             section = section[name]
-        if leaf in section and section[leaf] == neutral:  # absent: another kind's field
+        if leaf not in section and "kind" in section:
+            continue  # a field of another kind (the optimizer's chomp vs kinematic_trajopt)
+        if section[leaf] == neutral:
             del section[leaf]
+            if not section and parents:  # a section added whole, at its neutral values
+                parent = config
+                for name in parents[:-1]:
+                    parent = parent[name]
+                del parent[parents[-1]]
     return config
 
 

@@ -6,7 +6,9 @@ Drake's KinematicTrajectoryOptimization), or plans with the RRTConnect fallback,
 the result in one way for all (:meth:`ManipulationDomain.judge`): certified, post-processed
 (certified shortcuts, TOPPRA timing) and certified again. An evaluation's ``arrays`` hold the
 final trajectory and, as one-element arrays, ``toppra_s`` / ``toppra_raw_s`` (TOPPRA durations
-of the final and the raw path) and ``proxy_raw_s`` (the raw path's proxy; NaN on failure).
+of the final and the raw path) and ``proxy_raw_s`` (the raw path's proxy; NaN on failure). A
+query (:meth:`ManipulationDomain.evaluate_for_query`) leaves ``toppra_raw_s`` NaN, and without
+post-processing also ``toppra_s``; its cost is then the raw path's proxy.
 The Drake objects of a scene (plant, checker) are built inside the process that needs them
 and cached there for the few scenes it is working on.
 """
@@ -246,13 +248,13 @@ class ManipulationDomain:
                            postprocess: bool = True) -> Evaluation:
         """One action for a query: the run's judgement without the raw path's TOPPRA timing
         (a report measure); ``postprocess=False`` returns the certified optimizer output."""
+        seeds = self.seeds(environment)
+        known = set(seeds.ids()) | set(self.reference_ids())
+        if action_id not in known:
+            raise ValueError(f"unknown action id {action_id!r}; choose from {sorted(known)}")
         if action_id == FALLBACK:
             return self.evaluate_fallback(environment, postprocess=postprocess,
                                           report_measures=False)
-        seeds = self.seeds(environment)
-        if action_id not in seeds.ids():
-            raise ValueError(f"unknown action id {action_id!r}; choose from "
-                             f"{sorted(set(seeds.ids()) | set(self.reference_ids()))}")
         return self.evaluate_seed(environment, seeds.by_id(action_id), postprocess=postprocess,
                                   report_measures=False)
 
@@ -262,7 +264,7 @@ class ManipulationDomain:
 
         ``cost`` is the execution time of its post-processed path (the penalty if it fails);
         ``time_s`` the planning and post-processing time: their sum is the measured cost of
-        falling back.
+        falling back. The keywords are :meth:`judge`'s.
         """
         from toolbox.manipulation import fallback  # the one file that imports ompl
 
@@ -294,12 +296,12 @@ class ManipulationDomain:
         if not raw.success:
             return self._failure(trajectory, f"{status}; {raw.status}", t0)
         if not postprocess:
+            cost = float(execution_time_s(trajectory, self.config.max_speed_rad_s))
             nan = np.array([np.nan])
-            return Evaluation(float(execution_time_s(trajectory, self.config.max_speed_rad_s)),
-                              True, time.perf_counter() - t0,
+            return Evaluation(cost, True, time.perf_counter() - t0,
                               f"{status}; certified ({raw.queries} queries); not post-processed",
                               {"trajectory": trajectory.astype(np.float32), "toppra_s": nan,
-                               "toppra_raw_s": nan, "proxy_raw_s": nan})
+                               "toppra_raw_s": nan, "proxy_raw_s": np.array([cost])})
         post = run_postprocess(certifier, trajectory,
                                stream_seed(self.random_seed, environment.key, action_id),
                                self.config.postprocess, self.config.max_speed_rad_s,

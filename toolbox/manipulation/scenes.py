@@ -16,7 +16,6 @@ false no table box is added: the target stands at ``table.top_z_m`` on the user'
 from __future__ import annotations
 
 import functools
-
 import logging
 import math
 from dataclasses import dataclass, field
