@@ -44,6 +44,14 @@ def _positive(owner: str, name: str, value) -> None:
         raise ValueError(f"{owner}: {name} must be a finite number > 0. Got {value!r}.")
 
 
+def _positive_xyz(owner: str, name: str, values) -> tuple:
+    """``values`` as three finite reals, each > 0 (named ``name[x]`` ... when one is not)."""
+    out = _reals(owner, name, values, 3)
+    for axis, value in zip("xyz", out):
+        _positive(owner, f"{name}[{axis}]", value)
+    return out
+
+
 def _unit_quaternion(owner: str, values) -> tuple[float, float, float, float]:
     q = tuple(float(v) for v in _reals(owner, "quaternion_wxyz", values, 4))
     norm = math.sqrt(sum(v * v for v in q))
@@ -90,9 +98,7 @@ class Box:
     def __post_init__(self) -> None:
         owner = _owner("Box", self.name)
         object.__setattr__(self, "center_m", _reals(owner, "center_m", self.center_m, 3))
-        object.__setattr__(self, "size_m", _reals(owner, "size_m", self.size_m, 3))
-        for axis, size in zip("xyz", self.size_m):
-            _positive(owner, f"size_m[{axis}]", size)
+        object.__setattr__(self, "size_m", _positive_xyz(owner, "size_m", self.size_m))
         if not _is_finite(self.yaw_rad):
             raise ValueError(f"{owner}: yaw_rad must be a finite number. Got {self.yaw_rad!r}.")
         if self.quaternion_wxyz is not None:
@@ -186,9 +192,7 @@ class Convex:
     def __post_init__(self) -> None:
         owner = _owner("Convex", self.name)
         object.__setattr__(self, "center_m", _reals(owner, "center_m", self.center_m, 3))
-        object.__setattr__(self, "scale", _reals(owner, "scale", self.scale, 3))
-        for axis, value in zip("xyz", self.scale):
-            _positive(owner, f"scale[{axis}]", value)
+        object.__setattr__(self, "scale", _positive_xyz(owner, "scale", self.scale))
         if isinstance(self.vertices_m, (str, bytes)) or not isinstance(
                 self.vertices_m, (Sequence, np.ndarray)) or len(self.vertices_m) < 4:
             raise ValueError(f"{owner}: vertices_m must hold at least 4 points. Got "
