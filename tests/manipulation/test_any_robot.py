@@ -116,6 +116,35 @@ def test_jacobians_and_chomp_gradient_match_finite_differences(robots, name):
         np.testing.assert_allclose(grad[:, j], cost, atol=1e-5)
 
 
+@pytest.mark.parametrize("name", NAMES)
+def test_tool_jacobian_and_pre_goal_for_every_robot(robots, name):
+    """The tool's geometric Jacobian against finite differences of the tool pose, and the
+    goal approach's pre-goal configuration: the goal's tool pose backed out along the axis."""
+    from toolbox.manipulation.approach import _rotation_error, pre_goal, tool_jacobian
+
+    kin = arm_kinematics(_robot(robots, name))
+    mid = 0.5 * (kin.q_lower + kin.q_upper)
+    q = mid + 0.3 * np.random.default_rng(2).uniform(-1, 1, kin.n_joints) * (kin.q_upper - mid)
+    J = tool_jacobian(kin, q)
+    X = kin.tool_poses(q[None])[0]
+    for j in range(kin.n_joints):
+        dq = np.zeros(kin.n_joints)
+        dq[j] = 1e-6
+        Xp = kin.tool_poses((q + dq)[None])[0]
+        np.testing.assert_allclose(J[:3, j], (Xp[:3, 3] - X[:3, 3]) / 1e-6, atol=1e-5)
+        np.testing.assert_allclose(J[3:, j], _rotation_error(Xp[:3, :3], X[:3, :3]) / 1e-6,
+                                   atol=1e-5)
+    axis = np.array([0.0, 0.0, 1.0]) if kin.n_joints >= 6 else None
+    if axis is None:  # an arm of fewer than six joints cannot hold the orientation: no pose
+        assert pre_goal(kin, q, 0.05, np.array([0.0, 0.0, 1.0])) is None
+        return
+    q_pre = pre_goal(kin, q, 0.05, axis)
+    assert q_pre is not None and np.all(kin.within_limits(q_pre))
+    X_pre = kin.tool_poses(q_pre[None])[0]
+    np.testing.assert_allclose(X_pre[:3, 3], X[:3, 3] - 0.05 * X[:3, 2], atol=1e-5)
+    np.testing.assert_allclose(X_pre[:3, :3], X[:3, :3], atol=1e-5)
+
+
 def _surface_points(shape, rng, n=400) -> np.ndarray:
     """Points on the surface of a shape, in its own frame."""
     u = rng.normal(size=(n, 3))

@@ -99,14 +99,16 @@ class Chain:
         return tuple(tuple(n) for n in names)
 
 
-def collision_spheres(chain: Chain, inspector) -> tuple[list, list, list]:
-    """Spheres covering the moving links' collision geometry: (link, centre, radius) lists."""
-    links, centers, radii = [], [], []
+def collision_spheres(chain: Chain, inspector, base: bool = False
+                      ) -> tuple[list, list, list, list]:
+    """Spheres covering the collision geometry of the moving links (or, with ``base``, of
+    the bodies welded to the base): (link, centre in the link frame, radius, body name)."""
+    links, centers, radii, bodies = [], [], [], []
     for index in chain.plant.GetBodyIndices(chain.arm):
         k = chain.link_of[int(index)]
-        if k == 0:
-            continue  # the base does not move
         body = chain.plant.get_body(index)
+        if (k == 0) != base:
+            continue
         X_LB = chain.X_link_body(k, body)
         for geometry in chain.plant.GetCollisionGeometriesForBody(body):
             X_BG = inspector.GetPoseInFrame(geometry).GetAsMatrix4()
@@ -115,7 +117,8 @@ def collision_spheres(chain: Chain, inspector) -> tuple[list, list, list]:
                 links.append(k)
                 centers.append(center)
                 radii.append(radius)
-    return links, centers, radii
+                bodies.append(body.name())
+    return links, centers, radii, bodies
 
 
 def read_kinematics(robot: RobotConfig) -> ArmKinematics:
@@ -129,10 +132,11 @@ def read_kinematics(robot: RobotConfig) -> ArmKinematics:
                                          chain.link_frame(0)).GetAsMatrix4()
     tool = tool_frame(plant, arm, robot)
     X_Ln_T = plant.CalcRelativeTransform(chain.context, chain.link_frame(n), tool).GetAsMatrix4()
-    if robot.collision_spheres is not None:
-        links, centers, radii = _spherized(robot, chain)
-    else:
-        links, centers, radii = collision_spheres(chain, diagram.scene_graph().model_inspector())
+    source, source_diagram = ((chain, diagram) if robot.collision_spheres is None
+                              else _spherized(robot, chain))
+    inspector = source_diagram.scene_graph().model_inspector()
+    links, centers, radii, bodies = collision_spheres(source, inspector)
+    _, base_centers, base_radii, base_bodies = collision_spheres(source, inspector, base=True)
     if not links:
         raise ConfigError(("robot", "model"), "the moving links have no collision geometry")
     return ArmKinematics(
@@ -148,11 +152,16 @@ def read_kinematics(robot: RobotConfig) -> ArmKinematics:
         joint_kinds=np.array(kinds, dtype=int),
         joint_names=tuple(j.name() for j in chain.joints),
         link_bodies=chain.bodies_by_link(),
+        sphere_body=tuple(bodies),
+        base_sphere_center_L0=np.array(base_centers).reshape(-1, 3),
+        base_sphere_radius=np.array(base_radii, dtype=float),
+        base_sphere_body=tuple(base_bodies),
     )
 
 
-def _spherized(robot: RobotConfig, chain: Chain) -> tuple[list, list, list]:
-    """The sphere geometry of the spherized model, on the main chain's links by body name."""
+def _spherized(robot: RobotConfig, chain: Chain):
+    """The spherized model's chain (its links are the main chain's, by body name) and its
+    diagram."""
     other = robot.model_copy(update={"model": robot.collision_spheres, "collision_spheres": None,
                                      "srdf": None})
     diagram, arm = build_robot_diagram(None, other)
@@ -162,7 +171,7 @@ def _spherized(robot: RobotConfig, chain: Chain) -> tuple[list, list, list]:
             for i in range(len(chain.joints))):
         raise ConfigError(("robot", "collision_spheres"), f"{robot.collision_spheres}: its "
                           "joints or their poses differ from the robot model's")
-    return collision_spheres(twin, diagram.scene_graph().model_inspector())
+    return twin, diagram
 
 
 __all__ = ["Chain", "collision_spheres", "read_kinematics"]

@@ -28,6 +28,7 @@ from toolbox.manipulation.obstacles import ObstacleSet, signed_distance, signed_
 from toolbox.manipulation.config import ChompConfig
 from toolbox.manipulation.features import clearance
 from toolbox.manipulation.kinematics import ArmKinematics
+from toolbox.manipulation.self_collision import SelfCollisionPairs, self_clearance, self_forces
 
 
 @dataclass(frozen=True)
@@ -37,6 +38,16 @@ class ChompResult:
     time_s: float
     status: str
     min_clearance_m: float  # CHOMP's own sphere model, at the waypoints
+
+
+@dataclass(frozen=True)
+class SelfTerm:
+    """CHOMP's self-collision term: keep ``pairs`` apart by ``epsilon_m``, at ``weight``
+    times the obstacle term's push."""
+
+    pairs: SelfCollisionPairs
+    weight: float
+    epsilon_m: float
 
 
 @dataclass(frozen=True)
@@ -91,11 +102,14 @@ def _link_onehot(kin: ArmKinematics) -> np.ndarray:
 
 
 def obstacle_gradient(
-    kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet, eps: float
+    kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet, eps: float,
+    self_term: SelfTerm | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Obstacle cost gradient in joint space for each configuration.
+    """Obstacle cost gradient in joint space for each configuration (with ``self_term``, the
+    self-collision pairs' too).
 
-    Returns (gradient (B, n), cost (B,), smallest sphere clearance at each configuration (B,)).
+    Returns (gradient (B, n), cost (B,), smallest sphere clearance at each configuration (B,):
+    to the boxes, and with ``self_term`` between the pairs too).
     """
     poses = kin.link_poses(q)
     centers = kin.sphere_centers(q, poses)  # (B, S, 3)
@@ -110,6 +124,13 @@ def obstacle_gradient(
     v = np.stack([np.bincount(flat, g[:, i], minlength=n_b * n_s) for i in range(3)], axis=1)
     v = v.reshape(n_b, n_s, 3)  # workspace gradient at each sphere
     costs = np.bincount(b_idx, cost, minlength=n_b)
+    clearances = d.min(axis=(1, 2)) if d.size else np.full(n_b, np.inf)
+    if self_term is not None:
+        v_self, cost_self, apart = self_forces(kin, self_term.pairs, centers, _hinge,
+                                               self_term.epsilon_m)
+        v = v + self_term.weight * v_self
+        costs = costs + self_term.weight * cost_self
+        clearances = np.minimum(clearances, apart)
     pxv = _cross(centers, v)  # (B, S, 3)
     # sums over spheres by link, then suffix sums: joint j moves links j..n
     onehot = _link_onehot(kin)  # (n+1, S)
@@ -118,17 +139,22 @@ def obstacle_gradient(
     suffix_pxv = np.cumsum(by_link_pxv[:, ::-1], axis=1)[:, ::-1][:, 1:]  # (B, n, 3)
     suffix_v = np.cumsum(by_link_v[:, ::-1], axis=1)[:, ::-1][:, 1:]
     grad = kin.joint_space_gradient(poses, suffix_pxv, suffix_v)
-    clearances = d.min(axis=(1, 2)) if d.size else np.full(n_b, np.inf)
     return grad, costs, clearances
 
 
-def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet) -> float:
-    """Smallest sphere-to-box clearance over all configurations ``q``."""
-    return float(clearance(kin, q, boxes).min())
+def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet,
+                  self_term: SelfTerm | None = None) -> float:
+    """Smallest sphere-to-box clearance over all configurations ``q`` (with ``self_term``,
+    the smallest pair distance too)."""
+    box_clearance = float(clearance(kin, q, boxes).min())
+    if self_term is None:
+        return box_clearance
+    return min(box_clearance, float(self_clearance(kin, self_term.pairs, q).min()))
 
 
 def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: np.ndarray,
-                     boxes: ObstacleSet, threshold: float, first: int = 4) -> bool:
+                     boxes: ObstacleSet, threshold: float, first: int = 4,
+                     self_term: SelfTerm | None = None) -> bool:
     """Whether every edge midpoint of ``full`` clears the boxes by ``threshold``: the
     ``first`` midpoints beside the least clear interior waypoints are checked before the
     rest, so a run that is not clear yet usually pays for a few midpoints, not all of them
@@ -138,14 +164,15 @@ def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: n
                         np.concatenate([waypoint_clearance, [np.inf]]))  # per midpoint
     order = np.argsort(beside, kind="stable")
     head, rest = order[:first], order[first:]
-    if min_clearance(kin, mids[head], boxes) < threshold:
+    if min_clearance(kin, mids[head], boxes, self_term) < threshold:
         return False
-    return not len(rest) or min_clearance(kin, mids[rest], boxes) >= threshold
+    return not len(rest) or min_clearance(kin, mids[rest], boxes, self_term) >= threshold
 
 
 def _with_edge_samples(kin: ArmKinematics, q_start: np.ndarray, xi: np.ndarray,
                        q_goal: np.ndarray, boxes: ObstacleSet, eps: float,
-                       samples: int) -> tuple[np.ndarray, np.ndarray, float]:
+                       samples: int, self_term: SelfTerm | None = None
+                       ) -> tuple[np.ndarray, np.ndarray, float]:
     """:func:`obstacle_gradient` at the waypoints and at ``samples`` evenly spaced
     configurations inside every edge (the fixed end edges too), each sample's gradient spread
     onto its edge's two waypoints by its interpolation weights; divided by ``1 + samples``, so a
@@ -155,7 +182,8 @@ def _with_edge_samples(kin: ArmKinematics, q_start: np.ndarray, xi: np.ndarray,
     full = np.vstack([q_start, xi, q_goal])
     t = np.arange(1, samples + 1) / (samples + 1)
     inside = full[:-1, None, :] * (1.0 - t)[None, :, None] + full[1:, None, :] * t[None, :, None]
-    g, _, c = obstacle_gradient(kin, np.vstack([xi, inside.reshape(-1, J)]), boxes, eps)
+    g, _, c = obstacle_gradient(kin, np.vstack([xi, inside.reshape(-1, J)]), boxes, eps,
+                                self_term)
     g_edge = g[n:].reshape(n + 1, samples, J)
     spread = np.zeros((n + 2, J))
     spread[:-1] += np.einsum("emj,m->ej", g_edge, 1.0 - t)
@@ -169,8 +197,11 @@ def optimize(
     boxes: ObstacleSet,
     config: ChompConfig,
     limit_margin_rad: float = 0.01,
+    self_pairs: SelfCollisionPairs | None = None,
 ) -> ChompResult:
-    """Run CHOMP from the seed's waypoints; the ends stay fixed."""
+    """Run CHOMP from the seed's waypoints; the ends stay fixed. ``self_pairs`` (needed when
+    ``config.self_collision_weight`` is positive) are the sphere pairs its self-collision
+    term keeps apart."""
     t0 = time.perf_counter()
     traj = np.array(seed_waypoints, dtype=float)
     q_start, q_goal = traj[0], traj[-1]
@@ -184,20 +215,27 @@ def optimize(
     e[0], e[-1] = -q_start, q_goal
     smooth_offset = metric.K.T @ e
     lo, hi = kin.q_lower + limit_margin_rad, kin.q_upper - limit_margin_rad
+    self_term = None
+    if config.self_collision_weight > 0.0:
+        if self_pairs is None:
+            raise ValueError("self_collision_weight > 0 needs the robot's self_pairs")
+        self_term = SelfTerm(self_pairs, config.self_collision_weight,
+                             config.self_collision_epsilon_m)
     status = "iteration limit"
     iterations = 0
     for iterations in range(1, config.max_iterations + 1):
         if config.edge_samples:
             g_obs, clearances, inside = _with_edge_samples(kin, q_start, xi, q_goal, boxes,
-                                                           config.epsilon_m, config.edge_samples)
+                                                           config.epsilon_m, config.edge_samples,
+                                                           self_term)
         else:
-            g_obs, _, clearances = obstacle_gradient(kin, xi, boxes, config.epsilon_m)
+            g_obs, _, clearances = obstacle_gradient(kin, xi, boxes, config.epsilon_m, self_term)
             inside = np.inf
         if (config.early_stop and iterations > 1
                 and min(clearances.min(), inside) >= config.early_stop_clearance_m):
             # clear at the waypoints; check the midpoints too before stopping
             if _midpoints_clear(kin, np.vstack([q_start, xi, q_goal]), clearances, boxes,
-                                config.early_stop_clearance_m):
+                                config.early_stop_clearance_m, self_term=self_term):
                 status = "clear"
                 iterations -= 1
                 break

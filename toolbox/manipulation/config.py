@@ -238,11 +238,15 @@ class SeedLibraryConfig(StrictModel):
     perturbation_scale_rad: float = Field(default=0.6, ge=0.0, description="Standard deviation, per joint, of the fixed exploration offsets, in radians.")
     library_seed: int = Field(default=20120613, ge=0, description="Random seed of the exploration offsets, so seed i means the same in every scene.")
     n_waypoints: int = Field(default=32, ge=4, description="Waypoints of every seed and of the straight line, spaced evenly along the path.")
+    goal_approach_m: float = Field(default=0.0, ge=0.0, le=1.0, description="Bend every library seed so that its last edge backs the tool out of the goal by this distance along goal_approach_axis, orientation held (a goal inside a shelf or a box is entered along the tool's axis); 0 = seeds as built. The straight line is never bent.")
+    goal_approach_axis: Vec3 = Field(default=(0.0, 0.0, 1.0), description="The tool frame's axis along which the tool enters the goal (goal_approach_m).")
 
     @model_validator(mode="after")
     def _some_seed(self) -> SeedLibraryConfig:
         if self.n_left + self.n_right + self.n_direct < 1 and self.library_file is None:
             raise ValueError("seeds: n_left + n_right + n_direct must be >= 1, or name a library_file")
+        if not any(self.goal_approach_axis):
+            raise ValueError("seeds.goal_approach_axis: must not be the zero vector")
         return self
 
 
@@ -274,6 +278,14 @@ class ChompConfig(StrictModel):
     edge's two waypoints by their interpolation weights: CHOMP then sees an edge that cuts
     through a thin obstacle between two clear waypoints (a shelf board, a cage bar). 0: the
     waypoints only (each sample adds about one waypoint's cost per iteration)."""
+    self_collision_weight: float = Field(default=0.0, ge=0.0)
+    """Weight of a self-collision term that keeps pairs of the arm's spheres apart by
+    ``self_collision_epsilon_m`` (pairs on different links whose bodies the checker does not
+    filter and that never overlap at sampled self-collision-free configurations, the base's
+    spheres included; :mod:`toolbox.manipulation.self_collision`); with it, early stopping also
+    needs every pair that far apart. 0: no self-collision term."""
+    self_collision_epsilon_m: float = Field(default=0.02, gt=0.0)
+    """Distance below which a sphere pair pays self-collision cost (the term's ε)."""
     early_stop: bool = True
     """Stop once every sphere clears every box by ``early_stop_clearance_m`` at the waypoints,
     at the edge samples (``edge_samples``) and at the edge midpoints (CHOMP's own model; the

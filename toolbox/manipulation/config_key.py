@@ -23,6 +23,10 @@ NEUTRAL_VALUES: dict[tuple[str, ...], Any] = {
     ("table", "add_box"): True,
     ("features", "seed_clearance"): False,
     ("optimizer", "edge_samples"): 0,
+    ("seeds", "goal_approach_m"): 0.0,
+    ("seeds", "goal_approach_axis"): [0.0, 0.0, 1.0],
+    ("optimizer", "self_collision_weight"): 0.0,
+    ("optimizer", "self_collision_epsilon_m"): 0.02,
 }
 
 

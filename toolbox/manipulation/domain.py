@@ -24,6 +24,7 @@ import numpy as np
 
 from toolbox.domain import ConfigError, Evaluation, Features
 from toolbox.manipulation import chomp, trajopt
+from toolbox.manipulation.approach import pre_goal
 from toolbox.manipulation.certify import Certifier, certify
 from toolbox.manipulation.collision import execution_time_s
 from toolbox.manipulation.config import ChompConfig, ManipulationConfig
@@ -36,6 +37,7 @@ from toolbox.manipulation.postures import seed_postures
 from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_model, load_scene
 from toolbox.manipulation.scene_config import SceneFiles
 from toolbox.manipulation.scenes import Scene, sample_scene
+from toolbox.manipulation.self_collision import self_collision_pairs
 from toolbox.manipulation.seeds import (
     STRAIGHT_LINE,
     Seed,
@@ -189,10 +191,13 @@ class ManipulationDomain:
         last = self._last_seeds
         if last is not None and last[0] is environment:
             return last[1]
-        n = self.config.seeds.n_waypoints
-        library = build_library(self.config.seeds, environment.q_start, environment.q_goal,
-                                self._kin.q_lower, self._kin.q_upper, self._postures, self._data)
-        seeds = Seeds(straight=straight_line(environment.q_start, environment.q_goal, n),
+        cfg = self.config.seeds
+        q_pre = (pre_goal(self._kin, environment.q_goal, cfg.goal_approach_m,
+                          np.array(cfg.goal_approach_axis)) if cfg.goal_approach_m else None)
+        library = build_library(cfg, environment.q_start, environment.q_goal, self._kin.q_lower,
+                                self._kin.q_upper, self._postures, self._data, q_pre)
+        seeds = Seeds(straight=straight_line(environment.q_start, environment.q_goal,
+                                             cfg.n_waypoints),
                       library=tuple(library))
         self._last_seeds = (environment, seeds)
         return seeds
@@ -233,7 +238,9 @@ class ManipulationDomain:
         opt = self.config.optimizer
         try:
             if isinstance(opt, ChompConfig):
-                result = chomp.optimize(seed.waypoints, self._kin, environment.obstacle_set(), opt)
+                pairs = self_collision_pairs(self.config.robot) if opt.self_collision_weight else None
+                result = chomp.optimize(seed.waypoints, self._kin, environment.obstacle_set(), opt,
+                                        self_pairs=pairs)
                 trajectory, opt_status = result.trajectory, f"chomp {result.status} ({result.iterations} it)"
             else:
                 result = trajopt.optimize(seed.waypoints, certifier.model, opt,

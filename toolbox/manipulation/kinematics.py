@@ -48,6 +48,12 @@ class ArmKinematics:
     joint_kinds: np.ndarray | None = None  # (n,) REVOLUTE / PRISMATIC; None = all revolute
     joint_names: tuple[str, ...] = ()
     link_bodies: tuple[tuple[str, ...], ...] = ()  # per link 0..n: the robot bodies welded to it
+    sphere_body: tuple[str, ...] = ()  # (S,) the body whose collision geometry each sphere covers
+    # spheres of the bodies welded to the base (link 0): still, so CHOMP's obstacle cost leaves
+    # them out; its self-collision term keeps the moving spheres off them
+    base_sphere_center_L0: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    base_sphere_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    base_sphere_body: tuple[str, ...] = ()
     _z_revolute: bool = field(init=False, repr=False, compare=False)
     _motion: tuple[str, ...] = field(init=False, repr=False, compare=False)  # per joint
 

@@ -126,10 +126,13 @@ def build_library(
     q_upper: np.ndarray,
     postures: tuple | None = None,
     data: tuple[np.ndarray, np.ndarray] | None = None,
+    q_pre_goal: np.ndarray | None = None,
 ) -> list[Seed]:
     """The library's seeds for one scene, in :func:`seed_ids` order. ``postures``: the robot's
     (left, right) posture waypoints; None = the shipped iiwa14's. ``data``: the knots' fractions
-    and residuals of a learned library (:mod:`toolbox.manipulation.data_library`)."""
+    and residuals of a learned library (:mod:`toolbox.manipulation.data_library`).
+    ``q_pre_goal``: every seed is bent to pass it just before the goal
+    (:mod:`toolbox.manipulation.approach`)."""
     offsets = exploration_offsets(config, len(q_start))
     left, right = postures_for_start(q_start, postures, config.turn_postures_with_start)
     midpoint = 0.5 * (q_start + q_goal)
@@ -153,4 +156,14 @@ def build_library(
             vertices = np.vstack([q_start, knots, q_goal])
             seeds.append(Seed(f"data_{i:02d}", resample_path(vertices, config.n_waypoints),
                               knots[len(knots) // 2], 0.0, vertices))
+    if q_pre_goal is not None:
+        seeds = [_bent(seed, q_pre_goal, q_lower, q_upper) for seed in seeds]
     return seeds
+
+
+def _bent(seed: Seed, q_pre_goal: np.ndarray, q_lower: np.ndarray, q_upper: np.ndarray) -> Seed:
+    from toolbox.manipulation.approach import bend_to
+
+    waypoints = bend_to(seed.waypoints, q_pre_goal)
+    waypoints[1:-1] = np.clip(waypoints[1:-1], q_lower, q_upper)
+    return Seed(seed.action_id, waypoints, seed.explore, seed.side, waypoints.copy())

@@ -1,0 +1,137 @@
+"""CHOMP's self-collision term: which pairs of the arm's spheres it keeps apart, and the push.
+
+A pair is kept when its spheres ride on different links (spheres of one link never move
+against each other), the checker does not filter their bodies' collisions (adjacent bodies,
+the SRDF's ``disable_collisions``, the scenario's own list) and the two spheres do not overlap
+at any of :data:`SAMPLES` configurations, drawn uniformly within the joint limits, that the
+checker finds free of self-collision. A spherized model is coarse: two spheres that overlap
+where the real geometry is free would push the arm out of postures it may take. The spheres of
+the bodies welded to the base stand still and join as partners of the moving ones.
+
+The term only steers CHOMP; success is still decided by the checker on the real geometry.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolbox.manipulation.kinematics import ArmKinematics
+from toolbox.manipulation.robot_config import RobotConfig
+
+#: collision-free configurations a kept pair must not overlap at (drawn with a fixed seed)
+SAMPLES = 4000
+_SAMPLE_SEED = 20260615
+
+
+@dataclass(frozen=True)
+class SelfCollisionPairs:
+    """Sphere pairs: ``first`` a moving sphere, ``second`` a moving sphere (< S) or a base
+    sphere (S + its index among the base spheres)."""
+
+    first: np.ndarray  # (P,) int
+    second: np.ndarray  # (P,) int
+    radius_sum: np.ndarray  # (P,)
+    base_center_W: np.ndarray  # (K, 3) the base spheres' centres in world
+
+    def __len__(self) -> int:
+        return len(self.first)
+
+
+def _all_centers(kin: ArmKinematics, pairs: SelfCollisionPairs, centers: np.ndarray) -> np.ndarray:
+    """The moving spheres' centres (B, S, 3) followed by the base spheres', (B, S + K, 3)."""
+    if not len(pairs.base_center_W):
+        return centers
+    base = np.broadcast_to(pairs.base_center_W, (len(centers),) + pairs.base_center_W.shape)
+    return np.concatenate([centers, base], axis=1)
+
+
+def pair_distances(kin: ArmKinematics, pairs: SelfCollisionPairs,
+                   centers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distances between each pair's spheres (B, P), and the unit vectors from the
+    second sphere's centre to the first's (B, P, 3)."""
+    every = _all_centers(kin, pairs, centers)
+    diff = every[:, pairs.first] - every[:, pairs.second]
+    length = np.sqrt(np.einsum("bpi,bpi->bp", diff, diff))
+    unit = diff / np.maximum(length, 1e-12)[..., None]
+    return length - pairs.radius_sum, unit
+
+
+def self_clearance(kin: ArmKinematics, pairs: SelfCollisionPairs, q: np.ndarray) -> np.ndarray:
+    """Smallest signed distance over the pairs at each configuration, (B,)."""
+    q = np.atleast_2d(q)
+    if not len(pairs):
+        return np.full(len(q), np.inf)
+    d, _ = pair_distances(kin, pairs, kin.sphere_centers(q))
+    return d.min(axis=1)
+
+
+def self_forces(kin: ArmKinematics, pairs: SelfCollisionPairs, centers: np.ndarray,
+                hinge, eps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Gradient of the pairs' hinge cost with respect to every moving sphere centre
+    (B, S, 3), the cost (B,) and the smallest pair distance (B,) at each configuration."""
+    n_b, n_s = centers.shape[:2]
+    if not len(pairs):
+        return np.zeros_like(centers), np.zeros(n_b), np.full(n_b, np.inf)
+    d, unit = pair_distances(kin, pairs, centers)
+    active = d < eps
+    cost, dc = hinge(d[active], eps)
+    b_idx, p_idx = np.nonzero(active)
+    push = unit[b_idx, p_idx] * dc[:, None]  # d's gradient at the first sphere is +unit
+    first, second = pairs.first[p_idx], pairs.second[p_idx]
+    moving = second < n_s  # the base spheres take no force
+    flat = np.concatenate([b_idx * n_s + first, b_idx[moving] * n_s + second[moving]])
+    forces = np.concatenate([push, -push[moving]])
+    v = np.stack([np.bincount(flat, forces[:, i], minlength=n_b * n_s) for i in range(3)],
+                 axis=1).reshape(n_b, n_s, 3)
+    return v, np.bincount(b_idx, cost, minlength=n_b), d.min(axis=1)
+
+
+@functools.cache
+def _pairs(robot_json: str) -> SelfCollisionPairs:
+    from pydrake.common import Parallelism
+
+    from toolbox.manipulation.robot import arm_kinematics, build_scene_model
+
+    robot = RobotConfig.model_validate_json(robot_json)
+    kin = arm_kinematics(robot)
+    model = build_scene_model(None, 0.01, robot)  # the robot alone: every collision is its own
+    filtered = model.checker.GetFilteredCollisionMatrix()
+    body = {name: int(model.plant.GetBodyByName(name, model.arm).index())
+            for name in set(kin.sphere_body) | set(kin.base_sphere_body)}
+    names = kin.sphere_body + kin.base_sphere_body
+    links = np.concatenate([kin.sphere_link, np.zeros(len(kin.base_sphere_body), dtype=int)])
+    radii = np.concatenate([kin.sphere_radius, kin.base_sphere_radius])
+    n_s = len(kin.sphere_body)
+    first, second = np.triu_indices(len(names), 1)
+    first, second = first[first < n_s], second[first < n_s]  # a base sphere is never first
+    unfiltered = np.array([filtered[body[names[i]], body[names[j]]] == 0
+                           for i, j in zip(first, second)], dtype=bool)
+    keep = (links[first] != links[second]) & unfiltered
+    base_W = (kin.base_sphere_center_L0 @ kin.X_W_L0[:3, :3].T + kin.X_W_L0[:3, 3]
+              if len(kin.base_sphere_body) else np.zeros((0, 3)))
+    candidates = SelfCollisionPairs(first[keep], second[keep],
+                                    radii[first[keep]] + radii[second[keep]], base_W)
+    if not len(candidates):
+        return candidates
+    rng = np.random.default_rng(_SAMPLE_SEED)
+    q = rng.uniform(kin.q_lower, kin.q_upper, size=(SAMPLES, kin.n_joints))
+    free = np.array(model.checker.CheckConfigsCollisionFree(q, parallelize=Parallelism(1)),
+                    dtype=bool)
+    if not free.any():
+        return SelfCollisionPairs(first[:0], second[:0], radii[:0], base_W)
+    d, _ = pair_distances(kin, candidates, kin.sphere_centers(q[free]))
+    apart = d.min(axis=0) >= 0.0
+    return SelfCollisionPairs(candidates.first[apart], candidates.second[apart],
+                              candidates.radius_sum[apart], base_W)
+
+
+def self_collision_pairs(robot: RobotConfig) -> SelfCollisionPairs:
+    """The sphere pairs CHOMP keeps apart for ``robot``, found once per process."""
+    return _pairs(robot.model_dump_json())
+
+
+__all__ = ["SAMPLES", "SelfCollisionPairs", "pair_distances", "self_clearance",
+           "self_collision_pairs", "self_forces"]
