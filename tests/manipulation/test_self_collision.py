@@ -109,3 +109,22 @@ def test_the_term_pushes_overlapping_spheres_apart(kin, pairs):
     config = ChompConfig(max_iterations=80, self_collision_weight=1.0)
     result = chomp.optimize(seed, kin, NO_OBSTACLES, config, self_pairs=pairs)
     assert self_clearance(kin, pairs, result.trajectory[1:-1]).min() >= 0.0
+
+
+def test_a_domain_with_the_term_evaluates_and_keys_apart():
+    from toolbox.manipulation.config import ManipulationConfig
+    from toolbox.manipulation.domain import ManipulationDomain
+
+    base = ('{"seeds": {"n_left": 1, "n_right": 1, "n_waypoints": 16}, "optimizer": {"kind": '
+            '"chomp", "max_iterations": 20%s}, "obstacles": {"families": [{"kind": "clutter"}]}}')
+    plain = ManipulationDomain(ManipulationConfig.model_validate_json(base % ""), random_seed=3)
+    term = ManipulationDomain(ManipulationConfig.model_validate_json(
+        base % ', "self_collision_weight": 1.0'), random_seed=3)
+    assert plain.evaluation_key() != term.evaluation_key()
+    assert plain.evaluation_key() == ManipulationDomain(ManipulationConfig.model_validate_json(
+        base % ', "self_collision_weight": 0.0, "self_collision_epsilon_m": 0.02'),
+        random_seed=3).evaluation_key()
+    scene = term.environment("train", 0, np.random.SeedSequence(4))
+    evaluations = term.evaluate(scene, term.action_ids())
+    assert len(evaluations) == 2 and all(e.status for e in evaluations)
+    assert any(e.success for e in evaluations)
