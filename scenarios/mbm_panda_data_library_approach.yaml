@@ -1,15 +1,15 @@
-# mbm_panda_data_library_edges with two more changes: every seed enters the goal along the
+# mbm_panda_data_library_edges with three more changes: every seed enters the goal along the
 # tool's axis (seeds.goal_approach_m: its second-to-last waypoint backs the tool 5 cm out of
-# the goal) and CHOMP keeps the arm's own spheres apart (optimizer.self_collision_weight); the
-# same 140 test problems. Most runs that failed in the edges scenario ended in a local minimum
-# on the last edges into the goal, or in a self-collision CHOMP could not see. Needs the
-# problems and the robot once:
+# the goal), CHOMP keeps the arm's own spheres apart (optimizer.self_collision_weight) and runs
+# 200 iterations instead of 100; the same 140 test problems. Most runs that failed in the edges
+# scenario ended in a local minimum on the last edges into the goal, or in a self-collision
+# CHOMP could not see. Needs the problems and the robot once:
 #   python -m toolbox.datasets fetch motionbenchmaker
 name: mbm_panda_data_library_approach
 description: >-
   A Franka Panda (MotionBenchMaker's model, 7 planned joints, fingers fixed) plans from the
   benchmark's start to its joint-space goal among the benchmark's boxes and cylinders. CHOMP
-  (100 iterations, its obstacle cost also at 3 configurations inside every edge, a
+  (200 iterations, its obstacle cost also at 3 configurations inside every edge, a
   self-collision term) optimizes 30 seeds learned from the complete planner's training
   solutions, each bent to enter the goal along the tool's axis, on the spherized Panda; success
   is certified on the mesh Panda. ConSeqOpt picks which 1-5 seeds to try.
@@ -29,7 +29,7 @@ domain:
   scenes: {kind: moveit_problems}
   seeds: {n_left: 0, n_right: 0, n_direct: 0, library_file: libraries/mbm_panda_rrt30.json,
           goal_approach_m: 0.05}
-  optimizer: {kind: chomp, max_iterations: 100, edge_samples: 3, self_collision_weight: 1.0}
+  optimizer: {kind: chomp, max_iterations: 200, edge_samples: 3, self_collision_weight: 1.0}
   features: {seed_clearance: true}
   fallback: {enabled: false}
 methods:
