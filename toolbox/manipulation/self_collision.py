@@ -48,15 +48,22 @@ def _all_centers(kin: ArmKinematics, pairs: SelfCollisionPairs, centers: np.ndar
     return np.concatenate([centers, base], axis=1)
 
 
+def _pair_offsets(kin: ArmKinematics, pairs: SelfCollisionPairs,
+                  centers: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """From each pair's second sphere centre to its first (B, P, 3), its length (B, P) and
+    the pairs' signed distances (B, P)."""
+    every = _all_centers(kin, pairs, centers)
+    diff = every[:, pairs.first] - every[:, pairs.second]
+    length = np.sqrt(np.einsum("bpi,bpi->bp", diff, diff))
+    return diff, length, length - pairs.radius_sum
+
+
 def pair_distances(kin: ArmKinematics, pairs: SelfCollisionPairs,
                    centers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Signed distances between each pair's spheres (B, P), and the unit vectors from the
     second sphere's centre to the first's (B, P, 3)."""
-    every = _all_centers(kin, pairs, centers)
-    diff = every[:, pairs.first] - every[:, pairs.second]
-    length = np.sqrt(np.einsum("bpi,bpi->bp", diff, diff))
-    unit = diff / np.maximum(length, 1e-12)[..., None]
-    return length - pairs.radius_sum, unit
+    diff, length, d = _pair_offsets(kin, pairs, centers)
+    return d, diff / np.maximum(length, 1e-12)[..., None]
 
 
 def self_clearance(kin: ArmKinematics, pairs: SelfCollisionPairs, q: np.ndarray) -> np.ndarray:
@@ -64,8 +71,7 @@ def self_clearance(kin: ArmKinematics, pairs: SelfCollisionPairs, q: np.ndarray)
     q = np.atleast_2d(q)
     if not len(pairs):
         return np.full(len(q), np.inf)
-    d, _ = pair_distances(kin, pairs, kin.sphere_centers(q))
-    return d.min(axis=1)
+    return _pair_offsets(kin, pairs, kin.sphere_centers(q))[2].min(axis=1)
 
 
 def self_forces(kin: ArmKinematics, pairs: SelfCollisionPairs, centers: np.ndarray,
@@ -75,11 +81,11 @@ def self_forces(kin: ArmKinematics, pairs: SelfCollisionPairs, centers: np.ndarr
     n_b, n_s = centers.shape[:2]
     if not len(pairs):
         return np.zeros_like(centers), np.zeros(n_b), np.full(n_b, np.inf)
-    d, unit = pair_distances(kin, pairs, centers)
-    active = d < eps
-    cost, dc = hinge(d[active], eps)
-    b_idx, p_idx = np.nonzero(active)
-    push = unit[b_idx, p_idx] * dc[:, None]  # d's gradient at the first sphere is +unit
+    diff, length, d = _pair_offsets(kin, pairs, centers)
+    b_idx, p_idx = np.nonzero(d < eps)  # only the pairs that pay need their direction
+    cost, dc = hinge(d[b_idx, p_idx], eps)
+    unit = diff[b_idx, p_idx] / np.maximum(length[b_idx, p_idx], 1e-12)[:, None]
+    push = unit * dc[:, None]  # d's gradient at the first sphere is +unit
     first, second = pairs.first[p_idx], pairs.second[p_idx]
     moving = second < n_s  # the base spheres take no force
     flat = np.concatenate([b_idx * n_s + first, b_idx[moving] * n_s + second[moving]])
