@@ -182,16 +182,17 @@ def test_spheres_cover_every_collision_geometry(robots, name):
     rng = np.random.default_rng(2)
     for index in plant.GetBodyIndices(arm):
         k = chain.link_of[int(index)]
-        if k == 0:
-            continue
         body = plant.get_body(index)
         X_LB = chain.X_link_body(k, body)
+        # the base's spheres (link 0) are the self-collision term's, the others CHOMP's
+        centers, radii = ((kin.base_sphere_center_L0, kin.base_sphere_radius) if k == 0 else
+                          (kin.sphere_center_L[kin.sphere_link == k],
+                           kin.sphere_radius[kin.sphere_link == k]))
         for geometry in plant.GetCollisionGeometriesForBody(body):
             X = X_LB @ inspector.GetPoseInFrame(geometry).GetAsMatrix4()
             points = _surface_points(inspector.GetShape(geometry), rng) @ X[:3, :3].T + X[:3, 3]
-            mine = kin.sphere_link == k
-            d = np.linalg.norm(points[:, None] - kin.sphere_center_L[mine][None], axis=2)
-            inside = (d <= kin.sphere_radius[mine][None] + 1e-9).any(axis=1)
+            d = np.linalg.norm(points[:, None] - centers[None], axis=2)
+            inside = (d <= radii[None] + 1e-9).any(axis=1)
             assert inside.all(), f"{body.name()}: {np.count_nonzero(~inside)} points uncovered"
 
 

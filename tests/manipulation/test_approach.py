@@ -53,3 +53,21 @@ def test_a_zero_axis_is_refused():
         SeedLibraryConfig(goal_approach_m=0.05, goal_approach_axis=(0.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="goal_approach_m"):
         SeedLibraryConfig(goal_approach_m=-0.1)
+
+
+def test_an_arm_of_four_joints_is_told_the_goal_approach_needs_six(tmp_path):
+    """The toy arm of four joints: the goal approach cannot hold the tool's orientation."""
+    from tests.manipulation.toy_robots import write_toy_robots
+    from toolbox.domain import ConfigError
+    from toolbox.manipulation.config import ManipulationConfig
+    from toolbox.manipulation.domain import ManipulationDomain
+
+    urdf, _ = write_toy_robots(tmp_path)
+    config = ManipulationConfig.model_validate({
+        "robot": {"model": str(urdf), "base_link": "base", "tool_frame": "tool",
+                  "held_positions": {"finger_joint": 0.02}, "joints": ["j1", "j2", "j3", "j4"]},
+        "start_q_rad": [0.0, 0.0, 0.0, 0.0],
+        "seeds": {"n_direct": 2, "n_left": 0, "n_right": 0, "goal_approach_m": 0.05},
+        "obstacles": {"families": [{"kind": "clutter"}]}}, context={"base_dir": str(tmp_path)})
+    with pytest.raises(ConfigError, match="6 or more planned joints"):
+        ManipulationDomain(config, random_seed=0)

@@ -77,15 +77,17 @@ def test_self_term_gradient_matches_finite_differences(kin, pairs):
             assert grad[0, j] == pytest.approx(numeric[0], abs=1e-6)
 
 
-def test_without_the_term_nothing_changes(kin, pairs, known_scene):
-    """At weight 0 CHOMP is the optimizer it was: the same floats."""
+def test_the_term_adds_its_cost_and_weight_zero_ignores_the_pairs(kin, pairs, known_scene):
+    """Where pairs overlap the term adds cost and a push; at weight 0 the pairs are not used:
+    the same floats as without them."""
     scene, _ = known_scene
     q = _folded(kin, pairs, 0.0, count=4)
     plain = chomp.obstacle_gradient(kin, q, scene.obstacle_set(), 0.06)
     with_term = chomp.obstacle_gradient(kin, q, scene.obstacle_set(), 0.06,
                                         chomp.SelfTerm(pairs, 1.0, 0.02))
-    assert not np.array_equal(plain[0], with_term[0])
-    assert np.all(with_term[2] <= plain[2])
+    assert np.all(with_term[1] > plain[1]) and not np.array_equal(plain[0], with_term[0])
+    np.testing.assert_array_equal(with_term[2], np.minimum(plain[2],
+                                                           self_clearance(kin, pairs, q)))
     seed = np.linspace(scene.q_start, scene.q_goal, 12)
     a = chomp.optimize(seed, kin, scene.obstacle_set(), ChompConfig(max_iterations=10))
     b = chomp.optimize(seed, kin, scene.obstacle_set(), ChompConfig(max_iterations=10),
@@ -128,3 +130,4 @@ def test_a_domain_with_the_term_evaluates_and_keys_apart():
     evaluations = term.evaluate(scene, term.action_ids())
     assert len(evaluations) == 2 and all(e.status for e in evaluations)
     assert any(e.success for e in evaluations)
+

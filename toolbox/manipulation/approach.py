@@ -9,6 +9,7 @@ numpy kinematics, starting at the goal configuration, and every library seed is 
 its second-to-last waypoint is the pre-goal configuration: waypoint ``i`` of ``n`` moves by
 ``i / (n − 2)`` of the change the second-to-last one needs, so the start stays and the seed's
 shape is kept. Where the least squares do not reach the pose the seeds stay as they were.
+Holding the tool's orientation needs 6 or more planned joints (the domain says so otherwise).
 """
 
 from __future__ import annotations

@@ -102,7 +102,8 @@ class Chain:
 def collision_spheres(chain: Chain, inspector, base: bool = False
                       ) -> tuple[list, list, list, list]:
     """Spheres covering the collision geometry of the moving links (or, with ``base``, of
-    the bodies welded to the base): (link, centre in the link frame, radius, body name)."""
+    the bodies welded to the base, leaving out a shape that cannot be covered): (link, centre
+    in the link frame, radius, body name)."""
     links, centers, radii, bodies = [], [], [], []
     for index in chain.plant.GetBodyIndices(chain.arm):
         k = chain.link_of[int(index)]
@@ -113,7 +114,13 @@ def collision_spheres(chain: Chain, inspector, base: bool = False
         for geometry in chain.plant.GetCollisionGeometriesForBody(body):
             X_BG = inspector.GetPoseInFrame(geometry).GetAsMatrix4()
             X = X_BG if np.array_equal(X_LB, _EYE) else X_LB @ X_BG
-            for center, radius in shape_spheres(inspector.GetShape(geometry), X):
+            try:
+                spheres = shape_spheres(inspector.GetShape(geometry), X)
+            except (ValueError, RuntimeError):
+                if not base:
+                    raise
+                continue  # the base only partners the self-collision term: a shape left out
+            for center, radius in spheres:
                 links.append(k)
                 centers.append(center)
                 radii.append(radius)

@@ -7,7 +7,8 @@ distances, :mod:`toolbox.manipulation.obstacles`), with CHOMP's ε-smoothed hing
 ``c(d) = −d + ε/2`` (d < 0), ``(d − ε)²/(2ε)`` (0 ≤ d < ε), 0 beyond. Each step moves the
 trajectory along ``−A⁻¹∇``, which spreads a local push smoothly over the whole trajectory.
 Optionally the same hinge keeps pairs of the arm's own spheres apart
-(:mod:`toolbox.manipulation.self_collision`) and is also taken inside every edge.
+(:mod:`toolbox.manipulation.self_collision`), and with ``edge_samples`` both terms are also
+taken at configurations inside every edge.
 
 Kinematics are the batched numpy forward kinematics of
 :class:`~toolbox.manipulation.kinematics.ArmKinematics` (checked against the Drake plant in

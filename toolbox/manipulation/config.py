@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BeforeValidator, Field, model_validator
+from pydantic import BeforeValidator, Field, field_validator, model_validator
 
 from toolbox.manipulation.evaluation_config import (CertificationConfig, FallbackConfig, FeatureConfig,
                                                    PostprocessConfig)
@@ -245,9 +245,14 @@ class SeedLibraryConfig(StrictModel):
     def _some_seed(self) -> SeedLibraryConfig:
         if self.n_left + self.n_right + self.n_direct < 1 and self.library_file is None:
             raise ValueError("seeds: n_left + n_right + n_direct must be >= 1, or name a library_file")
-        if not any(self.goal_approach_axis):
-            raise ValueError("seeds.goal_approach_axis: must not be the zero vector")
         return self
+
+    @field_validator("goal_approach_axis")
+    @classmethod
+    def _nonzero_axis(cls, axis: tuple[float, float, float]) -> tuple[float, float, float]:
+        if not any(axis):
+            raise ValueError("the axis must not be the zero vector")
+        return axis
 
 
 class ChompConfig(StrictModel):
@@ -283,11 +288,12 @@ class ChompConfig(StrictModel):
     ``self_collision_epsilon_m`` (pairs on different links whose bodies the checker does not
     filter and that never overlap at sampled self-collision-free configurations, the base's
     spheres included; :mod:`toolbox.manipulation.self_collision`); with it, early stopping also
-    needs every pair that far apart. 0: no self-collision term."""
+    needs every pair ``early_stop_clearance_m`` apart. 0: no self-collision term."""
     self_collision_epsilon_m: float = Field(default=0.02, gt=0.0)
     """Distance below which a sphere pair pays self-collision cost (the term's ε)."""
     early_stop: bool = True
-    """Stop once every sphere clears every box by ``early_stop_clearance_m`` at the waypoints,
+    """Stop once every sphere clears every obstacle (and, with the self-collision term, every
+    pair of spheres the other) by ``early_stop_clearance_m`` at the waypoints,
     at the edge samples (``edge_samples``) and at the edge midpoints (CHOMP's own model; the
     certificate still decides success)."""
     early_stop_clearance_m: float = Field(default=0.015, ge=0.0, description="Clearance every sphere must keep from every box for early_stop to end a run, in metres.")

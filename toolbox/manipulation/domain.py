@@ -70,6 +70,17 @@ class ManipulationDomain:
         self.random_seed = random_seed
         self._kin = arm_kinematics(config.robot)
         self._postures = seed_postures(config, self._kin)
+        self._self_pairs = None
+        opt = config.optimizer
+        if isinstance(opt, ChompConfig) and opt.self_collision_weight > 0.0:
+            self._self_pairs = self_collision_pairs(config.robot)  # once, outside any timing
+            if not len(self._self_pairs):
+                raise ConfigError(("optimizer", "self_collision_weight"), "the robot has no "
+                                  "pair of spheres the self-collision term could keep apart")
+        if config.seeds.goal_approach_m > 0.0 and self._kin.n_joints < 6:
+            raise ConfigError(("seeds", "goal_approach_m"), f"the goal approach holds the tool's "
+                              f"orientation, which needs 6 or more planned joints (this arm has "
+                              f"{self._kin.n_joints})")
         self._data, self._data_sha = None, None
         if config.seeds.library_file is not None:
             from toolbox.manipulation.data_library import load
@@ -238,9 +249,8 @@ class ManipulationDomain:
         opt = self.config.optimizer
         try:
             if isinstance(opt, ChompConfig):
-                pairs = self_collision_pairs(self.config.robot) if opt.self_collision_weight else None
                 result = chomp.optimize(seed.waypoints, self._kin, environment.obstacle_set(), opt,
-                                        self_pairs=pairs)
+                                        self_pairs=self._self_pairs)
                 trajectory, opt_status = result.trajectory, f"chomp {result.status} ({result.iterations} it)"
             else:
                 result = trajopt.optimize(seed.waypoints, certifier.model, opt,
