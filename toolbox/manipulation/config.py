@@ -238,7 +238,7 @@ class SeedLibraryConfig(StrictModel):
     perturbation_scale_rad: float = Field(default=0.6, ge=0.0, description="Standard deviation, per joint, of the fixed exploration offsets, in radians.")
     library_seed: int = Field(default=20120613, ge=0, description="Random seed of the exploration offsets, so seed i means the same in every scene.")
     n_waypoints: int = Field(default=32, ge=4, description="Waypoints of every seed and of the straight line, spaced evenly along the path.")
-    goal_approach_m: float = Field(default=0.0, ge=0.0, le=1.0, description="Bend every library seed so that its last edge backs the tool out of the goal by this distance along goal_approach_axis, orientation held (a goal inside a shelf or a box is entered along the tool's axis); 0 = seeds as built. The straight line is never bent.")
+    goal_approach_m: float = Field(default=0.0, ge=0.0, le=1.0, description="Bend every library seed so that its last edge backs the tool out of the goal by this distance along goal_approach_axis, orientation held (a goal inside a shelf or a box is entered along the tool's axis; needs 6 or more planned joints); 0 = seeds as built. The straight line is never bent.")
     goal_approach_axis: Vec3 = Field(default=(0.0, 0.0, 1.0), description="The tool frame's axis along which the tool enters the goal (goal_approach_m).")
 
     @model_validator(mode="after")
