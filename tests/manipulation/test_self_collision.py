@@ -100,7 +100,7 @@ def test_the_term_adds_its_cost_and_weight_zero_ignores_the_pairs(kin, pairs, kn
 def test_the_term_pushes_overlapping_spheres_apart(kin, pairs):
     """A path through a folded posture: CHOMP with the term ends with every kept pair apart."""
     folded = _folded(kin, pairs, -0.02)[0]
-    d, _ = pair_distances(kin, pairs, kin.sphere_centers(folded[None]))
+    d, _ = pair_distances(pairs, kin.sphere_centers(folded[None]))
     assert d.min() < -0.02
     start = np.clip(folded - 0.4, kin.q_lower + 0.05, kin.q_upper - 0.05)
     goal = np.clip(folded + 0.4, kin.q_lower + 0.05, kin.q_upper - 0.05)

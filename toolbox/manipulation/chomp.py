@@ -31,7 +31,7 @@ from toolbox.manipulation.obstacles import ObstacleSet, signed_distance, signed_
 from toolbox.manipulation.config import ChompConfig
 from toolbox.manipulation.features import clearance
 from toolbox.manipulation.kinematics import ArmKinematics
-from toolbox.manipulation.self_collision import SelfCollisionPairs, self_clearance, self_forces
+from toolbox.manipulation.self_collision import SelfCollisionPairs, pair_clearance, self_forces
 
 
 @dataclass(frozen=True)
@@ -129,7 +129,7 @@ def obstacle_gradient(
     costs = np.bincount(b_idx, cost, minlength=n_b)
     clearances = d.min(axis=(1, 2)) if d.size else np.full(n_b, np.inf)
     if self_term is not None:
-        v_self, cost_self, apart = self_forces(kin, self_term.pairs, centers, _hinge,
+        v_self, cost_self, apart = self_forces(self_term.pairs, centers, _hinge,
                                                self_term.epsilon_m)
         v = v + self_term.weight * v_self
         costs = costs + self_term.weight * cost_self
@@ -149,10 +149,11 @@ def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet,
                   self_term: SelfTerm | None = None) -> float:
     """Smallest sphere-to-box clearance over all configurations ``q`` (with ``self_term``,
     the smallest pair distance too)."""
-    box_clearance = float(clearance(kin, q, boxes).min())
     if self_term is None:
-        return box_clearance
-    return min(box_clearance, float(self_clearance(kin, self_term.pairs, q).min()))
+        return float(clearance(kin, q, boxes).min())
+    centers = kin.sphere_centers(np.atleast_2d(q))  # once, for both distances
+    return min(float(clearance(kin, q, boxes, centers).min()),
+               float(pair_clearance(self_term.pairs, centers).min()))
 
 
 def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: np.ndarray,

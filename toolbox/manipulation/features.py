@@ -61,9 +61,11 @@ def elbow_offset_m(kin: ArmKinematics, q: np.ndarray) -> float:
     return float(normal @ (elbow - shoulder) / norm) if norm > 1e-9 else 0.0
 
 
-def clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet) -> np.ndarray:
-    """Smallest sphere-to-box clearance at each configuration, (B,)."""
-    centers = kin.sphere_centers(np.atleast_2d(q))
+def clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet,
+              centers: np.ndarray | None = None) -> np.ndarray:
+    """Smallest sphere-to-box clearance at each configuration, (B,) (``centers``: the
+    spheres' centres at ``q`` when the caller has them)."""
+    centers = kin.sphere_centers(np.atleast_2d(q)) if centers is None else centers
     d, _ = signed_distance(centers, boxes)
     if d.shape[-1] == 0:
         return np.full(len(centers), np.inf)

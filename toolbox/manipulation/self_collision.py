@@ -40,7 +40,7 @@ class SelfCollisionPairs:
         return len(self.first)
 
 
-def _all_centers(kin: ArmKinematics, pairs: SelfCollisionPairs, centers: np.ndarray) -> np.ndarray:
+def _all_centers(pairs: SelfCollisionPairs, centers: np.ndarray) -> np.ndarray:
     """The moving spheres' centres (B, S, 3) followed by the base spheres', (B, S + K, 3)."""
     if not len(pairs.base_center_W):
         return centers
@@ -48,40 +48,44 @@ def _all_centers(kin: ArmKinematics, pairs: SelfCollisionPairs, centers: np.ndar
     return np.concatenate([centers, base], axis=1)
 
 
-def _pair_offsets(kin: ArmKinematics, pairs: SelfCollisionPairs,
+def _pair_offsets(pairs: SelfCollisionPairs,
                   centers: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """From each pair's second sphere centre to its first (B, P, 3), its length (B, P) and
     the pairs' signed distances (B, P)."""
-    every = _all_centers(kin, pairs, centers)
+    every = _all_centers(pairs, centers)
     diff = every[:, pairs.first] - every[:, pairs.second]
     length = np.sqrt(np.einsum("bpi,bpi->bp", diff, diff))
     return diff, length, length - pairs.radius_sum
 
 
-def pair_distances(kin: ArmKinematics, pairs: SelfCollisionPairs,
+def pair_distances(pairs: SelfCollisionPairs,
                    centers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Signed distances between each pair's spheres (B, P), and the unit vectors from the
-    second sphere's centre to the first's (B, P, 3)."""
-    diff, length, d = _pair_offsets(kin, pairs, centers)
+    second sphere's centre to the first's (B, P, 3), for moving-sphere centres (B, S, 3)."""
+    diff, length, d = _pair_offsets(pairs, centers)
     return d, diff / np.maximum(length, 1e-12)[..., None]
+
+
+def pair_clearance(pairs: SelfCollisionPairs, centers: np.ndarray) -> np.ndarray:
+    """Smallest signed distance over the pairs for moving-sphere centres (B, S, 3), (B,)."""
+    if not len(pairs):
+        return np.full(len(centers), np.inf)
+    return _pair_offsets(pairs, centers)[2].min(axis=1)
 
 
 def self_clearance(kin: ArmKinematics, pairs: SelfCollisionPairs, q: np.ndarray) -> np.ndarray:
     """Smallest signed distance over the pairs at each configuration, (B,)."""
-    q = np.atleast_2d(q)
-    if not len(pairs):
-        return np.full(len(q), np.inf)
-    return _pair_offsets(kin, pairs, kin.sphere_centers(q))[2].min(axis=1)
+    return pair_clearance(pairs, kin.sphere_centers(np.atleast_2d(q)))
 
 
-def self_forces(kin: ArmKinematics, pairs: SelfCollisionPairs, centers: np.ndarray,
+def self_forces(pairs: SelfCollisionPairs, centers: np.ndarray,
                 hinge, eps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Gradient of the pairs' hinge cost with respect to every moving sphere centre
     (B, S, 3), the cost (B,) and the smallest pair distance (B,) at each configuration."""
     n_b, n_s = centers.shape[:2]
     if not len(pairs):
         return np.zeros_like(centers), np.zeros(n_b), np.full(n_b, np.inf)
-    diff, length, d = _pair_offsets(kin, pairs, centers)
+    diff, length, d = _pair_offsets(pairs, centers)
     b_idx, p_idx = np.nonzero(d < eps)  # only the pairs that pay need their direction
     cost, dc = hinge(d[b_idx, p_idx], eps)
     unit = diff[b_idx, p_idx] / np.maximum(length[b_idx, p_idx], 1e-12)[:, None]
@@ -128,7 +132,7 @@ def _pairs(robot_json: str) -> SelfCollisionPairs:
                     dtype=bool)
     if not free.any():
         return SelfCollisionPairs(first[:0], second[:0], radii[:0], base_W)
-    d, _ = pair_distances(kin, candidates, kin.sphere_centers(q[free]))
+    d, _ = pair_distances(candidates, kin.sphere_centers(q[free]))
     apart = d.min(axis=0) >= 0.0
     return SelfCollisionPairs(candidates.first[apart], candidates.second[apart],
                               candidates.radius_sum[apart], base_W)
@@ -139,5 +143,5 @@ def self_collision_pairs(robot: RobotConfig) -> SelfCollisionPairs:
     return _pairs(robot.model_dump_json())
 
 
-__all__ = ["SAMPLES", "SelfCollisionPairs", "pair_distances", "self_clearance",
+__all__ = ["SAMPLES", "SelfCollisionPairs", "pair_clearance", "pair_distances", "self_clearance",
            "self_collision_pairs", "self_forces"]
