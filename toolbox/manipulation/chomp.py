@@ -27,7 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toolbox.manipulation.obstacles import ObstacleSet, signed_distance, signed_distance_gradient
+from toolbox.manipulation.broad_phase import near_obstacles
+from toolbox.manipulation.obstacles import ObstacleSet, signed_distance_gradient
 from toolbox.manipulation.config import ChompConfig
 from toolbox.manipulation.features import clearance
 from toolbox.manipulation.kinematics import ArmKinematics
@@ -106,31 +107,34 @@ def _link_onehot(kin: ArmKinematics) -> np.ndarray:
 
 def obstacle_gradient(
     kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet, eps: float,
-    self_term: SelfTerm | None = None,
+    self_term: SelfTerm | None = None, cap_m: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Obstacle cost gradient in joint space for each configuration (with ``self_term``, the
     self-collision pairs' too).
 
     Returns (gradient (B, n), cost (B,), smallest sphere clearance at each configuration (B,):
-    to the boxes, and with ``self_term`` between the pairs too).
+    to the boxes, and with ``self_term`` between the pairs too). With ``cap_m`` a clearance
+    above it (and above the term's ε) is given as that: enough to compare with ``cap_m``, and
+    the broad phase then measures only the pairs within the ε.
     """
     poses = kin.link_poses(q)
     centers = kin.sphere_centers(q, poses)  # (B, S, 3)
     n_b, n_s = centers.shape[:2]
-    d, _ = signed_distance(centers, boxes)  # (B, S, K)
-    d = d - kin.sphere_radius[None, :, None]
+    # the sphere-box pairs within eps (in the dense order) and each configuration's clearance
+    b_idx, s_idx, k_idx, d, clearances = near_obstacles(
+        kin, poses, centers, boxes, eps if cap_m is None else max(eps, cap_m),
+        exact_minimum=cap_m is None)
     active = d < eps
+    b_idx, s_idx, k_idx = b_idx[active], s_idx[active], k_idx[active]
     cost, dc = _hinge(d[active], eps)
-    b_idx, s_idx, k_idx = np.nonzero(active)
     g = signed_distance_gradient(centers[b_idx, s_idx], boxes, k_idx) * dc[:, None]
     flat = b_idx * n_s + s_idx
     v = np.stack([np.bincount(flat, g[:, i], minlength=n_b * n_s) for i in range(3)], axis=1)
     v = v.reshape(n_b, n_s, 3)  # workspace gradient at each sphere
     costs = np.bincount(b_idx, cost, minlength=n_b)
-    clearances = d.min(axis=(1, 2)) if d.size else np.full(n_b, np.inf)
     if self_term is not None:
-        v_self, cost_self, apart = self_forces(self_term.pairs, centers, _hinge,
-                                               self_term.epsilon_m)
+        v_self, cost_self, apart = self_forces(kin, self_term.pairs, poses, centers, _hinge,
+                                               self_term.epsilon_m, cap_m)
         v = v + self_term.weight * v_self
         costs = costs + self_term.weight * cost_self
         clearances = np.minimum(clearances, apart)
@@ -151,9 +155,10 @@ def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet,
     the smallest pair distance too)."""
     if self_term is None:
         return float(clearance(kin, q, boxes).min())
-    centers = kin.sphere_centers(np.atleast_2d(q))  # once, for both distances
-    return min(float(clearance(kin, q, boxes, centers).min()),
-               float(pair_clearance(self_term.pairs, centers).min()))
+    poses = kin.link_poses(np.atleast_2d(q))  # once, for both distances
+    centers = kin.sphere_centers(None, poses)
+    return min(float(clearance(kin, q, boxes, poses, centers).min()),
+               float(pair_clearance(kin, self_term.pairs, poses, centers).min()))
 
 
 def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: np.ndarray,
@@ -175,8 +180,8 @@ def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: n
 
 def _with_edge_samples(kin: ArmKinematics, q_start: np.ndarray, xi: np.ndarray,
                        q_goal: np.ndarray, boxes: ObstacleSet, eps: float,
-                       samples: int, self_term: SelfTerm | None = None
-                       ) -> tuple[np.ndarray, np.ndarray, float]:
+                       samples: int, self_term: SelfTerm | None = None,
+                       cap_m: float | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """:func:`obstacle_gradient` at the waypoints and at ``samples`` evenly spaced
     configurations inside every edge (the fixed end edges too), each sample's gradient spread
     onto its edge's two waypoints by its interpolation weights; divided by ``1 + samples``, so a
@@ -187,7 +192,7 @@ def _with_edge_samples(kin: ArmKinematics, q_start: np.ndarray, xi: np.ndarray,
     t = np.arange(1, samples + 1) / (samples + 1)
     inside = full[:-1, None, :] * (1.0 - t)[None, :, None] + full[1:, None, :] * t[None, :, None]
     g, _, c = obstacle_gradient(kin, np.vstack([xi, inside.reshape(-1, J)]), boxes, eps,
-                                self_term)
+                                self_term, cap_m)
     g_edge = g[n:].reshape(n + 1, samples, J)
     spread = np.zeros((n + 2, J))
     spread[:-1] += np.einsum("emj,m->ej", g_edge, 1.0 - t)
@@ -225,15 +230,19 @@ def optimize(
             raise ValueError("self_collision_weight > 0 needs the robot's self_pairs")
         self_term = SelfTerm(self_pairs, config.self_collision_weight,
                              config.self_collision_epsilon_m)
+    # the clearances are only compared with the early stop's threshold: capped there, the
+    # broad phase measures only the pairs within the ε
+    stop_at = config.early_stop_clearance_m
     status = "iteration limit"
     iterations = 0
     for iterations in range(1, config.max_iterations + 1):
         if config.edge_samples:
             g_obs, clearances, inside = _with_edge_samples(kin, q_start, xi, q_goal, boxes,
                                                            config.epsilon_m, config.edge_samples,
-                                                           self_term)
+                                                           self_term, stop_at)
         else:
-            g_obs, _, clearances = obstacle_gradient(kin, xi, boxes, config.epsilon_m, self_term)
+            g_obs, _, clearances = obstacle_gradient(kin, xi, boxes, config.epsilon_m, self_term,
+                                                     stop_at)
             inside = np.inf
         if (config.early_stop and iterations > 1
                 and min(clearances.min(), inside) >= config.early_stop_clearance_m):

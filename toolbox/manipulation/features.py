@@ -31,6 +31,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from toolbox.manipulation.obstacles import ObstacleSet, signed_distance
+from toolbox.manipulation.broad_phase import near_obstacles
 from toolbox.manipulation.kinematics import ArmKinematics
 from toolbox.manipulation.seeds import Seed
 
@@ -62,14 +63,14 @@ def elbow_offset_m(kin: ArmKinematics, q: np.ndarray) -> float:
 
 
 def clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet,
+              link_poses: np.ndarray | None = None,
               centers: np.ndarray | None = None) -> np.ndarray:
-    """Smallest sphere-to-box clearance at each configuration, (B,) (``centers``: the
-    spheres' centres at ``q`` when the caller has them)."""
-    centers = kin.sphere_centers(np.atleast_2d(q)) if centers is None else centers
-    d, _ = signed_distance(centers, boxes)
-    if d.shape[-1] == 0:
-        return np.full(len(centers), np.inf)
-    return (d - kin.sphere_radius[None, :, None]).min(axis=(1, 2))
+    """Smallest sphere-to-box clearance at each configuration, (B,) (``link_poses`` and
+    ``centers``: the arm's at ``q`` when the caller has them). Only the sphere–box pairs the
+    broad phase cannot rule out are measured; the answer is the dense one, bit for bit."""
+    poses = kin.link_poses(np.atleast_2d(q)) if link_poses is None else link_poses
+    centers = kin.sphere_centers(None, poses) if centers is None else centers
+    return near_obstacles(kin, poses, centers, boxes, -np.inf)[4]
 
 
 def _first4(q: np.ndarray) -> np.ndarray:

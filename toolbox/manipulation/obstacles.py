@@ -317,33 +317,73 @@ def signed_distance(
         None if grad is None else grad.reshape(*lead, n_obstacles, 3))
 
 
-def signed_distance_gradient(points: np.ndarray, obstacles: ObstacleSet,
-                             index: np.ndarray) -> np.ndarray:
-    """Gradient of the signed distance of ``points[m]`` to obstacle ``index[m]``, (M, 3).
+def _yaw_box_pair_distance(points: np.ndarray, group: _Group, rows: np.ndarray) -> np.ndarray:
+    """:func:`_yaw_box_distance` of ``points[m]`` to box ``rows[m]`` alone, bit for bit (the
+    same elementwise expressions on gathered columns)."""
+    cos, sin = group.rotations[rows, 0, 0], group.rotations[rows, 1, 0]
+    rx = points[:, 0] - group.centers[rows, 0]
+    ry = points[:, 1] - group.centers[rows, 1]
+    rz = points[:, 2] - group.centers[rows, 2]
+    lx = cos * rx + sin * ry
+    ly = cos * ry - sin * rx
+    qx = np.abs(lx) - group.sizes[rows, 0]
+    qy = np.abs(ly) - group.sizes[rows, 1]
+    qz = np.abs(rz) - group.sizes[rows, 2]
+    px, py, pz = np.maximum(qx, 0.0), np.maximum(qy, 0.0), np.maximum(qz, 0.0)
+    outside = np.sqrt(px * px + py * py + pz * pz)
+    q_max = np.maximum(np.maximum(qx, qy), qz)
+    return outside + np.minimum(q_max, 0.0)
 
-    For sparse use: CHOMP only needs it for the sphere–obstacle pairs within its margin.
-    """
+
+def _per_pair(points: np.ndarray, obstacles: ObstacleSet, index: np.ndarray,
+              with_gradient: bool) -> np.ndarray:
+    """The distance (M,) or its gradient (M, 3) of ``points[m]`` to obstacle ``index[m]``."""
     points = np.asarray(points, dtype=float)
     index = np.asarray(index, dtype=int)
+    yaw_box = _yaw_box_gradient if with_gradient else _yaw_box_pair_distance
     if obstacles.all_yaw_boxes:
-        return _yaw_box_gradient(points, obstacles.yaw_boxes, index)
-    out = np.empty((len(index), 3))
+        return yaw_box(points, obstacles.yaw_boxes, index)
+    out = np.empty((len(index), 3) if with_gradient else len(index))
     kinds, rows = obstacles.kind_of_column[index], obstacles.row_in_kind[index]
+    part = 1 if with_gradient else 0
     for kind, group in enumerate(_groups(obstacles)):
         mask = kinds == kind
         if not mask.any():
             continue
         r = rows[mask]
         if kind == 0:
-            out[mask] = _yaw_box_gradient(points[mask], group, r)
-        elif kind == 4:
-            out[mask] = _convex_distance(points[mask] - group.centers[r], group.rotations[r],
-                                         group.planes[r], True)[1]
+            out[mask] = yaw_box(points[mask], group, r)
+        elif kind == 4:  # laid out as the dense call's (point, obstacle) pairs
+            offset = points[mask][:, None, :] - group.centers[r][:, None, :]
+            out[mask] = _convex_distance(offset, group.rotations[r][:, None],
+                                         group.planes[r][:, None], with_gradient)[part][:, 0]
         else:
             offset = points[mask] - group.centers[r]
             out[mask] = _general_distance(offset[:, 0], offset[:, 1], offset[:, 2],
-                                          group.rotations[r], group.sizes[r], kind, True)[1]
+                                          group.rotations[r], group.sizes[r], kind,
+                                          with_gradient)[part]
     return out
+
+
+def pair_signed_distance(points: np.ndarray, obstacles: ObstacleSet,
+                         index: np.ndarray) -> np.ndarray:
+    """Signed distance of ``points[m]`` to obstacle ``index[m]`` alone, (M,): the value
+    :func:`signed_distance` gives for that point and obstacle, bit for bit (every shape's
+    expressions are elementwise; the pairs' columns are gathered instead of broadcast).
+
+    For sparse use: a broad phase (:mod:`toolbox.manipulation.broad_phase`) asks only for the
+    sphere–obstacle pairs its bounds cannot rule out.
+    """
+    return _per_pair(points, obstacles, index, False)
+
+
+def signed_distance_gradient(points: np.ndarray, obstacles: ObstacleSet,
+                             index: np.ndarray) -> np.ndarray:
+    """Gradient of the signed distance of ``points[m]`` to obstacle ``index[m]``, (M, 3).
+
+    For sparse use: CHOMP only needs it for the sphere–obstacle pairs within its margin.
+    """
+    return _per_pair(points, obstacles, index, True)
 
 
 def _groups(obstacles: ObstacleSet) -> tuple[_Group, ...]:
@@ -361,6 +401,7 @@ __all__ = [
     "Sphere",
     "from_dict",
     "obstacles_to_sdf",
+    "pair_signed_distance",
     "quaternion_to_rotation",
     "signed_distance",
     "signed_distance_gradient",

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from toolbox.manipulation.broad_phase import near_pairs
 from toolbox.manipulation.kinematics import ArmKinematics
 from toolbox.manipulation.robot_config import RobotConfig
 
@@ -66,29 +67,36 @@ def pair_distances(pairs: SelfCollisionPairs,
     return d, diff / np.maximum(length, 1e-12)[..., None]
 
 
-def pair_clearance(pairs: SelfCollisionPairs, centers: np.ndarray) -> np.ndarray:
-    """Smallest signed distance over the pairs for moving-sphere centres (B, S, 3), (B,)."""
-    if not len(pairs):
-        return np.full(len(centers), np.inf)
-    return _pair_offsets(pairs, centers)[2].min(axis=1)
+def pair_clearance(kin: ArmKinematics, pairs: SelfCollisionPairs, link_poses: np.ndarray,
+                   centers: np.ndarray) -> np.ndarray:
+    """Smallest signed distance over the pairs at each configuration, (B,), for the arm's
+    link poses (B, n+1, 4, 4) and moving-sphere centres (B, S, 3) there."""
+    return near_pairs(kin, pairs, link_poses, centers, -np.inf)[5]
 
 
 def self_clearance(kin: ArmKinematics, pairs: SelfCollisionPairs, q: np.ndarray) -> np.ndarray:
     """Smallest signed distance over the pairs at each configuration, (B,)."""
-    return pair_clearance(pairs, kin.sphere_centers(np.atleast_2d(q)))
+    poses = kin.link_poses(np.atleast_2d(q))
+    return pair_clearance(kin, pairs, poses, kin.sphere_centers(None, poses))
 
 
-def self_forces(pairs: SelfCollisionPairs, centers: np.ndarray,
-                hinge, eps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def self_forces(kin: ArmKinematics, pairs: SelfCollisionPairs, link_poses: np.ndarray,
+                centers: np.ndarray, hinge, eps: float, cap_m: float | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Gradient of the pairs' hinge cost with respect to every moving sphere centre
-    (B, S, 3), the cost (B,) and the smallest pair distance (B,) at each configuration."""
+    (B, S, 3), the cost (B,) and the smallest pair distance (B,) at each configuration (with
+    ``cap_m``, the smaller of it and ``max(eps, cap_m)``). Only the pairs the broad phase
+    cannot rule out are measured; the answer is the dense one."""
     n_b, n_s = centers.shape[:2]
     if not len(pairs):
         return np.zeros_like(centers), np.zeros(n_b), np.full(n_b, np.inf)
-    diff, length, d = _pair_offsets(pairs, centers)
-    b_idx, p_idx = np.nonzero(d < eps)  # only the pairs that pay need their direction
-    cost, dc = hinge(d[b_idx, p_idx], eps)
-    unit = diff[b_idx, p_idx] / np.maximum(length[b_idx, p_idx], 1e-12)[:, None]
+    within = eps if cap_m is None else max(eps, cap_m)
+    b_idx, p_idx, diff, length, d, smallest = near_pairs(kin, pairs, link_poses, centers, within,
+                                                         exact_minimum=cap_m is None)
+    pay = d < eps  # only the pairs that pay need their direction
+    b_idx, p_idx = b_idx[pay], p_idx[pay]
+    cost, dc = hinge(d[pay], eps)
+    unit = diff[pay] / np.maximum(length[pay], 1e-12)[:, None]
     push = unit * dc[:, None]  # d's gradient at the first sphere is +unit
     first, second = pairs.first[p_idx], pairs.second[p_idx]
     moving = second < n_s  # the base spheres take no force
@@ -96,7 +104,7 @@ def self_forces(pairs: SelfCollisionPairs, centers: np.ndarray,
     forces = np.concatenate([push, -push[moving]])
     v = np.stack([np.bincount(flat, forces[:, i], minlength=n_b * n_s) for i in range(3)],
                  axis=1).reshape(n_b, n_s, 3)
-    return v, np.bincount(b_idx, cost, minlength=n_b), d.min(axis=1)
+    return v, np.bincount(b_idx, cost, minlength=n_b), smallest
 
 
 @functools.cache
