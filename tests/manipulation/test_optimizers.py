@@ -150,7 +150,7 @@ def test_edge_samples_see_an_edge_through_an_obstacle_and_match_finite_differenc
     start, xi, goal = hop[0], hop[1:-1], hop[-1]
     assert chomp.obstacle_gradient(kin, xi, boxes, eps)[2].min() >= eps  # clear waypoints:
     assert not np.any(chomp.obstacle_gradient(kin, xi, boxes, eps)[0])   # no push at all
-    grad, clear, inside = chomp._with_edge_samples(kin, start, xi, goal, boxes, eps, 3)
+    grad, clear, inside, total = chomp._with_edge_samples(kin, start, xi, goal, boxes, eps, 3)
     assert inside < 0 and np.all(clear >= eps) and np.any(grad)
 
     def cost(x):  # the sampled obstacle cost, each edge's samples weighted like a waypoint
@@ -166,6 +166,7 @@ def test_edge_samples_see_an_edge_through_an_obstacle_and_match_finite_differenc
             dq[i, j] = 1e-6
             numeric = (cost(xi + dq) - cost(xi - dq)) / 2e-6
             assert grad[i, j] == pytest.approx(numeric, abs=1e-6)
+    assert total == pytest.approx(4 * cost(xi), rel=1e-12) and total > 0  # the stall test's cost
 
 
 def test_chomp_with_edge_samples_clears_the_edges(known_scene, line, kin):
@@ -174,3 +175,53 @@ def test_chomp_with_edge_samples_clears_the_edges(known_scene, line, kin):
     result = chomp.optimize(line.waypoints, kin, scene.obstacle_set(), config)
     _assert_physical(result.trajectory, scene, kin, model)
     assert result.status == "clear"
+
+
+def _goal_grazed(scene, kin, gap_m):
+    """The known scene with a ball ``gap_m`` above the hand's outermost sphere at the goal."""
+    from dataclasses import replace
+
+    from toolbox.manipulation.obstacles import Sphere
+
+    centers = kin.sphere_centers(scene.q_goal[None])[0]
+    top = int(np.argmax(centers[:, 2] + kin.sphere_radius))
+    p = centers[top] + np.array([0.0, 0.0, kin.sphere_radius[top] + gap_m + 0.03])
+    return replace(scene, boxes=scene.boxes + (Sphere("grazer", tuple(float(x) for x in p), 0.03),))
+
+
+def test_early_stop_ends_lets_a_run_whose_goal_grazes_an_obstacle_stop(known_scene, line, kin):
+    """The goal sits 4 mm from a ball and the run is asked for 50 mm: the samples beside the goal
+    can never have it, so the run spends its whole budget; with early_stop_ends it asks for
+    2 mm and stops once it has it."""
+    scene, _ = known_scene
+    grazed = _goal_grazed(scene, kin, 0.004)
+    assert chomp.min_clearance(kin, scene.q_goal[None], grazed.obstacle_set()) == pytest.approx(0.004)
+    config = ChompConfig(max_iterations=80, edge_samples=3, early_stop_clearance_m=0.05)
+    seed = np.linspace(scene.q_start, scene.q_goal, 120)
+    plain = chomp.optimize(seed, kin, grazed.obstacle_set(), config)
+    assert plain.status == "iteration limit" and plain.iterations == 80
+    ends = chomp.optimize(seed, kin, grazed.obstacle_set(),
+                          config.model_copy(update={"early_stop_ends": True}))
+    assert ends.status == "clear" and ends.iterations < 80
+    assert chomp.min_clearance(kin, ends.trajectory, grazed.obstacle_set()) >= 0.002
+    # ends clearer than the threshold change nothing
+    assert chomp.min_clearance(kin, np.stack([scene.q_start, scene.q_goal]), scene.obstacle_set()) > 0.05
+    same = chomp.optimize(line.waypoints, kin, scene.obstacle_set(),
+                          config.model_copy(update={"early_stop_ends": True}))
+    reference = chomp.optimize(line.waypoints, kin, scene.obstacle_set(), config)
+    assert np.array_equal(same.trajectory, reference.trajectory)
+    assert (same.iterations, same.status) == (reference.iterations, reference.status)
+
+
+def test_a_stalled_run_stops_and_stall_off_changes_nothing(known_scene, line, kin):
+    scene, _ = known_scene
+    stuck = ChompConfig(max_iterations=150, early_stop=False)  # never clear: it can only stall
+    off = chomp.optimize(line.waypoints, kin, scene.obstacle_set(), stuck)
+    assert off.status == "iteration limit" and off.iterations == 150
+    stalled = chomp.optimize(line.waypoints, kin, scene.obstacle_set(),
+                             stuck.model_copy(update={"stall_iterations": 10, "stall_improvement": 0.2}))
+    assert stalled.status == "stalled" and 10 <= stalled.iterations < 150
+    # the path is the plain run's after as many iterations
+    short = chomp.optimize(line.waypoints, kin, scene.obstacle_set(),
+                           stuck.model_copy(update={"max_iterations": stalled.iterations}))
+    assert np.array_equal(short.trajectory, stalled.trajectory)

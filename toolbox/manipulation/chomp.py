@@ -15,8 +15,13 @@ Kinematics are the batched numpy forward kinematics of
 tests). Obstacle gradients use ``Jᵀv`` without forming J: for a revolute joint with axis z at
 o, ``(z × (p − o))·v = z·(p × v) − z·(o × v)``, summed over the spheres the joint moves.
 
-CHOMP stops on its iteration budget (or once clear, see ``early_stop``); its time limit is a
-safety net that names itself in the status when it fires. The result is a trajectory; whether
+Distances are measured only for the sphere pairs a broad phase cannot rule out
+(:mod:`toolbox.manipulation.broad_phase`); every value is the dense computation's.
+
+CHOMP stops on its iteration budget, once clear (``early_stop``; with ``early_stop_ends`` the
+clearance asked for is at most what the fixed ends allow) or, with ``stall_iterations``, once
+its obstacle cost stops falling; its time limit is a safety net that names itself in the
+status when it fires. The result is a trajectory; whether
 it succeeded is for :func:`toolbox.manipulation.certify.certify` to say.
 """
 
@@ -181,23 +186,24 @@ def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: n
 def _with_edge_samples(kin: ArmKinematics, q_start: np.ndarray, xi: np.ndarray,
                        q_goal: np.ndarray, boxes: ObstacleSet, eps: float,
                        samples: int, self_term: SelfTerm | None = None,
-                       cap_m: float | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+                       cap_m: float | None = None
+                       ) -> tuple[np.ndarray, np.ndarray, float, float]:
     """:func:`obstacle_gradient` at the waypoints and at ``samples`` evenly spaced
     configurations inside every edge (the fixed end edges too), each sample's gradient spread
     onto its edge's two waypoints by its interpolation weights; divided by ``1 + samples``, so a
     smooth field pushes a waypoint as hard as without samples. Returns (gradient (n, J), the
-    waypoints' clearances (n,), the samples' smallest clearance)."""
+    waypoints' clearances (n,), the samples' smallest clearance, the summed cost of both)."""
     n, J = xi.shape
     full = np.vstack([q_start, xi, q_goal])
     t = np.arange(1, samples + 1) / (samples + 1)
     inside = full[:-1, None, :] * (1.0 - t)[None, :, None] + full[1:, None, :] * t[None, :, None]
-    g, _, c = obstacle_gradient(kin, np.vstack([xi, inside.reshape(-1, J)]), boxes, eps,
-                                self_term, cap_m)
+    g, cost, c = obstacle_gradient(kin, np.vstack([xi, inside.reshape(-1, J)]), boxes, eps,
+                                   self_term, cap_m)
     g_edge = g[n:].reshape(n + 1, samples, J)
     spread = np.zeros((n + 2, J))
     spread[:-1] += np.einsum("emj,m->ej", g_edge, 1.0 - t)
     spread[1:] += np.einsum("emj,m->ej", g_edge, t)
-    return (g[:n] + spread[1:-1]) / (1 + samples), c[:n], float(c[n:].min())
+    return (g[:n] + spread[1:-1]) / (1 + samples), c[:n], float(c[n:].min()), float(cost.sum())
 
 
 def optimize(
@@ -233,25 +239,35 @@ def optimize(
     # the clearances are only compared with the early stop's threshold: capped there, the
     # broad phase measures only the pairs within the ε
     stop_at = config.early_stop_clearance_m
+    if config.early_stop and config.early_stop_ends:
+        ends = min_clearance(kin, np.vstack([q_start, q_goal]), boxes, self_term)
+        stop_at = min(stop_at, ends - 0.5 * abs(ends))
+    best_cost, best_at = np.inf, 1  # the stall test's best obstacle cost, and when it was had
     status = "iteration limit"
     iterations = 0
     for iterations in range(1, config.max_iterations + 1):
         if config.edge_samples:
-            g_obs, clearances, inside = _with_edge_samples(kin, q_start, xi, q_goal, boxes,
-                                                           config.epsilon_m, config.edge_samples,
-                                                           self_term, stop_at)
+            g_obs, clearances, inside, cost = _with_edge_samples(
+                kin, q_start, xi, q_goal, boxes, config.epsilon_m, config.edge_samples,
+                self_term, stop_at)
         else:
-            g_obs, _, clearances = obstacle_gradient(kin, xi, boxes, config.epsilon_m, self_term,
-                                                     stop_at)
-            inside = np.inf
+            g_obs, costs, clearances = obstacle_gradient(kin, xi, boxes, config.epsilon_m,
+                                                         self_term, stop_at)
+            inside, cost = np.inf, float(costs.sum())
         if (config.early_stop and iterations > 1
-                and min(clearances.min(), inside) >= config.early_stop_clearance_m):
+                and min(clearances.min(), inside) >= stop_at):
             # clear at the waypoints; check the midpoints too before stopping
             if _midpoints_clear(kin, np.vstack([q_start, xi, q_goal]), clearances, boxes,
-                                config.early_stop_clearance_m, self_term=self_term):
+                                stop_at, self_term=self_term):
                 status = "clear"
                 iterations -= 1
                 break
+        if cost < (1.0 - config.stall_improvement) * best_cost:
+            best_cost, best_at = cost, iterations
+        elif config.stall_iterations and iterations - best_at >= config.stall_iterations:
+            status = "stalled"
+            iterations -= 1
+            break
         g_smooth = metric.K.T @ (metric.K @ xi) + smooth_offset
         grad = config.smoothness_weight * g_smooth + config.obstacle_weight * g_obs
         step = config.step_size * (metric.A_inv @ grad)

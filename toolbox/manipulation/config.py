@@ -297,6 +297,19 @@ class ChompConfig(StrictModel):
     at the edge samples (``edge_samples``) and at the edge midpoints (CHOMP's own model; the
     certificate still decides success)."""
     early_stop_clearance_m: float = Field(default=0.015, ge=0.0, description="Clearance every sphere must keep from every box for early_stop to end a run, in metres.")
+    early_stop_ends: bool = False
+    """Let the fixed ends lower the clearance early stopping asks for: to at most the smaller
+    of the start's and the goal's own clearance (CHOMP's model, obstacles and pairs) less half
+    its size. Without it a run whose goal sits closer than ``early_stop_clearance_m`` to an
+    obstacle can never stop early: it spends its whole budget however clear it already is."""
+    stall_iterations: int = Field(default=0, ge=0)
+    """Stop a run that is not clear once its obstacle cost (the self-collision term's
+    included, over the waypoints and the edge samples) has not fallen below
+    ``1 − stall_improvement`` times its best for this many iterations: a run stuck in a local
+    minimum then stops instead of spending its whole budget (the certificate still decides
+    success). 0: never."""
+    stall_improvement: float = Field(default=0.01, gt=0.0, lt=1.0)
+    """The relative fall of the obstacle cost that counts as progress for ``stall_iterations``."""
 
 
 class KinematicTrajoptConfig(StrictModel):

@@ -27,6 +27,9 @@ NEUTRAL_VALUES: dict[tuple[str, ...], Any] = {
     ("seeds", "goal_approach_axis"): [0.0, 0.0, 1.0],
     ("optimizer", "self_collision_weight"): 0.0,
     ("optimizer", "self_collision_epsilon_m"): 0.02,
+    ("optimizer", "early_stop_ends"): False,
+    ("optimizer", "stall_iterations"): 0,
+    ("optimizer", "stall_improvement"): 0.01,
 }
 
 

@@ -107,21 +107,29 @@ class ObstacleSet:
         return len(self.yaw_boxes.columns) == len(self.obstacles)
 
 
+def _yaw_box_parts(rx, ry, rz, cos, sin, sizes):
+    """boxes.py's expressions on offsets from the centres and the boxes' columns, broadcast:
+    (local x, y, the face distances, their positive parts, the outside distance, the largest
+    face distance, the signed distance)."""
+    lx = cos * rx + sin * ry
+    ly = cos * ry - sin * rx
+    qx = np.abs(lx) - sizes[..., 0]
+    qy = np.abs(ly) - sizes[..., 1]
+    qz = np.abs(rz) - sizes[..., 2]
+    px, py, pz = np.maximum(qx, 0.0), np.maximum(qy, 0.0), np.maximum(qz, 0.0)
+    outside = np.sqrt(px * px + py * py + pz * pz)
+    q_max = np.maximum(np.maximum(qx, qy), qz)
+    return lx, ly, (qx, qy, qz), (px, py, pz), outside, q_max, outside + np.minimum(q_max, 0.0)
+
+
 def _yaw_box_distance(flat: np.ndarray, group: _Group, with_gradient: bool):
     """The legacy path (boxes.py's expressions, kept verbatim for bit-identity)."""
     cos, sin = group.rotations[:, 0, 0], group.rotations[:, 1, 0]
     rx = flat[:, 0:1] - group.centers[:, 0]
     ry = flat[:, 1:2] - group.centers[:, 1]
     rz = flat[:, 2:3] - group.centers[:, 2]
-    lx = cos * rx + sin * ry
-    ly = cos * ry - sin * rx
-    qx = np.abs(lx) - group.sizes[:, 0]
-    qy = np.abs(ly) - group.sizes[:, 1]
-    qz = np.abs(rz) - group.sizes[:, 2]
-    px, py, pz = np.maximum(qx, 0.0), np.maximum(qy, 0.0), np.maximum(qz, 0.0)
-    outside = np.sqrt(px * px + py * py + pz * pz)
-    q_max = np.maximum(np.maximum(qx, qy), qz)
-    d = outside + np.minimum(q_max, 0.0)
+    lx, ly, (qx, qy, qz), (px, py, pz), outside, q_max, d = _yaw_box_parts(
+        rx, ry, rz, cos, sin, group.sizes)
     if not with_gradient:
         return d, None
     # the side of a zero coordinate is +, as in the sparse gradient (boxes.py used np.sign,
@@ -318,21 +326,10 @@ def signed_distance(
 
 
 def _yaw_box_pair_distance(points: np.ndarray, group: _Group, rows: np.ndarray) -> np.ndarray:
-    """:func:`_yaw_box_distance` of ``points[m]`` to box ``rows[m]`` alone, bit for bit (the
-    same elementwise expressions on gathered columns)."""
-    cos, sin = group.rotations[rows, 0, 0], group.rotations[rows, 1, 0]
-    rx = points[:, 0] - group.centers[rows, 0]
-    ry = points[:, 1] - group.centers[rows, 1]
-    rz = points[:, 2] - group.centers[rows, 2]
-    lx = cos * rx + sin * ry
-    ly = cos * ry - sin * rx
-    qx = np.abs(lx) - group.sizes[rows, 0]
-    qy = np.abs(ly) - group.sizes[rows, 1]
-    qz = np.abs(rz) - group.sizes[rows, 2]
-    px, py, pz = np.maximum(qx, 0.0), np.maximum(qy, 0.0), np.maximum(qz, 0.0)
-    outside = np.sqrt(px * px + py * py + pz * pz)
-    q_max = np.maximum(np.maximum(qx, qy), qz)
-    return outside + np.minimum(q_max, 0.0)
+    """:func:`_yaw_box_distance` of ``points[m]`` to box ``rows[m]`` alone, bit for bit."""
+    return _yaw_box_parts(*(points[:, i] - group.centers[rows, i] for i in range(3)),
+                          group.rotations[rows, 0, 0], group.rotations[rows, 1, 0],
+                          group.sizes[rows])[-1]
 
 
 def _per_pair(points: np.ndarray, obstacles: ObstacleSet, index: np.ndarray,
@@ -391,18 +388,6 @@ def _groups(obstacles: ObstacleSet) -> tuple[_Group, ...]:
             obstacles.convexes)
 
 
-__all__ = [
-    "SHAPES",
-    "Box",
-    "Convex",
-    "Cylinder",
-    "Obstacle",
-    "ObstacleSet",
-    "Sphere",
-    "from_dict",
-    "obstacles_to_sdf",
-    "pair_signed_distance",
-    "quaternion_to_rotation",
-    "signed_distance",
-    "signed_distance_gradient",
-]
+__all__ = ["SHAPES", "Box", "Convex", "Cylinder", "Obstacle", "ObstacleSet", "Sphere", "from_dict",
+           "obstacles_to_sdf", "pair_signed_distance", "quaternion_to_rotation",
+           "signed_distance", "signed_distance_gradient"]
