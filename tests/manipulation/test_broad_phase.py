@@ -53,7 +53,7 @@ def test_every_sphere_lies_inside_its_clusters_bounding_sphere(kin):
     world = clusters.world_centers(poses)[:, clusters.cluster_of]  # (B, S, 3)
     reach = np.linalg.norm(centers - world, axis=2) + kin.sphere_radius
     assert np.all(reach <= clusters.radius[clusters.cluster_of])
-    assert np.all(reach - 2 * kin.sphere_radius >= clusters.slack[clusters.cluster_of] - 1e-6)
+    assert np.all(reach - 2 * kin.sphere_radius >= clusters.slack[clusters.cluster_of] - 2e-9)
     assert np.all(clusters.link[clusters.cluster_of] == kin.sphere_link)
 
 
@@ -82,8 +82,10 @@ def test_near_obstacles_gives_the_dense_answer_bit_for_bit(kin, scene):
         close = dense < within
         assert close.any() and close.sum() == (d < within).sum()  # every close pair is found
         assert np.array_equal(np.argwhere(close), np.stack([b, s, k], 1)[d < within])
-        _, _, _, d_capped, capped = near_obstacles(kin, poses, centers, obstacles, within, False)
+        b, s, k, d_capped, capped = near_obstacles(kin, poses, centers, obstacles, within, False)
         assert np.array_equal(capped, np.minimum(smallest, within))
+        assert np.array_equal(d_capped, dense[b, s, k])
+        assert np.array_equal(np.argwhere(close), np.stack([b, s, k], 1)[d_capped < within])
         if within == 0.0:  # the bounds do rule most pairs out
             assert len(d_capped) < dense.size / 3
     assert np.array_equal(clearance(kin, None, obstacles, poses, centers), smallest)
@@ -99,8 +101,9 @@ def test_near_pairs_gives_the_dense_answer_bit_for_bit(kin, pairs):
         assert np.all(np.diff(b * len(pairs) + p) > 0)
         assert np.array_equal(np.argwhere(dense < within), np.stack([b, p], 1)[d < within])
         np.testing.assert_allclose(np.linalg.norm(diff, axis=1), length, rtol=1e-12)
-        capped = near_pairs(kin, pairs, poses, centers, within, False)[5]
+        b, p, _, _, d, capped = near_pairs(kin, pairs, poses, centers, within, False)
         assert np.array_equal(capped, np.minimum(dense.min(axis=1), within))
+        assert np.array_equal(np.argwhere(dense < within), np.stack([b, p], 1)[d < within])
     assert (dense < 0.02).any()
 
 
@@ -190,3 +193,39 @@ def test_a_chomp_run_is_the_same_with_early_stop_checks_capped(kin, known_scene)
     assert np.array_equal(ours.trajectory, reference.trajectory)
     assert (ours.iterations, ours.status) == (reference.iterations, reference.status)
     assert ours.status == "clear"  # the early stop did fire
+
+
+def test_a_configuration_that_is_not_a_number_has_no_clearance(kin, pairs):
+    """As the dense minimum: NaN there, the other configurations' values untouched."""
+    obstacles = _scenes(np.random.default_rng(11))["mixed shapes"]
+    q = _configurations(kin, 5, 12)
+    for row in (1, 4):
+        bad = q.copy()
+        bad[row, 3] = np.nan
+        for minimum in (clearance(kin, bad, obstacles), self_clearance(kin, pairs, bad)):
+            assert np.isnan(minimum[row]) and not np.isnan(np.delete(minimum, row)).any()
+        assert np.array_equal(np.delete(clearance(kin, bad, obstacles), row),
+                              np.delete(clearance(kin, q, obstacles), row))
+        poses = kin.link_poses(bad)
+        capped = near_obstacles(kin, poses, kin.sphere_centers(None, poses), obstacles, 0.06, False)[4]
+        assert np.isnan(capped[row])  # never read as clear
+
+
+def test_the_pair_table_follows_the_arm_it_is_used_with(kin, pairs):
+    """A table built for one arm's spheres is not reused for another's."""
+    from dataclasses import replace
+
+    fat = replace(kin, sphere_center_L=1.5 * kin.sphere_center_L,  # spheres elsewhere
+                  sphere_radius=kin.sphere_radius + 0.02)
+    q = _configurations(kin, 50, 13)
+    poses = kin.link_poses(q)
+    near_pairs(kin, pairs, poses, kin.sphere_centers(None, poses), 0.0)  # the table, for kin
+    assert "_broad_phase_table" in pairs.__dict__
+    for arm in (kin, fat, kin):
+        poses = arm.link_poses(q)
+        centers = arm.sphere_centers(None, poses)
+        radii = np.concatenate([arm.sphere_radius, arm.base_sphere_radius])
+        wider = replace(pairs, radius_sum=radii[pairs.first] + radii[pairs.second])
+        wider.__dict__.update({k: v for k, v in pairs.__dict__.items() if k.startswith("_broad")})
+        dense, _ = pair_distances(wider, centers)
+        assert np.array_equal(near_pairs(arm, wider, poses, centers, -np.inf)[5], dense.min(axis=1))

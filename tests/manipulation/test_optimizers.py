@@ -204,8 +204,9 @@ def test_early_stop_ends_lets_a_run_whose_goal_grazes_an_obstacle_stop(known_sce
                           config.model_copy(update={"early_stop_ends": True}))
     assert ends.status == "clear" and ends.iterations < 80
     assert chomp.min_clearance(kin, ends.trajectory, grazed.obstacle_set()) >= 0.002
-    # ends clearer than the threshold change nothing
-    assert chomp.min_clearance(kin, np.stack([scene.q_start, scene.q_goal]), scene.obstacle_set()) > 0.05
+    # ends that keep twice the threshold change nothing
+    config = config.model_copy(update={"early_stop_clearance_m": 0.04})
+    assert chomp.min_clearance(kin, np.stack([scene.q_start, scene.q_goal]), scene.obstacle_set()) > 0.08
     same = chomp.optimize(line.waypoints, kin, scene.obstacle_set(),
                           config.model_copy(update={"early_stop_ends": True}))
     reference = chomp.optimize(line.waypoints, kin, scene.obstacle_set(), config)

@@ -89,19 +89,13 @@ def make_clusters(link: np.ndarray, center_L: np.ndarray, radius: np.ndarray,
                     members, start, cluster_of, sphere_slack)
 
 
-def _cached(owner, name: str, make):
-    """``make()`` once per ``owner`` (a frozen dataclass: kept in its ``__dict__``)."""
-    value = owner.__dict__.get(name)
-    if value is None:
-        value = make()
-        object.__setattr__(owner, name, value)
-    return value
-
-
 def arm_clusters(kin: ArmKinematics) -> Clusters:
-    """The clusters of the arm's moving spheres (cached on ``kin``)."""
-    return _cached(kin, "_broad_phase_clusters",
-                   lambda: make_clusters(kin.sphere_link, kin.sphere_center_L, kin.sphere_radius))
+    """The clusters of the arm's moving spheres (kept on ``kin``, a frozen dataclass)."""
+    clusters = kin.__dict__.get("_broad_phase_clusters")
+    if clusters is None:
+        clusters = make_clusters(kin.sphere_link, kin.sphere_center_L, kin.sphere_radius)
+        object.__setattr__(kin, "_broad_phase_clusters", clusters)
+    return clusters
 
 
 def _expand(start: np.ndarray, items: np.ndarray, groups: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -113,14 +107,22 @@ def _expand(start: np.ndarray, items: np.ndarray, groups: np.ndarray) -> tuple[n
     return entry, items[start[groups][entry] + offset]
 
 
-def _smallest(values: np.ndarray, config: np.ndarray, n_configs: int, within: float,
+def _smallest(values: np.ndarray, config: np.ndarray, centers: np.ndarray, within: float,
               exact: bool) -> np.ndarray:
     """The smallest value at each configuration (``config`` sorted), exact or capped at
-    ``within`` (a configuration with no value measured has nothing below ``within``)."""
-    if exact:  # every configuration has a value measured: its smallest upper bound's pair
-        return np.minimum.reduceat(values, np.searchsorted(config, np.arange(n_configs)))
-    out = np.full(n_configs, float(within))
-    np.minimum.at(out, config, values)
+    ``within`` (a configuration with no value measured has nothing below ``within``); NaN at
+    a configuration whose sphere centres are not numbers, as the dense minimum gives."""
+    n_configs = len(centers)
+    if exact:  # a finite configuration always has a value measured: its smallest upper bound's
+        out = np.full(n_configs, np.nan)
+        measured = np.bincount(config, minlength=n_configs) > 0
+        if measured.any():
+            rows = np.nonzero(measured)[0]
+            out[rows] = np.minimum.reduceat(values, np.searchsorted(config, rows))
+    else:
+        out = np.full(n_configs, float(within))
+        np.minimum.at(out, config, values)
+    out[np.isnan(centers).any(axis=(1, 2))] = np.nan
     return out
 
 
@@ -151,13 +153,14 @@ def near_obstacles(kin: ArmKinematics, link_poses: np.ndarray, centers: np.ndarr
     order = np.argsort((b * n_s + s) * n_k + k, kind="stable")
     b, s, k = b[order], s[order], k[order]
     d = pair_signed_distance(centers[b, s], obstacles, k) - kin.sphere_radius[s]
-    return b, s, k, d, _smallest(d, b, n_b, within, exact_minimum)
+    return b, s, k, d, _smallest(d, b, centers, within, exact_minimum)
 
 
 @dataclass(frozen=True, eq=False)
 class _PairTable:
     """Self-collision pairs grouped by the pair of clusters their spheres belong to."""
 
+    kin: ArmKinematics  # the arm whose spheres the clusters bound
     clusters: Clusters  # the moving spheres' clusters, then the base spheres' (link 0)
     first: np.ndarray  # (Q,) cluster of each cluster pair's first spheres
     second: np.ndarray  # (Q,)
@@ -179,7 +182,7 @@ def _pair_table(kin: ArmKinematics, pairs) -> _PairTable:
     slack = clusters.sphere_slack[pairs.first] + clusters.sphere_slack[pairs.second]
     group_slack = np.full(len(keys), np.inf)
     np.minimum.at(group_slack, inverse, slack)
-    return _PairTable(clusters, keys // n_g, keys % n_g, group_slack,
+    return _PairTable(kin, clusters, keys // n_g, keys % n_g, group_slack,
                       np.concatenate([[0], np.cumsum(counts)]).astype(int), order)
 
 
@@ -198,7 +201,10 @@ def near_pairs(kin: ArmKinematics, pairs, link_poses: np.ndarray, centers: np.nd
         empty = np.zeros(0, dtype=int)
         return (empty, empty, np.zeros((0, 3)), np.zeros(0), np.zeros(0),
                 np.full(n_b, np.inf if exact_minimum else within))
-    table = _cached(pairs, "_broad_phase_table", lambda: _pair_table(kin, pairs))
+    table = pairs.__dict__.get("_broad_phase_table")
+    if table is None or table.kin is not kin:  # built for this arm's spheres
+        table = _pair_table(kin, pairs)
+        object.__setattr__(pairs, "_broad_phase_table", table)
     world = table.clusters.world_centers(link_poses)  # (B, G, 3)
     between = world[:, table.first] - world[:, table.second]
     length_c = np.sqrt(np.einsum("bqi,bqi->bq", between, between))
@@ -220,7 +226,7 @@ def near_pairs(kin: ArmKinematics, pairs, link_poses: np.ndarray, centers: np.nd
     diff = centers[b, first] - other
     length = np.sqrt(np.einsum("mi,mi->m", diff, diff))
     d = length - pairs.radius_sum[p]
-    return b, p, diff, length, d, _smallest(d, b, n_b, within, exact_minimum)
+    return b, p, diff, length, d, _smallest(d, b, centers, within, exact_minimum)
 
 
 __all__ = ["CLUSTER_SIZE", "Clusters", "arm_clusters", "make_clusters", "near_obstacles",

@@ -303,11 +303,11 @@ class ChompConfig(StrictModel):
     its size. Without it a run whose goal sits closer than ``early_stop_clearance_m`` to an
     obstacle can never stop early: it spends its whole budget however clear it already is."""
     stall_iterations: int = Field(default=0, ge=0)
-    """Stop a run that is not clear once its obstacle cost (the self-collision term's
-    included, over the waypoints and the edge samples) has not fallen below
-    ``1 − stall_improvement`` times its best for this many iterations: a run stuck in a local
-    minimum then stops instead of spending its whole budget (the certificate still decides
-    success). 0: never."""
+    """Stop a run once its obstacle cost (the self-collision term's included, over the
+    waypoints and the edge samples) has not fallen below ``1 − stall_improvement`` times the
+    cost it had when it last did, for this many iterations: a run stuck in a local minimum then
+    stops instead of spending its whole budget (a run already at zero cost that early stopping
+    did not end stops too; the certificate still decides success). 0: never."""
     stall_improvement: float = Field(default=0.01, gt=0.0, lt=1.0)
     """The relative fall of the obstacle cost that counts as progress for ``stall_iterations``."""
 
