@@ -1,20 +1,22 @@
-# mbm_panda_data_library_edges with three more changes: every seed enters the goal along the
-# tool's axis (seeds.goal_approach_m: its second-to-last waypoint backs the tool 5 cm out of
-# the goal), CHOMP keeps the arm's own spheres apart (optimizer.self_collision_weight) and runs
-# 200 iterations instead of 100; the same 140 test problems. Most runs that failed in the edges
-# scenario ended in a local minimum on the last edges into the goal, or in a self-collision
-# CHOMP could not see. Needs the problems and the robot once:
+# mbm_panda_data_library_edges with more changes: every seed enters the goal along the tool's
+# axis (seeds.goal_approach_m: its second-to-last waypoint backs the tool 5 cm out of the goal),
+# CHOMP keeps the arm's own spheres apart (optimizer.self_collision_weight), runs up to 200
+# iterations instead of 100, stops early by what the goal's own clearance allows
+# (early_stop_ends: many goals sit closer than 1.5 cm to a shelf) and stops a run whose cost
+# stopped falling (stall_iterations); it trains on all 350 training problems, the same 140
+# test problems. Needs the problems and the robot once:
 #   python -m toolbox.datasets fetch motionbenchmaker
 name: mbm_panda_data_library_approach
 description: >-
   A Franka Panda (MotionBenchMaker's model, 7 planned joints, fingers fixed) plans from the
   benchmark's start to its joint-space goal among the benchmark's boxes and cylinders. CHOMP
-  (200 iterations, its obstacle cost also at 3 configurations inside every edge, a
-  self-collision term) optimizes 30 seeds learned from the complete planner's training
-  solutions, each bent to enter the goal along the tool's axis, on the spherized Panda; success
-  is certified on the mesh Panda. ConSeqOpt picks which 1-5 seeds to try.
+  (up to 200 iterations, its obstacle cost also at 3 configurations inside every edge, a
+  self-collision term, stopping once as clear as the goal allows or once its cost stops
+  falling) optimizes 30 seeds learned from the complete planner's training solutions, each
+  bent to enter the goal along the tool's axis, on the spherized Panda; success is certified
+  on the mesh Panda. ConSeqOpt, trained on 350 problems, picks which 1-5 seeds to try.
 random_seed: 11
-train: 140
+train: 350
 test: 140
 slots: 5
 domain:
@@ -29,7 +31,8 @@ domain:
   scenes: {kind: moveit_problems}
   seeds: {n_left: 0, n_right: 0, n_direct: 0, library_file: libraries/mbm_panda_rrt30.json,
           goal_approach_m: 0.05}
-  optimizer: {kind: chomp, max_iterations: 200, edge_samples: 3, self_collision_weight: 1.0}
+  optimizer: {kind: chomp, max_iterations: 200, edge_samples: 3, self_collision_weight: 1.0,
+              early_stop_ends: true, stall_iterations: 30, stall_improvement: 0.1}
   features: {seed_clearance: true}
   fallback: {enabled: false}
 methods:
