@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import logging
 import re
+import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.geometry import (GeometryInstance, IllustrationProperties, Mesh, Meshcat,
+                              MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role)
 from pydrake.planning import RobotDiagramBuilder
 
 from toolbox.manipulation.obstacles import Box, Convex, Cylinder
@@ -263,7 +265,59 @@ def _show(episode: Episode, animate: bool) -> tuple[Canvas, str]:
         drake_log.setLevel(level)
 
 
+def _names_missing_texture(obj: Path) -> bool:
+    """Whether an OBJ file's material library names a texture file that is not there."""
+    try:
+        lines = obj.read_text(errors="replace").splitlines()
+    except OSError:
+        return False
+    for line in lines:
+        if line.startswith("mtllib "):
+            mtl = obj.parent / line.split(None, 1)[1].strip()
+            if not mtl.is_file():
+                continue  # no materials at all: meshcat draws the geometry's own colour
+            for entry in mtl.read_text(errors="replace").splitlines():
+                words = entry.split()
+                if words and words[0].startswith("map_") and not (mtl.parent / words[-1]).is_file():
+                    return True
+    return False
+
+
+def _without_missing_textures(plant, scene_graph, arm, folder: Path) -> None:
+    """Meshcat draws a mesh black when its material names a texture that is not there (the
+    MotionBenchMaker Panda's visual meshes name a ``colors.png`` its files lack). Each such
+    mesh of the arm is drawn instead from a copy of its OBJ without materials, in the model's
+    own colour for it."""
+    inspector = scene_graph.model_inspector()
+    source = plant.get_source_id()
+    for body_index in plant.GetBodyIndices(arm):
+        for geometry in plant.GetVisualGeometriesForBody(plant.get_body(body_index)):
+            shape = inspector.GetShape(geometry)
+            if not isinstance(shape, Mesh) or not shape.source().is_path():
+                continue
+            path = Path(shape.source().path())
+            if not _names_missing_texture(path):
+                continue
+            copy = folder / f"{geometry.get_value()}_{path.name}"
+            copy.write_text("".join(line for line in path.read_text(errors="replace").splitlines(True)
+                                    if not line.startswith(("mtllib ", "usemtl "))))
+            colour = inspector.GetIllustrationProperties(geometry).GetPropertyOrDefault(
+                "phong", "diffuse", Rgba(0.9, 0.9, 0.9, 1.0))
+            plain = scene_graph.RegisterGeometry(source, inspector.GetFrameId(geometry), GeometryInstance(
+                inspector.GetPoseInFrame(geometry), Mesh(str(copy), shape.scale3()),
+                f"{inspector.GetName(geometry)}_untextured"))
+            properties = IllustrationProperties()
+            properties.AddProperty("phong", "diffuse", colour)
+            scene_graph.AssignRole(source, plain, properties)
+            scene_graph.RemoveRole(source, geometry, Role.kIllustration)
+
+
 def _build_show(episode: Episode, animate: bool) -> tuple[Canvas, str]:
+    with tempfile.TemporaryDirectory(prefix="toolbox_meshes_") as folder:
+        return _build_show_in(episode, animate, Path(folder))
+
+
+def _build_show_in(episode: Episode, animate: bool, folder: Path) -> tuple[Canvas, str]:
     canvas = Canvas()
     view = _scene_camera(episode)
     canvas.camera(view.position, view.target)
@@ -271,6 +325,7 @@ def _build_show(episode: Episode, animate: bool) -> tuple[Canvas, str]:
     plant = builder.plant()
     arm = add_arm_and_scene(plant, episode.scene_sdf, episode.robot)
     plant.Finalize()
+    _without_missing_textures(plant, builder.scene_graph(), arm, folder)
     visualizer = MeshcatVisualizer.AddToBuilder(
         builder.builder(), builder.scene_graph(), canvas.meshcat,
         MeshcatVisualizerParams(role=Role.kIllustration, prefix="scene"))
