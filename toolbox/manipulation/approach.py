@@ -24,9 +24,11 @@ IK_DAMPING = 1e-2
 IK_TOLERANCE = 1e-5  # metres and radians
 
 
-def tool_jacobian(kin: ArmKinematics, q: np.ndarray) -> np.ndarray:
-    """Geometric Jacobian of the tool frame at ``q`` in world: linear rows then angular, (6, n)."""
-    poses = kin.link_poses(q[None])
+def tool_jacobian(kin: ArmKinematics, q: np.ndarray,
+                  link_poses: np.ndarray | None = None) -> np.ndarray:
+    """Geometric Jacobian of the tool frame at ``q`` in world: linear rows then angular, (6, n)
+    (``link_poses``: the arm's at ``q``, (1, n+1, 4, 4), when the caller has them)."""
+    poses = kin.link_poses(q[None]) if link_poses is None else link_poses
     tool = kin.tool_poses(q[None], poses)[0]
     axes = kin.world_axes(poses)[0]  # (n, 3)
     origins = poses[0, 1:, :3, 3]
@@ -55,11 +57,12 @@ def pre_goal(kin: ArmKinematics, q_goal: np.ndarray, distance_m: float,
     p_target = X_goal[:3, 3] - distance_m * (X_goal[:3, :3] @ (axis / np.linalg.norm(axis)))
     q = np.array(q_goal, dtype=float)
     for _ in range(IK_ITERATIONS):
-        X = kin.tool_poses(q[None])[0]
+        poses = kin.link_poses(q[None])
+        X = kin.tool_poses(q[None], poses)[0]
         error = np.concatenate([p_target - X[:3, 3], _rotation_error(X_goal[:3, :3], X[:3, :3])])
         if np.abs(error).max() < IK_TOLERANCE:
             return q
-        J = tool_jacobian(kin, q)
+        J = tool_jacobian(kin, q, poses)
         q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + IK_DAMPING**2 * np.eye(6), error),
                     kin.q_lower, kin.q_upper)
     return None

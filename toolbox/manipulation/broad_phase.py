@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toolbox.manipulation.kinematics import ArmKinematics
+from toolbox.manipulation.kinematics import ArmKinematics, points_on_links
 from toolbox.manipulation.obstacles import ObstacleSet, pair_signed_distance, signed_distance
 
 #: the most spheres of one link a bounding sphere holds
@@ -49,10 +49,7 @@ class Clusters:
 
     def world_centers(self, link_poses: np.ndarray) -> np.ndarray:
         """The bounding spheres' centres in world, (B, G, 3)."""
-        X = link_poses[:, self.link]
-        c = self.center_L
-        return (X[:, :, :3, 0] * c[:, 0:1] + X[:, :, :3, 1] * c[:, 1:2]
-                + X[:, :, :3, 2] * c[:, 2:3] + X[:, :, :3, 3])
+        return points_on_links(link_poses, self.link, self.center_L)
 
 
 def _split(indices: np.ndarray, centers: np.ndarray, size: int) -> list[np.ndarray]:
@@ -96,6 +93,15 @@ def arm_clusters(kin: ArmKinematics) -> Clusters:
         clusters = make_clusters(kin.sphere_link, kin.sphere_center_L, kin.sphere_radius)
         object.__setattr__(kin, "_broad_phase_clusters", clusters)
     return clusters
+
+
+def with_base_centers(pairs, centers: np.ndarray) -> np.ndarray:
+    """The moving spheres' centres (B, S, 3) followed by the base spheres' of the self-collision
+    ``pairs``, (B, S + K, 3): the index space of ``pairs.first`` and ``pairs.second``."""
+    if not len(pairs.base_center_W):
+        return centers
+    base = np.broadcast_to(pairs.base_center_W, (len(centers),) + pairs.base_center_W.shape)
+    return np.concatenate([centers, base], axis=1)
 
 
 def _expand(start: np.ndarray, items: np.ndarray, groups: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -161,7 +167,7 @@ class _PairTable:
     """Self-collision pairs grouped by the pair of clusters their spheres belong to."""
 
     kin: ArmKinematics  # the arm whose spheres the clusters bound
-    clusters: Clusters  # the moving spheres' clusters, then the base spheres' (link 0)
+    clusters: Clusters  # of the moving and the base spheres (link 0), in with_base_centers order
     first: np.ndarray  # (Q,) cluster of each cluster pair's first spheres
     second: np.ndarray  # (Q,)
     slack: np.ndarray  # (Q,) the smallest sphere_slack sum of its pairs
@@ -195,7 +201,7 @@ def near_pairs(kin: ArmKinematics, pairs, link_poses: np.ndarray, centers: np.nd
     second sphere's centre to the first's (M, 3), its length (M,) and signed distance (M,),
     and the smallest pair distance at every configuration (B,) (without ``exact_minimum``,
     the smaller of it and ``within``), what the dense computation gives."""
-    n_b, n_s = centers.shape[:2]
+    n_b = len(centers)
     n_p = len(pairs)
     if n_p == 0 or n_b == 0:
         empty = np.zeros(0, dtype=int)
@@ -218,16 +224,12 @@ def near_pairs(kin: ArmKinematics, pairs, link_poses: np.ndarray, centers: np.nd
     b = b[entry]
     order = np.argsort(b * n_p + p, kind="stable")
     b, p = b[order], p[order]
-    first, second = pairs.first[p], pairs.second[p]
-    moving = second < n_s
-    other = np.empty((len(p), 3))
-    other[moving] = centers[b[moving], second[moving]]
-    other[~moving] = pairs.base_center_W[second[~moving] - n_s]
-    diff = centers[b, first] - other
+    every = with_base_centers(pairs, centers)
+    diff = every[b, pairs.first[p]] - every[b, pairs.second[p]]
     length = np.sqrt(np.einsum("mi,mi->m", diff, diff))
     d = length - pairs.radius_sum[p]
     return b, p, diff, length, d, _smallest(d, b, centers, within, exact_minimum)
 
 
 __all__ = ["CLUSTER_SIZE", "Clusters", "arm_clusters", "make_clusters", "near_obstacles",
-           "near_pairs"]
+           "near_pairs", "with_base_centers"]

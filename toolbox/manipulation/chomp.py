@@ -158,12 +158,12 @@ def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet,
                   self_term: SelfTerm | None = None) -> float:
     """Smallest sphere-to-box clearance over all configurations ``q`` (with ``self_term``,
     the smallest pair distance too)."""
-    if self_term is None:
-        return float(clearance(kin, q, boxes).min())
     poses = kin.link_poses(np.atleast_2d(q))  # once, for both distances
     centers = kin.sphere_centers(None, poses)
-    return min(float(clearance(kin, q, boxes, poses, centers).min()),
-               float(pair_clearance(kin, self_term.pairs, poses, centers).min()))
+    smallest = float(clearance(kin, q, boxes, poses, centers).min())
+    if self_term is not None:
+        smallest = min(smallest, float(pair_clearance(kin, self_term.pairs, poses, centers).min()))
+    return smallest
 
 
 def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: np.ndarray,

@@ -21,6 +21,15 @@ import numpy as np
 REVOLUTE, PRISMATIC = 0, 1
 
 
+def points_on_links(link_poses: np.ndarray, link: np.ndarray, point_L: np.ndarray) -> np.ndarray:
+    """Points fixed in links, in world: point ``i`` at ``point_L[i]`` in link ``link[i]``'s
+    frame, for link poses (B, n+1, 4, 4); (B, P, 3)."""
+    X = link_poses[:, link]  # (B, P, 4, 4)
+    c = point_L
+    return (X[:, :, :3, 0] * c[:, 0:1] + X[:, :, :3, 1] * c[:, 1:2]
+            + X[:, :, :3, 2] * c[:, 2:3] + X[:, :, :3, 3])
+
+
 def _rotation_about(axis: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Rodrigues rotations about a unit ``axis`` for cosines ``c`` and sines ``s``, (B, 3, 3)."""
     x, y, z = axis
@@ -108,10 +117,7 @@ class ArmKinematics:
     def sphere_centers(self, q: np.ndarray, link_poses: np.ndarray | None = None) -> np.ndarray:
         """Collision sphere centres in world, (B, S, 3)."""
         poses = self.link_poses(q) if link_poses is None else link_poses
-        X = poses[:, self.sphere_link]  # (B, S, 4, 4)
-        c = self.sphere_center_L
-        return (X[:, :, :3, 0] * c[:, 0:1] + X[:, :, :3, 1] * c[:, 1:2]
-                + X[:, :, :3, 2] * c[:, 2:3] + X[:, :, :3, 3])
+        return points_on_links(poses, self.sphere_link, self.sphere_center_L)
 
     def world_axes(self, link_poses: np.ndarray) -> np.ndarray:
         """Unit axis of every joint in world, (B, n, 3) (a joint's axis is fixed in its frame)."""

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from toolbox.manipulation.approach import bend_to
 from toolbox.manipulation.config import SeedLibraryConfig
 
 STRAIGHT_LINE = "straight_line"
@@ -162,8 +163,6 @@ def build_library(
 
 
 def _bent(seed: Seed, q_pre_goal: np.ndarray, q_lower: np.ndarray, q_upper: np.ndarray) -> Seed:
-    from toolbox.manipulation.approach import bend_to
-
     waypoints = bend_to(seed.waypoints, q_pre_goal)
     waypoints[1:-1] = np.clip(waypoints[1:-1], q_lower, q_upper)
     return Seed(seed.action_id, waypoints, seed.explore, seed.side, waypoints.copy())

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toolbox.manipulation.broad_phase import near_pairs
+from toolbox.manipulation.broad_phase import near_pairs, with_base_centers
 from toolbox.manipulation.kinematics import ArmKinematics
 from toolbox.manipulation.robot_config import RobotConfig
 
@@ -41,19 +41,11 @@ class SelfCollisionPairs:
         return len(self.first)
 
 
-def _all_centers(pairs: SelfCollisionPairs, centers: np.ndarray) -> np.ndarray:
-    """The moving spheres' centres (B, S, 3) followed by the base spheres', (B, S + K, 3)."""
-    if not len(pairs.base_center_W):
-        return centers
-    base = np.broadcast_to(pairs.base_center_W, (len(centers),) + pairs.base_center_W.shape)
-    return np.concatenate([centers, base], axis=1)
-
-
 def _pair_offsets(pairs: SelfCollisionPairs,
                   centers: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """From each pair's second sphere centre to its first (B, P, 3), its length (B, P) and
     the pairs' signed distances (B, P)."""
-    every = _all_centers(pairs, centers)
+    every = with_base_centers(pairs, centers)
     diff = every[:, pairs.first] - every[:, pairs.second]
     length = np.sqrt(np.einsum("bpi,bpi->bp", diff, diff))
     return diff, length, length - pairs.radius_sum
