@@ -24,10 +24,14 @@ REVOLUTE, PRISMATIC = 0, 1
 def points_on_links(link_poses: np.ndarray, link: np.ndarray, point_L: np.ndarray) -> np.ndarray:
     """Points fixed in links, in world: point ``i`` at ``point_L[i]`` in link ``link[i]``'s
     frame, for link poses (B, n+1, 4, 4); (B, P, 3)."""
-    X = link_poses[:, link]  # (B, P, 4, 4)
+    # gathered with the frame's columns as rows, so each column below is contiguous
+    X = np.swapaxes(link_poses[:, :, :3, :], 2, 3)[:, link]  # (B, P, 4, 3)
     c = point_L
-    return (X[:, :, :3, 0] * c[:, 0:1] + X[:, :, :3, 1] * c[:, 1:2]
-            + X[:, :, :3, 2] * c[:, 2:3] + X[:, :, :3, 3])
+    out = X[:, :, 0] * c[:, 0:1]  # summed in the order ((x c0 + y c1) + z c2) + origin
+    out += X[:, :, 1] * c[:, 1:2]
+    out += X[:, :, 2] * c[:, 2:3]
+    out += X[:, :, 3]
+    return out
 
 
 def _rotation_about(axis: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
