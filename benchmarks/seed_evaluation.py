@@ -7,7 +7,7 @@ certifies and post-processes every result, and prints:
 
 - seeds per second on the given number of worker processes (wall clock, with and without
   scene sampling), median and p90 time per seed (optimization, certificate, post-processing),
-  certified success rate;
+  the mean time per seed split into those phases (where it goes), certified success rate;
 - the oracle (best certified library seed per scene) by the execution-time proxy and by
   TOPPRA, raw and post-processed; how often a wall-clock safety net fired (should be 0);
 - with ``--independent-check 0.005``: how many successes a freshly built checker with zero
@@ -69,7 +69,9 @@ def _evaluate_scene(task: tuple[str, int, int, bool, float]) -> dict:
     from toolbox.manipulation.seeds import STRAIGHT_LINE
 
     ids = [STRAIGHT_LINE] + domain.action_ids()
+    phases_before = dict(domain.phase_seconds)
     evaluations = domain.evaluate(scene, ids)
+    phases = {k: domain.phase_seconds[k] - phases_before[k] for k in phases_before}
     fallback = domain.evaluate_fallback(scene) if with_fallback else None
     t1 = time.perf_counter()
     domain.features(scene)
@@ -93,6 +95,7 @@ def _evaluate_scene(task: tuple[str, int, int, bool, float]) -> dict:
         "independent": independent,
         "independent_s": time.perf_counter() - t2,
         "safety_nets": sum("safety net" in e.status for e in checked),
+        "phases_s": phases,
     }
 
 
@@ -154,6 +157,11 @@ def run(optimizer: dict, n_scenes: int, workers: int, base: dict, entropy: int,
         latency.append(spent)
     values = {k: np.array([r[k] for r in rows]) for k in ("proxy_raw_s", "toppra_s", "toppra_raw_s")}
     independent = [c for r in rows for c in r["independent"]]
+    # where the seeds' time goes: each phase's seconds per seed, the rest (setting up a
+    # certifier, the seeds' own bookkeeping) as "other"
+    phase_ms = {k: 1e3 * sum(r["phases_s"][k] for r in rows) / n_seeds
+                for k in rows[0]["phases_s"] if k != "plan"}
+    phase_ms["other"] = 1e3 * times.sum() / n_seeds - sum(phase_ms.values())
     quality = {
         "oracle_proxy_s": _oracle(success, cost),
         "oracle_proxy_raw_s": _oracle(success, values["proxy_raw_s"]),
@@ -195,6 +203,8 @@ def run(optimizer: dict, n_scenes: int, workers: int, base: dict, entropy: int,
         "seeds_per_s_without_scene_sampling": n_seeds / max(
             wall - (fallback_s + scene_s.sum()) / workers, 1e-9),
         "median_seed_ms": float(np.median(times) * 1e3),
+        "mean_seed_ms": float(np.mean(times) * 1e3),
+        "mean_seed_phase_ms": phase_ms,
         "p90_seed_ms": float(np.percentile(times, 90) * 1e3),
         "median_scene_sampling_ms": float(np.median(scene_s) * 1e3),
         "median_features_ms": float(np.median([r["features_s"] for r in rows]) * 1e3),
@@ -217,6 +227,9 @@ def _print(result: dict) -> None:
           f"{result['median_seed_ms']:.0f} ms, p90 {result['p90_seed_ms']:.0f} ms; scene sampling "
           f"median {result['median_scene_sampling_ms']:.0f} ms; features "
           f"{result['median_features_ms']:.1f} ms")
+    phases = ", ".join(f"{k} {v:.1f} ms" for k, v in result["mean_seed_phase_ms"].items())
+    print(f"  where a seed's time goes (mean {result['mean_seed_ms']:.0f} ms per seed, one "
+          f"worker's clock): {phases}")
     print(f"  query latency, features + 3 most successful seeds in order until one succeeds "
           f"(no prediction): median {result['median_query_latency_n3_ms']:.0f} ms; that fixed "
           f"list fails in {result['query_failures_n3']:.2f} of the scenes")

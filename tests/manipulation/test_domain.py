@@ -172,3 +172,13 @@ def test_a_query_evaluation_is_the_runs_judgement_without_report_measures(domain
         update={"fallback": domain.config.fallback.model_copy(update={"enabled": False})}), 3)
     with pytest.raises(ValueError, match="unknown action id 'rrt_connect'"):
         without.evaluate_for_query(scene, "rrt_connect")  # no fallback when it is off
+
+
+def test_phase_seconds_split_the_evaluations_time(domain, scene):
+    before = dict(domain.phase_seconds)
+    evaluations = domain.evaluate(scene, domain.action_ids())
+    spent = {k: domain.phase_seconds[k] - before[k] for k in before}
+    assert spent["plan"] == 0.0  # no fallback asked for
+    assert spent["optimize"] > 0.0 and spent["certify"] > 0.0
+    assert (spent["postprocess"] > 0.0) == any(e.success for e in evaluations)
+    assert sum(spent.values()) <= sum(e.time_s for e in evaluations)

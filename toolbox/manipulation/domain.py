@@ -52,6 +52,8 @@ FALLBACK = "rrt_connect"
 #: bump when a change in this folder changes evaluations or features
 DOMAIN_VERSION = 2
 _MODEL_CACHE_SIZE = 4
+#: the phases of an evaluation that :attr:`ManipulationDomain.phase_seconds` times
+PHASES = ("optimize", "plan", "certify", "postprocess")
 
 
 class ManipulationDomain:
@@ -96,6 +98,9 @@ class ManipulationDomain:
         self._loaded: SceneModel | None = None  # robot-only, holding one scene's obstacles
         self._loaded_key: str | None = None  # which scene's
         self._files_checked = False
+        self.phase_seconds: dict[str, float] = dict.fromkeys(PHASES, 0.0)
+        """Seconds this domain object has spent in each phase of its evaluations, summed over
+        them (wall clock, never part of a result): where a seed's time goes, for benchmarks."""
 
     # -- Domain protocol -------------------------------------------------------------------
 
@@ -247,6 +252,7 @@ class ManipulationDomain:
         t0 = time.perf_counter()
         certifier = self.certifier(environment)
         opt = self.config.optimizer
+        t_opt = time.perf_counter()
         try:
             if isinstance(opt, ChompConfig):
                 result = chomp.optimize(seed.waypoints, self._kin, environment.obstacle_set(), opt,
@@ -258,6 +264,8 @@ class ManipulationDomain:
                 trajectory, opt_status = result.trajectory, result.status
         except RuntimeError as error:  # a solver that throws is a failed optimization
             return self._failure(seed.waypoints, f"optimizer error: {error}", t0)
+        finally:
+            self._phase("optimize", t_opt)
         return self.judge(environment, seed.action_id, certifier, trajectory, opt_status, t0,
                           postprocess=postprocess, report_measures=report_measures)
 
@@ -288,9 +296,11 @@ class ManipulationDomain:
         t0 = time.perf_counter()
         certifier = self.certifier(environment)
         seed = stream_seed(self.random_seed, environment.key, FALLBACK).generate_state(1)[0]
+        t_plan = time.perf_counter()
         result = fallback.plan(certifier, environment.q_start, environment.q_goal,
                                self._kin.q_lower, self._kin.q_upper, self.config.fallback,
                                seed=int(seed) % (2**31 - 1) + 1)
+        self._phase("plan", t_plan)
         if not result.success:
             return self._failure(result.trajectory, result.status, t0)
         return self.judge(environment, FALLBACK, certifier, result.trajectory, result.status, t0,
@@ -308,8 +318,10 @@ class ManipulationDomain:
         trajectory = np.asarray(trajectory, dtype=float)
         # least clear edges first: a colliding result is then rejected after a query or two
         mids = 0.5 * (trajectory[1:] + trajectory[:-1])
+        t_phase = time.perf_counter()
         order = np.argsort(clearance(self._kin, mids, environment.obstacle_set()))
         raw = certify(certifier, trajectory, edge_order=order)
+        t_phase = self._phase("certify", t_phase)
         if not raw.success:
             return self._failure(trajectory, f"{status}; {raw.status}", t0)
         if not postprocess:
@@ -323,7 +335,9 @@ class ManipulationDomain:
                                stream_seed(self.random_seed, environment.key, action_id),
                                self.config.postprocess, self.config.max_speed_rad_s,
                                time_raw=report_measures)
+        t_phase = self._phase("postprocess", t_phase)
         final_traj, final = post.trajectory, certify(certifier, post.trajectory)
+        self._phase("certify", t_phase)
         note = f"{post.shortcuts} shortcuts"
         if not (np.isfinite(post.toppra_s) and (np.isfinite(post.toppra_raw_s) or not report_measures)):
             note += "; TOPPRA found no parameterization"
@@ -342,6 +356,12 @@ class ManipulationDomain:
                           status, arrays)
 
     # -- internals -------------------------------------------------------------------------
+
+    def _phase(self, phase: str, since: float) -> float:
+        """Add the time since ``since`` to ``phase``; returns now."""
+        now = time.perf_counter()
+        self.phase_seconds[phase] += now - since
+        return now
 
     @staticmethod
     def _model_key(scene: Scene) -> str:
