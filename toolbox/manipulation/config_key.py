@@ -1,10 +1,12 @@
 """The manipulation configuration as its evaluations depend on it (the evaluation key).
 
-The key is the configuration's dump with three rules that keep it about content, not place or
+The key is the configuration's dump with four rules that keep it about content, not place or
 history: files by their content (a seed library by its sha256, a fixed mesh by its bytes, a
 scene file by the obstacles Drake reads from it, a problem folder of one's own by its files'
-bytes), and fields added after evaluations were first stored left out at their neutral value
-(:data:`NEUTRAL_VALUES`). Plain data and file reads; Drake only parses scene files.
+bytes), fields added after evaluations were first stored left out at their neutral value
+(:data:`NEUTRAL_VALUES`), and such a field left out too while the switch it belongs to is
+off (:data:`INERT_WHILE`), whatever its value. Plain data and file reads; Drake only parses
+scene files.
 """
 
 from __future__ import annotations
@@ -31,6 +33,25 @@ NEUTRAL_VALUES: dict[tuple[str, ...], Any] = {
     ("optimizer", "stall_iterations"): 0,
     ("optimizer", "stall_improvement"): 0.01,
 }
+
+#: Fields of :data:`NEUTRAL_VALUES` that change nothing while another field (their switch)
+#: has the value given here: CHOMP's stall threshold while the stall test is off, the ends'
+#: rule while early stopping is off, the self-collision term's ε while the term is off, the
+#: goal approach's axis while there is no approach. A value set there then changes no
+#: evaluation, so it does not change the key either.
+INERT_WHILE: dict[tuple[str, ...], tuple[tuple[str, ...], Any]] = {
+    ("optimizer", "stall_improvement"): (("optimizer", "stall_iterations"), 0),
+    ("optimizer", "early_stop_ends"): (("optimizer", "early_stop"), False),
+    ("optimizer", "self_collision_epsilon_m"): (("optimizer", "self_collision_weight"), 0.0),
+    ("seeds", "goal_approach_axis"): (("seeds", "goal_approach_m"), 0.0),
+}
+assert set(INERT_WHILE) <= set(NEUTRAL_VALUES)
+
+
+def _section(config: dict, parents: list[str]) -> dict:
+    for name in parents:
+        config = config[name]
+    return config
 
 
 def _digest(chunks) -> str:
@@ -86,21 +107,21 @@ def config_for_key(manipulation) -> dict:
     for entry in config["obstacles"]["fixed"]:  # a mesh by its bytes, not its place
         if entry.get("shape") == "mesh":
             entry["file"] = _digest([Path(entry["file"]).read_bytes()])
+    for path, (switch, off) in INERT_WHILE.items():
+        *parents, leaf = path
+        section = _section(config, parents)
+        if leaf in section and _section(config, switch[:-1]).get(switch[-1]) == off:
+            section[leaf] = NEUTRAL_VALUES[path]  # so that the rule below leaves it out
     for path, neutral in NEUTRAL_VALUES.items():
         *parents, leaf = path
-        section = config
-        for name in parents:
-            section = section[name]
+        section = _section(config, parents)
         if leaf not in section and "kind" in section:
             continue  # a field of another kind (the optimizer's chomp vs kinematic_trajopt)
         if section[leaf] == neutral:
             del section[leaf]
             if not section and parents:  # a section added whole, at its neutral values
-                parent = config
-                for name in parents[:-1]:
-                    parent = parent[name]
-                del parent[parents[-1]]
+                del _section(config, parents[:-1])[parents[-1]]
     return config
 
 
-__all__ = ["NEUTRAL_VALUES", "config_for_key"]
+__all__ = ["INERT_WHILE", "NEUTRAL_VALUES", "config_for_key"]
