@@ -9,7 +9,8 @@ import pytest
 
 from tests.manipulation.test_obstacles import _mixed_scene, _random_quaternion, _yaw_scene
 from toolbox.manipulation import chomp
-from toolbox.manipulation.broad_phase import arm_clusters, make_clusters, near_obstacles, near_pairs
+from toolbox.manipulation.broad_phase import (arm_clusters, link_bounds, make_clusters,
+                                              near_obstacles, near_pairs)
 from toolbox.manipulation.config import ChompConfig
 from toolbox.manipulation.features import clearance
 from toolbox.manipulation.obstacles import (
@@ -55,6 +56,22 @@ def test_every_sphere_lies_inside_its_clusters_bounding_sphere(kin):
     assert np.all(reach <= clusters.radius[clusters.cluster_of])
     assert np.all(reach - 2 * kin.sphere_radius >= clusters.slack[clusters.cluster_of] - 2e-9)
     assert np.all(clusters.link[clusters.cluster_of] == kin.sphere_link)
+
+
+def test_every_cluster_lies_inside_its_links_bounding_sphere(kin):
+    clusters, bounds = arm_clusters(kin), link_bounds(kin)
+    sizes = np.diff(bounds.start)
+    assert len(bounds.link) == len(set(clusters.link)) and sizes.max() > 1  # one has several
+    assert sorted(bounds.members) == list(range(len(clusters.link)))
+    poses = kin.link_poses(_configurations(kin, 200, 3))
+    world = clusters.world_centers(poses)
+    around = bounds.world_centers(poses)[:, bounds.cluster_of]  # (B, G, 3)
+    reach = np.linalg.norm(world - around, axis=2) + clusters.radius
+    assert np.all(reach <= bounds.radius[bounds.cluster_of])
+    for l in np.nonzero(sizes == 1)[0]:  # a link of one cluster has its cluster's own sphere
+        g = bounds.members[bounds.start[l]]
+        assert np.array_equal(bounds.center_L[l], clusters.center_L[g])
+        assert bounds.radius[l] == clusters.radius[g]
 
 
 def test_clusters_hold_at_most_the_cluster_size_and_never_mix_links():

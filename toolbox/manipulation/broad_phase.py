@@ -16,6 +16,11 @@ clearance is given only up to ``within`` (the smaller of it and ``within``), whi
 comparison with a threshold up to ``within`` needs. Every value measured is the one the
 dense computation gives, bit for bit, and the pairs come in the dense order (configuration,
 sphere, obstacle; configuration, pair), so sums over them keep their bits too.
+
+When only the sphere–obstacle pairs within ``within`` are asked for (CHOMP's case), each
+link's clusters get one more bounding sphere around them all, tested first: a link far from
+every obstacle is ruled out with one distance per obstacle instead of one per cluster.
+
 On the MotionBenchMaker Panda the pairs measured are a few per cent of all pairs.
 """
 
@@ -95,6 +100,42 @@ def arm_clusters(kin: ArmKinematics) -> Clusters:
     return clusters
 
 
+def link_bounds(kin: ArmKinematics) -> Clusters:
+    """One bounding sphere per link over its clusters' bounding spheres: its members are
+    cluster indices (kept on ``kin``). A link of one cluster has that cluster's own sphere."""
+    bounds = kin.__dict__.get("_broad_phase_link_bounds")
+    if bounds is None:
+        clusters = arm_clusters(kin)
+        bounds = make_clusters(clusters.link, clusters.center_L, clusters.radius,
+                               size=len(clusters.link))
+        single = np.diff(bounds.start) == 1  # the cluster's own sphere, bit for bit
+        one = bounds.members[bounds.start[:-1][single]]
+        bounds.center_L[single], bounds.radius[single] = clusters.center_L[one], clusters.radius[one]
+        object.__setattr__(kin, "_broad_phase_link_bounds", bounds)
+    return bounds
+
+
+def _near_clusters(kin: ArmKinematics, link_poses: np.ndarray, obstacles: ObstacleSet,
+                   within: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The (configuration, cluster, obstacle) triples whose cluster lower bound is below
+    ``within``, as the dense test over every cluster finds them (in another order): each
+    link's bounding sphere is tested first, and a link's clusters only where it is below
+    ``within`` (a cluster's bound is never below its link's, so none is missed); a link of one
+    cluster is its cluster, whose value this already is."""
+    clusters, bounds = arm_clusters(kin), link_bounds(kin)
+    d_link, _ = signed_distance(bounds.world_centers(link_poses), obstacles)  # (B, L, K)
+    b, l, k = np.nonzero(d_link - bounds.radius[None, :, None] < within)
+    single = (bounds.start[l + 1] - bounds.start[l]) == 1
+    b1, g1, k1 = b[single], bounds.members[bounds.start[l[single]]], k[single]
+    entry, g = _expand(bounds.start, bounds.members, l[~single])
+    b, k = b[~single][entry], k[~single][entry]
+    lower = (pair_signed_distance(clusters.world_centers(link_poses)[b, g], obstacles, k)
+             - clusters.radius[g])
+    near = lower < within
+    return (np.concatenate([b1, b[near]]), np.concatenate([g1, g[near]]),
+            np.concatenate([k1, k[near]]))
+
+
 def with_base_centers(pairs, centers: np.ndarray) -> np.ndarray:
     """The moving spheres' centres (B, S, 3) followed by the base spheres' of the self-collision
     ``pairs``, (B, S + K, 3): the index space of ``pairs.first`` and ``pairs.second``."""
@@ -147,13 +188,13 @@ def near_obstacles(kin: ArmKinematics, link_poses: np.ndarray, centers: np.ndarr
         empty = np.zeros(0, dtype=int)
         return empty, empty, empty, np.zeros(0), np.full(n_b, np.inf if exact_minimum else within)
     clusters = arm_clusters(kin)
-    d_cluster, _ = signed_distance(clusters.world_centers(link_poses), obstacles)  # (B, G, K)
-    lower = d_cluster - clusters.radius[None, :, None]
     if exact_minimum:
+        d_cluster, _ = signed_distance(clusters.world_centers(link_poses), obstacles)  # (B, G, K)
+        lower = d_cluster - clusters.radius[None, :, None]
         upper = (d_cluster + clusters.slack[None, :, None]).min(axis=(1, 2))
         b, g, k = np.nonzero(lower <= np.maximum(upper, within)[:, None, None])
     else:
-        b, g, k = np.nonzero(lower < within)
+        b, g, k = _near_clusters(kin, link_poses, obstacles, within)
     entry, s = _expand(clusters.start, clusters.members, g)
     b, k = b[entry], k[entry]
     order = np.argsort((b * n_s + s) * n_k + k, kind="stable")
@@ -231,5 +272,5 @@ def near_pairs(kin: ArmKinematics, pairs, link_poses: np.ndarray, centers: np.nd
     return b, p, diff, length, d, _smallest(d, b, centers, within, exact_minimum)
 
 
-__all__ = ["CLUSTER_SIZE", "Clusters", "arm_clusters", "make_clusters", "near_obstacles",
-           "near_pairs", "with_base_centers"]
+__all__ = ["CLUSTER_SIZE", "Clusters", "arm_clusters", "link_bounds", "make_clusters",
+           "near_obstacles", "near_pairs", "with_base_centers"]
