@@ -100,7 +100,8 @@ class ManipulationDomain:
         self._files_checked = False
         self.phase_seconds: dict[str, float] = dict.fromkeys(PHASES, 0.0)
         """Seconds this domain object has spent in each phase of its evaluations, summed over
-        them (wall clock, never part of a result): where a seed's time goes, for benchmarks."""
+        them (wall clock, never part of a result): where a seed's time goes, for benchmarks.
+        "certify" includes ordering the edges by clearance for the first certificate."""
 
     # -- Domain protocol -------------------------------------------------------------------
 
@@ -263,9 +264,9 @@ class ManipulationDomain:
                                           self.config.seeds.n_waypoints)
                 trajectory, opt_status = result.trajectory, result.status
         except RuntimeError as error:  # a solver that throws is a failed optimization
-            return self._failure(seed.waypoints, f"optimizer error: {error}", t0)
-        finally:
             self._phase("optimize", t_opt)
+            return self._failure(seed.waypoints, f"optimizer error: {error}", t0)
+        self._phase("optimize", t_opt)
         return self.judge(environment, seed.action_id, certifier, trajectory, opt_status, t0,
                           postprocess=postprocess, report_measures=report_measures)
 

@@ -27,7 +27,9 @@ def points_on_links(link_poses: np.ndarray, link: np.ndarray, point_L: np.ndarra
     # gathered with the frame's columns as rows, so each column below is contiguous
     X = np.swapaxes(link_poses[:, :, :3, :], 2, 3)[:, link]  # (B, P, 4, 3)
     c = point_L
-    out = X[:, :, 0] * c[:, 0:1]  # summed in the order ((x c0 + y c1) + z c2) + origin
+    # summed in the order ((x c0 + y c1) + z c2) + origin, as the plain expression does: the
+    # same values bit for bit (a NaN may come out with the other sign bit)
+    out = X[:, :, 0] * c[:, 0:1]
     out += X[:, :, 1] * c[:, 1:2]
     out += X[:, :, 2] * c[:, 2:3]
     out += X[:, :, 3]
