@@ -7,8 +7,9 @@
 did-you-mean for a misspelt key or choice: pydantic's error ``loc`` is mapped onto the marks
 of ``yaml.compose``, and the allowed keys at a ``loc`` come from walking the models along it.
 A validator's message that starts with a dotted key path (``map.legend.0.terrain: ...``) is
-located at that key. :func:`scenario_error` builds the same kind of message for checks made
-after loading.
+located at that key. :func:`scenario_error` and :func:`scenario_errors` build the same kind
+of message for checks made after loading. Lines are sorted by their position in the file, and
+a misspelt required key is reported once, as the unknown key with its did-you-mean.
 
 The file itself is read by :func:`toolbox.scenario_yaml.read_yaml`, which bounds what a
 hostile file can cost (size, nesting, aliases) before any Python object is built. Every value
@@ -60,29 +61,65 @@ def scenario_error(scenario: Scenario, loc: tuple, message: str) -> ScenarioErro
 
     For checks that need more than the file, e.g. ``slots`` larger than the domain's library.
     """
+    return scenario_errors(scenario, [(loc, message)])
+
+
+def scenario_errors(scenario: Scenario, problems: list[tuple[tuple, str]]) -> ScenarioError:
+    """One :class:`ScenarioError` with a located line per ``(loc, message)`` of ``problems``,
+    sorted by position in the file (at most :data:`MAX_PROBLEMS` lines)."""
     path = scenario.source
-    if path is None:
-        return ScenarioError(line("<scenario>:1:1", f"{dotted(list(loc))}: {message}"))
-    try:
-        root, _ = read_yaml(path)
-    except ScenarioError:  # the file changed since it was loaded
-        root = None
+    root = None
+    if path is not None:
+        try:
+            root, _ = read_yaml(path)
+        except ScenarioError:  # the file changed since it was loaded
+            root = None
     if root is None:
-        return ScenarioError(line(f"{path}:1:1", f"{dotted(list(loc))}: {message}"))
-    node, keys, _ = _locate(root, loc)
-    return ScenarioError(line(_position(path, node), f"{dotted(keys)}: {message}"))
+        where = f"{path if path is not None else '<scenario>'}:1:1"
+        return ScenarioError("\n".join(line(where, f"{dotted(list(loc))}: {message}")
+                                       for loc, message in problems[:MAX_PROBLEMS]))
+    located = []
+    for loc, message in problems:
+        node, keys, _ = _locate(root, loc)
+        located.append((node, f"{dotted(keys)}: {message}"))
+    return ScenarioError("\n".join(_sorted_lines(path, located)))
 
 
 # --- validation errors onto the YAML ---------------------------------------------------------
 def _problems(path: Path, root: yaml.Node, errors: list[dict]) -> list[str]:
-    """One located line per distinct problem, at most :data:`MAX_PROBLEMS` of them."""
+    """One located line per distinct problem, sorted by position, at most :data:`MAX_PROBLEMS`.
+
+    A required key that is missing because it is misspelt is reported once, as the unknown
+    key with its did-you-mean."""
     distinct: dict[tuple, dict] = {}
     for error in errors:  # a union reports one error per member it tried, at the same node
         node, keys, _ = _locate(root, tuple(error.get("loc", ())))
         distinct.setdefault((id(node), *map(str, keys)), error)
-    lines = [_format_error(path, root, error) for error in list(distinct.values())[:MAX_PROBLEMS]]
-    if len(distinct) > MAX_PROBLEMS:
-        rest = len(distinct) - MAX_PROBLEMS
+    explained = _misspelt_keys(distinct.values())
+    located = [_format_error(root, error) for error in distinct.values()
+               if not (error.get("type") == "missing" and tuple(error.get("loc", ())) in explained)]
+    return _sorted_lines(path, located)
+
+
+def _misspelt_keys(errors) -> set[tuple]:
+    """The ``loc`` of every required key that an unknown key beside it looks like."""
+    explained = set()
+    for error in errors:
+        loc = tuple(error.get("loc", ()))
+        if error.get("type") == "extra_forbidden" and loc:
+            close = _close_match(str(loc[-1]), _allowed_keys(loc[:-1]))
+            if close is not None:
+                explained.add((*loc[:-1], close))
+    return explained
+
+
+def _sorted_lines(path: Path, located: list[tuple[yaml.Node, str]]) -> list[str]:
+    """``FILE:LINE:COL: text`` lines in the order of their nodes in the file (ties keep their
+    order), cut at :data:`MAX_PROBLEMS` with a count of the rest."""
+    located = sorted(located, key=lambda item: (item[0].start_mark.line, item[0].start_mark.column))
+    lines = [line(_position(path, node), text) for node, text in located[:MAX_PROBLEMS]]
+    if len(located) > MAX_PROBLEMS:
+        rest = len(located) - MAX_PROBLEMS
         lines[-1] += f" (+{rest} more problem{'s' if rest > 1 else ''})"
     return lines
 
@@ -133,7 +170,8 @@ def _key_node(root: yaml.Node, loc: tuple) -> yaml.Node | None:
     return match[0] if match else None
 
 
-def _format_error(path: Path, root: yaml.Node, error: dict) -> str:
+def _format_error(root: yaml.Node, error: dict) -> tuple[yaml.Node, str]:
+    """The node a validation error is about and its message (``dotted.key: ...``)."""
     loc = tuple(error.get("loc", ()))
     kind = error.get("type", "")
     node, keys, complete = _locate(root, loc)
@@ -142,31 +180,30 @@ def _format_error(path: Path, root: yaml.Node, error: dict) -> str:
         allowed = _allowed_keys(loc[:-1])
         hint = _did_you_mean(str(loc[-1]), allowed)
         choices = f"; allowed keys: {', '.join(allowed)}" if allowed and not hint else ""
-        return line(_position(path, node), f"{dotted(keys)}: unknown key{hint}{choices}")
-    where, path_text = _position(path, node), dotted(keys)
+        return node, f"{dotted(keys)}: unknown key{hint}{choices}"
+    path_text = dotted(keys)
     if kind == "missing":
-        return line(where, f"{path_text}: required key is missing")
+        return node, f"{path_text}: required key is missing"
     if kind in ("union_tag_invalid", "union_tag_not_found"):
         ctx = error.get("ctx", {})
         key = str(ctx.get("discriminator", "'kind'")).strip(" '\"")
         if complete and isinstance(node, yaml.MappingNode):
             node = next((v for k, v in node.value if k.value == key), node)
-            where = _position(path, node)
         expected = [t.strip(" '\"") for t in str(ctx.get("expected_tags", "")).split(",")]
         expected = [t for t in expected if t] or _allowed_tags(loc, key)
         if kind == "union_tag_not_found":
-            return line(where, f"{path_text}: missing {key!r} (one of {', '.join(expected)})")
+            return node, f"{path_text}: missing {key!r} (one of {', '.join(expected)})"
         found = ctx.get("tag")
         hint = _did_you_mean(str(found), expected)
-        return line(where, f"{path_text}.{key}: unknown {key} {shown(found)}{hint}; expected one of "
-                            f"{', '.join(expected)}")
+        return node, (f"{path_text}.{key}: unknown {key} {shown(found)}{hint}; expected one of "
+                      f"{', '.join(expected)}")
     found = error.get("input")
     message = re.sub(r"^Value error, ", "", error.get("msg", "invalid value"))
     if kind == "value_error" and (inner := re.match(r"^([\w.]+): (.+)$", message, re.S)):
         sub = [int(p) if p.isdigit() else p for p in inner[1].split(".")]
         sub_node, _, _ = _locate(root, loc + tuple(sub))
         if sub_node is not node:  # the validator named a key below its model, and it is there
-            return line(_position(path, sub_node), f"{dotted(keys + sub)}: {inner[2]}")
+            return sub_node, f"{dotted(keys + sub)}: {inner[2]}"
     if kind == "finite_number":
         message = "must be finite"
     hint = ""
@@ -175,7 +212,7 @@ def _format_error(path: Path, root: yaml.Node, error: dict) -> str:
     found_text = type(found).__name__ if isinstance(found, (dict, list)) else shown(found)
     if kind == "literal_error":
         hint = _did_you_mean(str(found), re.findall(r"'([^']*)'", message)) + hint
-    return line(where, f"{path_text}: {message}; found {found_text}{hint}")
+    return node, f"{path_text}: {message}; found {found_text}{hint}"
 
 
 def _position(path: Path, node: yaml.Node) -> str:
@@ -183,11 +220,17 @@ def _position(path: Path, node: yaml.Node) -> str:
     return f"{path}:{mark.line + 1}:{mark.column + 1}"
 
 
-def _did_you_mean(word: str, choices: list[str]) -> str:
+def _close_match(word: str, choices: list[str]) -> str | None:
+    """The choice ``word`` most likely misspells, or None."""
     if len(word) > MAX_SHOWN:
-        return ""
+        return None
     close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
+    return close[0] if close else None
+
+
+def _did_you_mean(word: str, choices: list[str]) -> str:
+    close = _close_match(word, choices)
+    return f" (did you mean {close!r}?)" if close is not None else ""
 
 
 # --- walking the models along a loc (for did-you-mean) --------------------------------------
