@@ -86,33 +86,33 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
 
 
 def prepare(scenario: sc.Scenario) -> Domain:
-    """The scenario's domain, after every check that needs it and no evaluation: the library
-    size, the reference actions methods and the report name, the capabilities asked for.
-    Raises :class:`~toolbox.scenario.ScenarioError` (located); writes nothing."""
-    try:
+    """The scenario's domain, after every check a run makes before it evaluates; writes nothing.
+
+    The domain is built (its robot, library, scene and map files read), then checked: the split
+    sizes against a domain's fixed environments, the library size against ``slots``, the
+    reference actions that methods and the report name, the capabilities asked for, and the
+    evaluation key (which reads the files it hashes). ``python -m toolbox.run`` and
+    ``python -m toolbox.scenario check`` both call it.
+
+    Raises :class:`~toolbox.scenario.ScenarioError`, one located line per problem, sorted by
+    position. Whatever the domain raises on the way is bad input located in the scenario file
+    (located by :func:`_domain_problem`)."""
+    with _domain_errors(scenario):
         domain = build_domain(scenario)
-    except sc.ScenarioError:  # a file the domain reads (a problem file) located itself
-        raise
-    except ValueError as exc:  # a combination the schema alone cannot rule out
-        raise sc.scenario_error(scenario, ("domain", *getattr(exc, "loc", ())), str(exc)) from None
+    problems: list[tuple[tuple, str]] = []
     if isinstance(domain, FixedEnvironments):
-        try:
+        with _domain_errors(scenario):
             counts = {split: domain.available_environments(split) for split in ("train", "test")}
-        except sc.ScenarioError:
-            raise
-        except ValueError as exc:
-            raise sc.scenario_error(scenario, ("domain", *getattr(exc, "loc", ())), str(exc)) from None
         for split, available in counts.items():
             if available is not None and getattr(scenario, split) > available:
-                raise sc.scenario_error(scenario, (split,), f"must be <= {available}: the "
-                                        f"domain's {split} split has {available} environments")
-    n_library = len(domain.action_ids())
+                problems.append(((split,), f"must be <= {available}: the domain's {split} split "
+                                 f"has {available} environments"))
+    with _domain_errors(scenario):
+        n_library, references = len(domain.action_ids()), list(domain.reference_ids())
     if scenario.slots > n_library - scenario.new_actions:
-        raise sc.scenario_error(scenario, ("slots",),
-                                f"must be <= the library size ({n_library} actions"
-                                + (f", {scenario.new_actions} of them new" if scenario.new_actions else "")
-                                + f"); found {scenario.slots}")
-    references = list(domain.reference_ids())
+        problems.append((("slots",), f"must be <= the library size ({n_library} actions"
+                         + (f", {scenario.new_actions} of them new" if scenario.new_actions else "")
+                         + f"); found {scenario.slots}"))
     named = [(("methods", i, "action"), m.action) for i, m in enumerate(scenario.methods)
              if m.kind == "reference"]
     if scenario.report.fallback_action is not None:
@@ -121,13 +121,61 @@ def prepare(scenario: sc.Scenario) -> Domain:
         if action not in references:
             close = difflib.get_close_matches(action, references, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise sc.scenario_error(scenario, loc, f"unknown reference action {action!r}{hint}; "
-                                    f"this domain has {references or 'none'}")
+            problems.append((loc, f"unknown reference action {action!r}{hint}; this domain has "
+                             f"{references or 'none'}"))
     if scenario.evaluation.dagger_rounds and not isinstance(domain, PolicyStatesDomain):
-        raise sc.scenario_error(scenario, ("evaluation", "dagger_rounds"),
-                                f"the {scenario.domain.kind} domain cannot roll out a fitted "
-                                "method (it has no closed loop); use 0")
+        problems.append((("evaluation", "dagger_rounds"), f"the {scenario.domain.kind} domain cannot "
+                         "roll out a fitted method (it has no closed loop); use 0"))
+    if problems:
+        raise sc.scenario_errors(scenario, problems)
+    with _domain_errors(scenario):
+        evaluation_key(scenario, domain)
     return domain
+
+
+@contextlib.contextmanager
+def _domain_errors(scenario: sc.Scenario):
+    """Whatever the block raises (but an interrupt) as a :class:`~toolbox.scenario.ScenarioError`
+    located by :func:`_domain_problem`; one already located (a problem file's) stays as it is."""
+    try:
+        yield
+    except sc.ScenarioError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a domain fails on its input in many ways
+        raise sc.scenario_errors(scenario, [_domain_problem(scenario, exc)]) from None
+
+
+def _domain_problem(scenario: sc.Scenario, exc: Exception) -> tuple[tuple, str]:
+    """``(loc, message)`` in the scenario of an exception its domain raised.
+
+    A :class:`~toolbox.domain.ConfigError` names its key inside the ``domain`` section; any
+    other exception is put at the domain field holding a file its message names (the longest
+    such path), else at ``domain``. A ``ValueError`` says what is wrong as it is; any other
+    type is named in front of its message, on one line."""
+    if isinstance(exc, ValueError):
+        message = str(exc)
+    else:
+        text = " ".join(str(exc).split())
+        message = f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+    loc = getattr(exc, "loc", None)
+    if isinstance(loc, tuple):
+        return ("domain", *loc), message
+    named = [(len(value), keys) for keys, value in _file_fields(scenario.domain.model_dump(mode="json"))
+             if value in message]
+    return ("domain", *(max(named, key=lambda n: n[0])[1] if named else ())), message
+
+
+def _file_fields(value, keys: tuple = ()):
+    """``(key path, text)`` of every file reference in a dumped config: an absolute path (the
+    scenario's relative paths are made absolute when it loads) or a package/dataset URL."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            yield from _file_fields(item, (*keys, key))
+    elif isinstance(value, list):
+        for index, item in enumerate(value):
+            yield from _file_fields(item, (*keys, index))
+    elif isinstance(value, str) and (Path(value).is_absolute() or "://" in value):
+        yield keys, value
 
 
 def evaluate_methods(scenario: sc.Scenario, domain: Domain, train: Dataset, test: Dataset,

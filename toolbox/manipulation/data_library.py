@@ -81,7 +81,7 @@ def load(path: str | Path, joint_names) -> tuple[np.ndarray, np.ndarray, str]:
     data = path.read_bytes()
     try:
         doc = json.loads(data)
-        if doc.get("format") != FORMAT or doc.get("version") != VERSION:
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
             raise ValueError(f"not a {FORMAT!r} file of version {VERSION}")
         fractions = np.asarray(doc["knots"], dtype=float)
         centres = np.asarray(doc["residuals_rad"], dtype=float)
