@@ -18,6 +18,7 @@ import os
 import re
 import socket
 import sys
+import traceback
 from pathlib import Path
 
 from toolbox.scenario import ScenarioError, load_scenario
@@ -39,17 +40,41 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _setup_logging(out_dir: Path, verbose: bool) -> None:
+class _LogFile(logging.FileHandler):
+    """``run.log``: a record it cannot write (a full disk) is remembered, not printed."""
+
+    def __init__(self, path: Path) -> None:
+        super().__init__(path, encoding="utf-8")
+        self.failed = False
+
+    def handleError(self, record: logging.LogRecord) -> None:
+        self.failed = True
+
+
+class _ConsoleLine(logging.Formatter):
+    """``LEVEL: message``: a record's traceback goes to ``run.log`` only."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        return f"{record.levelname}: {record.getMessage()}"
+
+
+_FILE_ONLY = {"file_only": True}
+"""``extra`` of a record for ``run.log`` alone (the internal error's traceback)."""
+
+
+def _setup_logging(out_dir: Path, verbose: bool) -> _LogFile:
     logger = logging.getLogger("toolbox")
     logger.setLevel(logging.INFO)
     logger.handlers.clear()
-    handler = logging.FileHandler(out_dir / "run.log", encoding="utf-8")
+    handler = _LogFile(out_dir / "run.log")
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
     logger.addHandler(handler)
     console = logging.StreamHandler(sys.stderr)
     console.setLevel(logging.INFO if verbose else logging.WARNING)
-    console.setFormatter(logging.Formatter("%(levelname)s: %(message)s"))
+    console.setFormatter(_ConsoleLine())
+    console.addFilter(lambda record: not getattr(record, "file_only", False))
     logger.addHandler(console)
+    return handler
 
 
 def _output_folder(out_dir: Path) -> str | None:
@@ -81,6 +106,20 @@ def _scheduler_address(address: str) -> str | None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    try:
+        return _main(args)
+    except KeyboardInterrupt:  # before the evaluation started (it has its own message)
+        print("interrupted: nothing was evaluated", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - a bug before the output folder has a run.log
+        if args.verbose:
+            traceback.print_exc()
+        print(f"internal error: {type(exc).__name__}: {_one_line(str(exc))} (run with -v for the "
+              "traceback)", file=sys.stderr)
+        return 1
+
+
+def _main(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         print(f"--workers must be >= 1; found {args.workers}", file=sys.stderr)
         return 2
@@ -105,19 +144,22 @@ def main(argv: list[str] | None = None) -> int:
     with contextlib.ExitStack() as held:
         try:
             held.enter_context(RunLock(out_dir))  # creates out_dir; one run per folder
+            log_file = _setup_logging(out_dir, args.verbose)
         except StoreLocked as exc:
             print(exc, file=sys.stderr)
             return 2
-        return _run(args, scenario, domain, out_dir)
+        except OSError as exc:
+            print(f"--out {out_dir}: cannot write there: {exc.strerror or exc}", file=sys.stderr)
+            return 2
+        return _run(args, scenario, domain, out_dir, log_file)
 
 
-def _run(args, scenario, domain, out_dir: Path) -> int:
+def _run(args, scenario, domain, out_dir: Path, log_file: _LogFile) -> int:
     from toolbox import pipeline
     from toolbox.parallel import WorkerLost
     from toolbox.report import write_report
     from toolbox.report.summary import terminal_summary
 
-    _setup_logging(out_dir, args.verbose)
     log = logging.getLogger("toolbox")
     log.info("scenario %s (%s), output %s", scenario.name, args.scenario, out_dir)
     try:
@@ -135,10 +177,12 @@ def _run(args, scenario, domain, out_dir: Path) -> int:
         print("interrupted: finished evaluations are in the store; run again to resume",
               file=sys.stderr)
         return 130
-    except Exception as exc:  # noqa: BLE001 - a bug: one line here, the traceback in run.log
-        log.exception("internal error")
-        print(f"internal error: {type(exc).__name__}: {_one_line(str(exc))} (traceback in "
-              f"{out_dir / 'run.log'}; finished evaluations are kept in the store)", file=sys.stderr)
+    except Exception as exc:  # noqa: BLE001 - a bug or a full disk: one line, the traceback in run.log
+        log.error("internal error", exc_info=True, extra=_FILE_ONLY)
+        where = (f"see {out_dir / 'run.log'} for the traceback" if not log_file.failed
+                 else f"its traceback could not be written to {out_dir / 'run.log'}")
+        print(f"internal error: {type(exc).__name__}: {_one_line(str(exc))} ({where}; finished "
+              f"evaluations are kept in {out_dir / 'store.sqlite'})", file=sys.stderr)
         return 1
     log.info("report written to %s", report)
     print(terminal_summary(results))
