@@ -19,7 +19,7 @@ The ``methods:`` entries and their estimators are the models of :mod:`toolbox.me
 :class:`Scenario` or raises :class:`ScenarioError` with one ``FILE:LINE:COL:`` line per
 problem. Both modules' names stay importable from here. On the command line::
 
-    python -m toolbox.scenario check FILE                  # the resolved scenario and its digest
+    python -m toolbox.scenario check FILE...               # as a run checks it; the resolved scenario
     python -m toolbox.scenario reference [--readme README.md]  # the field reference
 """
 
@@ -68,13 +68,13 @@ DomainConfig = _domain_union()
 # --- end of domains -------------------------------------------------------------------------
 
 if TYPE_CHECKING:
-    from toolbox.scenario_loading import load_scenario, scenario_error
+    from toolbox.scenario_loading import load_scenario, scenario_error, scenario_errors
 
 __all__ = [
     "BestCostObjective", "DomainConfig", "EvaluationSettings", "ObjectiveSpec", "ReportSettings",
     "Scenario", "ScenarioError", "SuccessObjective",
     # from toolbox.scenario_loading
-    "load_scenario", "scenario_error",
+    "load_scenario", "scenario_error", "scenario_errors",
     # from toolbox.method_specs
     "ConSeqOptClassifierMethod", "ConSeqOptRegressorMethod", "CostSensitiveSpec", "ExtraTreesSpec",
     "GradientBoostingSpec", "Method", "OracleMethod", "RandomOrderMethod", "ReferenceMethod",
@@ -271,7 +271,7 @@ def _digest(data: Any) -> str:
 
 
 # --- names of toolbox.scenario_loading, imported on first use -------------------------------
-_FROM_LOADING = ("load_scenario", "scenario_error")
+_FROM_LOADING = ("load_scenario", "scenario_error", "scenario_errors")
 
 
 def __getattr__(name: str) -> Any:
@@ -284,19 +284,18 @@ def __getattr__(name: str) -> Any:
 
 
 USAGE = """\
-usage: python -m toolbox.scenario check FILE | reference [--readme README.md]
-  check FILE      validate FILE; print the resolved scenario and its digest (exit 0),
-                  or its problems, one located line each (exit 2)
+usage: python -m toolbox.scenario check FILE... | reference [--readme README.md]
+  check FILE...   run every check `python -m toolbox.run` makes before it evaluates; print
+                  each resolved scenario and its digest (exit 0), or every problem, one
+                  located line each, sorted by position (exit 2)
   reference       print the field reference; --readme README.md rewrites the README's copy"""
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``check FILE`` or ``reference [--readme README.md]`` (also bare, or just ``--readme``)."""
+    """``check FILE...`` or ``reference [--readme README.md]`` (also bare, or just ``--readme``)."""
     import sys
 
-    import yaml
-
-    from toolbox import scenario_loading, scenario_reference
+    from toolbox import scenario_reference
 
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv in (["-h"], ["--help"]):
@@ -305,17 +304,34 @@ def main(argv: list[str] | None = None) -> int:
     command, rest = (argv[0], argv[1:]) if argv[:1] in (["check"], ["reference"]) else ("reference", argv)
     if command == "reference" and (rest == [] or (len(rest) == 2 and rest[0] == "--readme")):
         return scenario_reference.main(rest)
-    if command == "check" and len(rest) == 1:
-        try:  # the classes of toolbox.scenario, also when this file runs as __main__
-            scenario = scenario_loading.load_scenario(rest[0])
-        except scenario_loading.ScenarioError as exc:
-            print(exc, file=sys.stderr)
-            return 2
-        print(yaml.safe_dump(scenario.model_dump(mode="json"), sort_keys=False, allow_unicode=True), end="")
-        print(f"# digest: {scenario.digest()}")
-        return 0
+    if command == "check" and rest and not any(name.startswith("-") for name in rest):
+        return _check(rest)
     print(USAGE, file=sys.stderr)
     return 2
+
+
+def _check(files: list[str]) -> int:
+    """Load and prepare each file as a run would (writing nothing); exit 2 if any has a problem."""
+    import sys
+
+    import yaml
+
+    from toolbox import pipeline, scenario_loading
+
+    status = 0
+    for name in files:
+        try:  # the classes of toolbox.scenario, also when this file runs as __main__
+            scenario = scenario_loading.load_scenario(name)
+            pipeline.prepare(scenario)
+        except scenario_loading.ScenarioError as exc:
+            print(exc, file=sys.stderr)
+            status = 2
+            continue
+        if len(files) > 1:
+            print(f"# {name}")
+        print(yaml.safe_dump(scenario.model_dump(mode="json"), sort_keys=False, allow_unicode=True), end="")
+        print(f"# digest: {scenario.digest()}")
+    return status
 
 
 if __name__ == "__main__":
