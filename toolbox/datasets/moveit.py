@@ -19,21 +19,21 @@ Conventions, as MoveIt writes them and as this reader returns them:
 
 Bad input raises :class:`ProblemError` (a :class:`~toolbox.scenario.ScenarioError`, so a
 ``ValueError``) with one line ``FILE:LINE:COL: dotted.key: problem``; files are read by the
-project's bounded YAML reader (:func:`toolbox.scenario_yaml.read_yaml`).
+project's bounded YAML reader (:func:`toolbox.scenario_yaml.read_yaml`), and every value is
+checked against the limits of :mod:`toolbox.datasets.moveit_file` (finite, of a sane size, at
+most :data:`~toolbox.datasets.moveit_file.MAX_PRIMITIVES` primitives) as it is taken.
 """
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from toolbox.scenario import ScenarioError
-from toolbox.scenario_yaml import dotted, line, read_yaml, shown
+from toolbox.datasets.moveit_file import MAX_JOINT_VALUE, MAX_PRIMITIVES, ProblemError, ProblemFile
+from toolbox.scenario_yaml import line, shown
 
 KINDS = {"box": 3, "cylinder": 2, "sphere": 1}
 """The supported primitive kinds and how many ``dimensions`` each has."""
@@ -41,10 +41,6 @@ _TYPE_CODES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone"}  # shape_msgs/So
 _ADD = (0, "0", "\x00", "add", "ADD")  # moveit_msgs/CollisionObject.ADD
 _UNSUPPORTED = ("meshes", "planes")
 _NUMBERED = re.compile(r"(scene|request)(\d+)\.yaml")
-
-
-class ProblemError(ScenarioError):
-    """A bad MoveIt problem file: one line per problem, ``FILE:LINE:COL: dotted.key: ...``."""
 
 
 @dataclass(frozen=True)
@@ -122,7 +118,7 @@ def read_problem(scene_yaml, request_yaml, *, family: str | None = None,
     ``family`` defaults to the scene's folder name, ``index`` to the number in its file name
     (``scene0042.yaml`` → 42; 0 if it has none).
     """
-    scene, request = _File(scene_yaml), _File(request_yaml)
+    scene, request = ProblemFile(scene_yaml), ProblemFile(request_yaml)
     family = scene.path.parent.name if family is None else family
     if index is None:
         match = _NUMBERED.fullmatch(scene.path.name)
@@ -179,13 +175,13 @@ def read_family(folder) -> list[MoveItProblem]:
 
 
 # --- the request -----------------------------------------------------------------------------
-def _joints(request: _File) -> tuple[dict[str, float], dict[str, float]]:
+def _joints(request: ProblemFile) -> tuple[dict[str, float], dict[str, float]]:
     state = ["start_state", "joint_state"]
     names = request.value(state + ["name"], list)
     positions = request.value(state + ["position"], list)
     if len(positions) != len(names):
         raise request.error(state + ["position"], f"{len(positions)} positions for {len(names)} joint names")
-    start = _named(request, state + ["name"], names, [request.number(state + ["position", i])
+    start = _named(request, state + ["name"], names, [request.number(state + ["position", i], MAX_JOINT_VALUE)
                                                       for i in range(len(names))])
     goals = request.value(["goal_constraints"], list)
     if not goals:
@@ -202,7 +198,7 @@ def _joints(request: _File) -> tuple[dict[str, float], dict[str, float]]:
     for key in keys:
         request.value(key, dict)
     goal = _named(request, None, [request.value(k + ["joint_name"], str) for k in keys],
-                  [request.number(k + ["position"]) for k in keys], keys)
+                  [request.number(k + ["position"], MAX_JOINT_VALUE) for k in keys], keys)
     for key, name in zip(keys, goal):
         if name not in start:
             raise request.error(key + ["joint_name"], f"{shown(name)} is not a joint of the start "
@@ -210,7 +206,7 @@ def _joints(request: _File) -> tuple[dict[str, float], dict[str, float]]:
     return start, goal
 
 
-def _named(file: _File, names_key, names: list, values: list, keys=None) -> dict[str, float]:
+def _named(file: ProblemFile, names_key, names: list, values: list, keys=None) -> dict[str, float]:
     out: dict[str, float] = {}
     for i, name in enumerate(names):
         key = names_key + [i] if keys is None else keys[i] + ["joint_name"]
@@ -223,7 +219,7 @@ def _named(file: _File, names_key, names: list, values: list, keys=None) -> dict
 
 
 # --- the scene -------------------------------------------------------------------------------
-def _obstacles(scene: _File) -> tuple[Obstacle, ...]:
+def _obstacles(scene: ProblemFile) -> tuple[Obstacle, ...]:
     scene.value(["world"], dict)
     objects = scene.value(["world", "collision_objects"], list, [])
     out = []
@@ -245,6 +241,9 @@ def _obstacles(scene: _File) -> tuple[Obstacle, ...]:
         poses = scene.value(key + ["primitive_poses"], list, [])
         if len(poses) != len(primitives):
             raise scene.error(key + ["primitive_poses"], f"{len(poses)} poses for {len(primitives)} primitives")
+        if len(out) + len(primitives) > MAX_PRIMITIVES:
+            raise scene.error(key + ["primitives"], f"the scene holds more than {MAX_PRIMITIVES} primitives, "
+                              "the most one scene may (the collision checker keeps every pair of obstacles)")
         for j in range(len(primitives)):
             shape = _shape(scene, key + ["primitives", j])
             p_OP, q_OP = scene.pose(key + ["primitive_poses", j])
@@ -255,7 +254,7 @@ def _obstacles(scene: _File) -> tuple[Obstacle, ...]:
     return tuple(out)
 
 
-def _shape(scene: _File, key: list) -> dict:
+def _shape(scene: ProblemFile, key: list) -> dict:
     scene.value(key, dict)
     kind = scene.value(key + ["type"], (str, int))
     kind = _TYPE_CODES.get(kind, kind) if isinstance(kind, int) and not isinstance(kind, bool) else kind
@@ -266,10 +265,7 @@ def _shape(scene: _File, key: list) -> dict:
         raise scene.error(key + ["dimensions"], f"a {kind} has {KINDS[kind]} dimensions "
                           f"({ {'box': '[x, y, z]', 'cylinder': '[height, radius]', 'sphere': '[radius]'}[kind]}); "
                           f"found {len(dimensions)}")
-    sizes = [scene.number(key + ["dimensions", i]) for i in range(len(dimensions))]
-    for i, size in enumerate(sizes):
-        if size <= 0:
-            raise scene.error(key + ["dimensions", i], f"must be positive; found {shown(size)}")
+    sizes = [scene.size(key + ["dimensions", i]) for i in range(len(dimensions))]
     if kind == "box":
         return {"kind": kind, "size": tuple(sizes)}
     if kind == "cylinder":
@@ -295,81 +291,3 @@ def _rotation(q: np.ndarray) -> np.ndarray:
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-# --- one YAML file, its values found by key path --------------------------------------------
-_REQUIRED = object()
-_TYPE_NAMES = {dict: "a mapping", list: "a list", str: "a string", (str, int): "a name or a code",
-               (int, float): "a number", (list, dict): "a list or a mapping"}
-
-
-class _File:
-    """A problem file's plain data and composed nodes, for located errors."""
-
-    def __init__(self, path) -> None:
-        self.path = Path(path)
-        try:
-            self.root, self.data = read_yaml(self.path)
-        except ScenarioError as exc:
-            raise ProblemError(str(exc).replace("a scenario is a small text file", "a problem file "
-                                                "is a small text file").replace("scenario file", "problem file")) from None
-        if not isinstance(self.data, dict):
-            found = "nothing (an empty file)" if self.root is None else type(self.data).__name__
-            raise self.error([], f"the top level must be a mapping; found {found}")
-
-    def error(self, keys: list, message: str) -> ProblemError:
-        node, mark = self.root, None
-        for key in keys:
-            if isinstance(node, yaml.MappingNode):
-                node = next((v for k, v in node.value if getattr(k, "value", None) == key), None)
-            elif isinstance(node, yaml.SequenceNode) and isinstance(key, int) and key < len(node.value):
-                node = node.value[key]
-            else:
-                node = None
-            if node is None:
-                break
-            mark = node.start_mark
-        where = f"{self.path}:{mark.line + 1}:{mark.column + 1}" if mark else f"{self.path}:1:1"
-        return ProblemError(line(where, f"{dotted(keys)}: {message}"))
-
-    def value(self, keys: list, kind, default=_REQUIRED):
-        """The value at ``keys``: of type ``kind``, or ``default`` if its key is missing."""
-        value = self.data
-        for depth, key in enumerate(keys):
-            if isinstance(value, dict) and key in value:
-                value = value[key]
-            elif isinstance(value, list) and isinstance(key, int) and key < len(value):
-                value = value[key]
-            elif isinstance(value, dict) and depth == len(keys) - 1 and default is not _REQUIRED:
-                return default
-            elif isinstance(value, (dict, list)):
-                raise self.error(keys[:depth + 1], "required key is missing")
-            else:
-                raise self.error(keys[:depth], f"expected a mapping; found {shown(value)}")
-        if not isinstance(value, kind) or isinstance(value, bool):
-            found = type(value).__name__ if isinstance(value, (dict, list)) else shown(value)
-            raise self.error(keys, f"expected {_TYPE_NAMES.get(kind, kind)}; found {found}")
-        return value
-
-    def number(self, keys: list) -> float:
-        value = self.value(keys, (int, float))
-        if not math.isfinite(value):
-            raise self.error(keys, f"must be a finite number; found {shown(value)}")
-        return float(value)
-
-    def pose(self, keys: list) -> tuple[np.ndarray, np.ndarray]:
-        """``position`` and normalized ``orientation`` ([x, y, z, w]) of the pose at ``keys``."""
-        parts = []
-        for name, axes in (("position", "xyz"), ("orientation", "xyzw")):
-            raw = self.value(keys + [name], (list, dict))
-            if isinstance(raw, dict):
-                parts.append([self.number(keys + [name, a]) for a in axes])
-            elif len(raw) != len(axes):
-                raise self.error(keys + [name], f"expected {len(axes)} numbers [{', '.join(axes)}]; found {len(raw)}")
-            else:
-                parts.append([self.number(keys + [name, i]) for i in range(len(axes))])
-        q = np.array(parts[1])
-        if np.linalg.norm(q) < 1e-9:
-            raise self.error(keys + ["orientation"], "a zero quaternion is no rotation ([x, y, z, w]; "
-                             "the identity is [0, 0, 0, 1])")
-        return np.array(parts[0]), _normalized(q)
