@@ -34,8 +34,10 @@ from toolbox.manipulation.features import (clearance, context_features, seed_fea
 from toolbox.manipulation.postprocess import postprocess as run_postprocess
 from toolbox.manipulation.postprocess import stream_seed
 from toolbox.manipulation.postures import seed_postures
-from toolbox.manipulation.robot import SceneModel, arm_kinematics, build_scene_model, load_scene
+from toolbox.manipulation.robot import (ADDED_SHAPES_MAX, SceneModel, arm_kinematics, build_scene_model,
+                                       load_scene)
 from toolbox.manipulation.scene_config import SceneFiles
+from toolbox.manipulation.shapes import obstacles_to_sdf
 from toolbox.manipulation.scenes import Scene, sample_scene
 from toolbox.manipulation.self_collision import self_collision_pairs
 from toolbox.manipulation.seeds import (
@@ -97,6 +99,8 @@ class ManipulationDomain:
         self._last_seeds: tuple[Scene, Seeds] | None = None
         self._loaded: SceneModel | None = None  # robot-only, holding one scene's obstacles
         self._loaded_key: str | None = None  # which scene's
+        self._built: SceneModel | None = None  # robot and a large scene, parsed together
+        self._built_key: str | None = None
         self._files_checked = False
         self.phase_seconds: dict[str, float] = dict.fromkeys(PHASES, 0.0)
         """Seconds this domain object has spent in each phase of its evaluations, summed over
@@ -227,12 +231,21 @@ class ManipulationDomain:
         """The scene's Drake objects: the model its sampling built (scenes drawn here keep
         theirs, cached), else one robot-only model per process with the scene's obstacles
         loaded into it (:func:`~toolbox.manipulation.robot.load_scene`: the robot is parsed
-        once, not per scene). A loaded model holds the last scene asked for."""
+        once, not per scene). A loaded model holds the last scene asked for. A scene of more
+        than :data:`~toolbox.manipulation.robot.ADDED_SHAPES_MAX` obstacles is parsed with the
+        robot into a model of its own instead (the last such scene's is kept)."""
         key = self._model_key(environment)
         model = self._models.get(key)
         if model is not None:
             self._models.move_to_end(key)
             return model
+        if len(environment.boxes) > ADDED_SHAPES_MAX:  # a large scene: built in one pass
+            if self._built_key != key:
+                self._built = self._built_key = None  # the last one's memory goes first
+                self._built = build_scene_model(obstacles_to_sdf(environment.boxes, visuals=False),
+                                                self.config.dense_check_step_rad, self.config.robot)
+                self._built_key = key
+            return self._built
         if self._loaded is None:
             self._loaded = build_scene_model(None, self.config.dense_check_step_rad,
                                              self.config.robot)

@@ -294,6 +294,12 @@ def build_scene_model(scene_sdf: str | None, edge_step_rad: float,
 
 #: the group of the obstacle shapes that :func:`load_scene` adds to a robot-only model
 SCENE_GROUP = "scene obstacles"
+#: the most obstacles :func:`load_scene` adds to a robot-only model; a larger scene is parsed
+#: with the robot in one pass (:func:`build_scene_model`). Each added shape updates the collision
+#: filter of every context the checker has, at a cost that grows with the shapes already there
+#: (250 shapes: seconds, 1000: minutes), while one pass costs the robot's parse once (about as
+#: much as adding 64 shapes to the MotionBenchMaker Panda)
+ADDED_SHAPES_MAX = 64
 
 
 def scene_shapes(scene_sdf: str, robot: RobotConfig = DEFAULT_ROBOT) -> list:
@@ -350,6 +356,7 @@ def resolve_arm_path(robot: RobotConfig = DEFAULT_ROBOT) -> Path:
 
 
 __all__ = [
+    "ADDED_SHAPES_MAX",
     "ARM_URL",
     "DEFAULT_ROBOT",
     "ROBOTS_DIR",

@@ -15,6 +15,7 @@ import difflib
 import math
 import numbers
 import os
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import MISSING, dataclass
 from xml.sax.saxutils import escape
@@ -283,16 +284,17 @@ def _sdf_pose_and_geometry(obstacle: Obstacle) -> tuple[str, str]:
     return pose, f"<geometry><sphere><radius>{float(obstacle.radius_m)!r}</radius></sphere></geometry>"
 
 
-def obstacles_to_sdf(obstacles: Sequence[Obstacle], model_name: str = "scene", note: str = "") -> str:
-    """A static SDFormat 1.9 model with one collision + visual per obstacle.
+def obstacles_to_sdf(obstacles: Sequence[Obstacle], model_name: str = "scene", note: str = "",
+                     visuals: bool = True) -> str:
+    """A static SDFormat 1.9 model with one collision + visual per obstacle (no visuals when
+    ``visuals`` is false: the collision checker's model needs none).
 
     Yaw-only boxes are written as ``robot.boxes_to_sdf`` writes them (6 decimals, the same
     text byte for byte); other obstacles carry a ``quat_xyzw`` pose at full precision.
     """
     if "--" in note:
         raise ValueError(f"The note of an SDFormat scene cannot contain '--'. Got {note!r}.")
-    names = [o.name for o in obstacles]
-    repeated = sorted({n for n in names if names.count(n) > 1})
+    repeated = sorted(n for n, count in Counter(o.name for o in obstacles).items() if count > 1)
     if repeated:
         raise ValueError(f"Obstacle names must be unique in an SDFormat link. Got {repeated}.")
     lines = [
@@ -308,10 +310,11 @@ def obstacles_to_sdf(obstacles: Sequence[Obstacle], model_name: str = "scene", n
         pose, geometry = _sdf_pose_and_geometry(obstacle)
         name = escape(obstacle.name, {'"': "&quot;"})
         lines.append(f'      <collision name="{name}">{pose}{geometry}</collision>')
-        lines.append(
-            f'      <visual name="{name}">{pose}{geometry}'
-            f"<material><diffuse>{_colour(obstacle.name)}</diffuse></material></visual>"
-        )
+        if visuals:
+            lines.append(
+                f'      <visual name="{name}">{pose}{geometry}'
+                f"<material><diffuse>{_colour(obstacle.name)}</diffuse></material></visual>"
+            )
     lines += ["    </link>", "  </model>", "</sdf>", ""]
     return "\n".join(lines)
 
