@@ -74,16 +74,49 @@ def configuration_problem(kin, model, q: np.ndarray) -> tuple[str, str] | None:
         clearance = model.checker.CalcRobotClearance(q, 0.0)
         d = np.asarray(clearance.distances())
         k = int(np.argmin(d)) if d.size else None
-        pair = "" if k is None else (
+        other = None if k is None else model.plant.get_body(clearance.other_indices()[k])
+        pair = "" if k is None else (  # an obstacle is the world's, whichever body holds it
             f"{model.plant.get_body(clearance.robot_indices()[k]).name()} and "
-            f"{model.plant.get_body(clearance.other_indices()[k]).name()}, {1e3 * d[k]:.1f} mm")
+            f"{other.name() if other.model_instance() == model.arm else 'world'}, {1e3 * d[k]:.1f} mm")
         return "in collision", pair
     return None
 
 
+#: how much nearer than its geometry reaches an obstacle is kept for a link (the checker's
+#: obstacles are read from SDFormat text, which rounds a yaw-only box to 6 decimals)
+NEAR_MARGIN_M = 1e-3
+
+
+def check_model(domain, scene: Scene):
+    """The checker model that answers whether the start and the goal are free: the scene's own,
+    or, for a scene of more than :data:`~toolbox.manipulation.robot.ADDED_SHAPES_MAX`
+    obstacles, one with only the obstacles that may touch the robot at the start or the goal.
+    Every other obstacle lies farther from each link's origin than any of the link's collision
+    geometry reaches (the certifier's bound on it), so the answers (in collision or not, which
+    bodies, how deep) are those of the whole scene, for a model of a few obstacles."""
+    import dataclasses
+
+    from toolbox.manipulation.certify import arm_motion_bound
+    from toolbox.manipulation.obstacles import signed_distance
+    from toolbox.manipulation.robot import ADDED_SHAPES_MAX
+
+    if len(scene.boxes) <= ADDED_SHAPES_MAX:
+        return domain.scene_model(scene)
+    kin = domain._kin
+    reach = np.full(kin.n_joints + 1, -np.inf)  # per link: how far its geometry reaches
+    for link, points, radius in arm_motion_bound(domain.config.robot).support:
+        reach[link] = max(reach[link], float(np.linalg.norm(points, axis=1).max()) + radius)
+    links = np.flatnonzero(np.isfinite(reach))
+    poses = kin.link_poses(np.stack([scene.q_start, scene.q_goal]))
+    d = signed_distance(poses[:, links][..., :3, 3], scene.obstacle_set())[0]  # (2, links, obstacles)
+    near = np.any(d <= reach[links][None, :, None] + NEAR_MARGIN_M, axis=(0, 1))
+    return domain.scene_model(dataclasses.replace(
+        scene, boxes=tuple(b for b, keep in zip(scene.boxes, near) if keep)))
+
+
 def _checked(domain, scene: Scene) -> Scene:
     """``scene`` once its start and goal are inside the joint limits and collision-free."""
-    model = domain.scene_model(scene)
+    model = check_model(domain, scene)
     for name, q in (("start", scene.q_start), ("goal", scene.q_goal)):
         problem = configuration_problem(domain._kin, model, q)
         if problem is not None:
@@ -147,4 +180,4 @@ def record_query(domain, scene: Scene, result, path: str | Path) -> Path:
     return record_episode(episode, path)
 
 
-__all__ = ["configuration_problem", "diagram_scene", "query_scene", "record_query"]
+__all__ = ["check_model", "configuration_problem", "diagram_scene", "query_scene", "record_query"]

@@ -71,11 +71,11 @@ def scene_of_file(path: str, split: str, index: int, q_start, q_goal, kin, robot
 def checked_scene(domain, source: SceneFiles, split: str, index: int) -> Scene:
     """:func:`file_scene` once its start and goal are inside the limits and collision-free
     (the check of ``toolbox.plan``'s queries), else a :class:`ConfigError` at their key."""
-    from toolbox.manipulation.queries import configuration_problem
+    from toolbox.manipulation.queries import check_model, configuration_problem
 
     kin = domain._kin
     scene = file_scene(source, split, index, kin, domain.config.robot)
-    model = domain.scene_model(scene)
+    model = check_model(domain, scene)
     for key in ("start_rad", "goal_rad"):
         q, loc = _configuration(source, split, index, key, kin.n_joints)
         problem = configuration_problem(kin, model, q)
