@@ -231,3 +231,19 @@ def test_the_command_line_selects_in_a_1000_primitive_scene_and_refuses_a_hostil
     assert failed.returncode == 2 and failed.stdout == ""
     assert failed.stderr.count("\n") == 1 and failed.stderr.startswith(f"{hostile}:12:24: ")
     assert "Warning" not in failed.stderr
+
+
+def test_the_certifier_keeps_no_scene_model_alive(tmp_path, domain):
+    """A large scene's model is freed once its scene is done with, certified or not."""
+    import gc
+    import weakref
+
+    from toolbox.manipulation.certify import Certifier
+
+    scene = _problem_scene(domain, write_scene(tmp_path / "scene.yaml", 80), _request_file(tmp_path))
+    model = robot.build_scene_model(obstacles_to_sdf(scene.boxes, visuals=False), domain.config.dense_check_step_rad)
+    Certifier(model, domain.config.certification)
+    plant = weakref.ref(model.plant)
+    del model
+    gc.collect()
+    assert plant() is None

@@ -34,6 +34,7 @@ limits are a box, so a straight edge between two points inside stays inside).
 from __future__ import annotations
 
 import functools
+import weakref
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -174,18 +175,19 @@ _TABLES: dict[int, tuple] = {}
 def _pair_tables(model: SceneModel) -> tuple[dict, np.ndarray, dict]:
     """Per scene model (cached while it lives): body index -> link, the bound's coefficient
     rows per pair kind (environment link k -> row k; self pair a < b -> row n+1 + (n+1)a + b),
-    and a cache of the kinds of body pairs met so far."""
+    and a cache of the kinds of body pairs met so far. The plant is held weakly: a large
+    scene's model is freed when its scene is done with."""
     key = id(model.plant)
     entry = _TABLES.get(key)
-    if entry is None or entry[0] is not model.plant:
+    if entry is None or entry[0]() is not model.plant:
         bound = arm_motion_bound(model.robot)
         plant, kin = model.plant, arm_kinematics(model.robot)
         link = {int(plant.GetBodyByName(name, model.arm).index()): k
                 for k, names in enumerate(kin.link_bodies) for name in names}
         W = np.concatenate([bound.env, bound.self_pairs.reshape(-1, kin.n_joints)])
-        entry = (plant, link, W, {})
+        entry = (weakref.ref(plant), link, W, {})
         _TABLES[key] = entry
-        while len(_TABLES) > 16:  # keeps a few scenes' plants alive, no more
+        while len(_TABLES) > 16:
             _TABLES.pop(next(iter(_TABLES)))
     return entry[1], entry[2], entry[3]
 
