@@ -4,8 +4,9 @@
 plain data (dicts with string keys, lists, scalars), or raises
 :class:`~toolbox.scenario.ScenarioError` with one line ``FILE:LINE:COL: key: problem``:
 
-* only regular files of at most :data:`MAX_FILE_BYTES` are read, with ``O_NONBLOCK`` (a FIFO
-  cannot block; a symlink loop, a directory or a device is an error at 1:1);
+* only regular files of at most :data:`MAX_FILE_BYTES` are read
+  (:func:`toolbox.safe_files.read_bytes`: a FIFO cannot block; a symlink loop, a directory or
+  a device is an error at 1:1);
 * the composer stops at :data:`MAX_DEPTH` levels of nesting and :data:`MAX_NODES` nodes, so
   deep nesting is no ``RecursionError``;
 * aliases are expanded at every use while the data is built, within :data:`MAX_NODES` values
@@ -22,14 +23,13 @@ one line, and its text cut; :func:`shown` cuts an echoed value at :data:`MAX_SHO
 
 from __future__ import annotations
 
-import os
 import re
-import stat
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from toolbox.safe_files import FileProblem, read_bytes
 from toolbox.scenario import ScenarioError
 
 MAX_FILE_BYTES = 1 << 20
@@ -44,14 +44,12 @@ MAX_LINE = 400
 _PLAIN_TAGS = {f"tag:yaml.org,2002:{t}" for t in
                ("str", "int", "float", "bool", "null", "timestamp", "seq", "map")}
 _MERGE_TAG = "tag:yaml.org,2002:merge"
-_FILE_KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"),
-               (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
-               (stat.S_ISSOCK, "a socket"))
 
 
-def read_yaml(path: Path) -> tuple[yaml.Node | None, Any]:
-    """The root node and plain data of a scenario file; ``(None, None)`` for an empty one."""
-    text = _read_text(path)
+def read_yaml(path: Path, what: str = "scenario file") -> tuple[yaml.Node | None, Any]:
+    """The root node and plain data of a scenario file (or another YAML file, named ``what``
+    in messages); ``(None, None)`` for an empty one."""
+    text = _read_text(path, what)
     loader = None
     try:
         loader = _Loader(text)  # the reader rejects control characters here
@@ -106,26 +104,12 @@ def _where(path: Path, mark) -> str:
     return f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else f"{path}:1:1"
 
 
-def _read_text(path: Path) -> str:
-    where = f"{path}:1:1"
+def _read_text(path: Path, what: str) -> str:
+    hint = "; a scenario is a small text file" if what == "scenario file" else ""
     try:
-        mode = os.stat(path).st_mode
-        if stat.S_ISREG(mode):
-            fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
-            with os.fdopen(fd, "rb") as file:
-                mode = os.fstat(file.fileno()).st_mode  # the file opened, not the one stat saw
-                raw = file.read(MAX_FILE_BYTES + 1) if stat.S_ISREG(mode) else b""
-    except FileNotFoundError:
-        raise ScenarioError(line(where, "scenario file not found")) from None
-    except (OSError, ValueError) as exc:  # permissions, a symlink loop, a NUL in the name
-        reason = getattr(exc, "strerror", None) or exc
-        raise ScenarioError(line(where, f"cannot read scenario file ({reason})")) from None
-    if not stat.S_ISREG(mode):
-        kind = next((name for test, name in _FILE_KINDS if test(mode)), "a special file")
-        raise ScenarioError(line(where, f"cannot read scenario file: it is {kind}, not a regular file"))
-    if len(raw) > MAX_FILE_BYTES:
-        raise ScenarioError(line(where, f"scenario file is larger than {MAX_FILE_BYTES} bytes (1 MiB); "
-                                        "a scenario is a small text file"))
+        raw = read_bytes(path, MAX_FILE_BYTES, what, hint)
+    except FileProblem as exc:
+        raise ScenarioError(line(f"{path}:1:1", exc.message)) from None
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -16,8 +16,6 @@ it has one), which the README's field reference prints. Domain sections
 
 from __future__ import annotations
 
-import os
-import stat
 import types
 import typing
 import warnings
@@ -25,6 +23,8 @@ from pathlib import Path
 from typing import Annotated, Union
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationInfo
+
+from toolbox.safe_files import MAX_REFERENCED_FILE_BYTES, FileProblem, check_regular_file
 
 
 class StrictModel(BaseModel):
@@ -44,22 +44,27 @@ def check_files(info: ValidationInfo) -> bool:
 
 
 def _existing_file(value: str, info: ValidationInfo) -> str:
-    """Resolve ``value`` against the scenario file's folder and require a regular file there."""
+    """Resolve ``value`` against the scenario file's folder and require a regular file there of
+    at most :data:`~toolbox.safe_files.MAX_REFERENCED_FILE_BYTES` (readers of a kind of file
+    may allow less)."""
     base = (info.context or {}).get("base_dir")
     try:
         path = Path(value) if Path(value).is_absolute() or base is None else Path(base) / value
-        mode = os.stat(path).st_mode
-    except FileNotFoundError:
-        raise ValueError(f"file not found: {path}") from None
-    except (OSError, ValueError) as error:  # a symlink loop, a name too long, a NUL in it
+        check_regular_file(path, MAX_REFERENCED_FILE_BYTES)
+        return str(path.resolve())
+    except FileProblem as problem:
+        if problem.missing:
+            raise ValueError(f"file not found: {path}") from None
+        if problem.kind is not None:
+            raise ValueError(f"not a regular file: {path} (it is {problem.kind})") from None
+        raise ValueError(str(problem)) from None
+    except (OSError, ValueError) as error:  # a name too long, a NUL in it
         raise ValueError(f"cannot read {value!r}: {getattr(error, 'strerror', None) or error}") from None
-    if not stat.S_ISREG(mode):
-        raise ValueError(f"not a regular file: {path}")
-    return str(path.resolve())
 
 
 ExistingFile = Annotated[str, AfterValidator(_existing_file)]
-"""A path to a regular file that must exist; relative paths are relative to the scenario file."""
+"""A path to a regular file that must exist (of at most 256 MiB); relative paths are relative to
+the scenario file."""
 
 
 def png_size(path: str) -> tuple[int, int]:
