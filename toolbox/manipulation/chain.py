@@ -171,7 +171,12 @@ def _spherized(robot: RobotConfig, chain: Chain):
     diagram."""
     other = robot.model_copy(update={"model": robot.collision_spheres, "collision_spheres": None,
                                      "srdf": None})
-    diagram, arm = build_robot_diagram(None, other)
+    try:
+        diagram, arm = build_robot_diagram(None, other)
+    except ConfigError as error:  # about the spherized model's file, not the robot's model
+        if error.loc != ("robot", "model"):
+            raise
+        raise ConfigError(("robot", "collision_spheres"), str(error)) from None
     twin = Chain(diagram.plant(), arm, other)
     if [j.name() for j in twin.joints] != [j.name() for j in chain.joints] or not all(
             np.allclose(twin.parent_pose(i), chain.parent_pose(i), atol=1e-9)

@@ -33,8 +33,12 @@ def convex_from_mesh(name: str, file: str, scale=(1.0, 1.0, 1.0), center_m=(0.0,
     """The :class:`~toolbox.manipulation.shapes.Convex` obstacle of a mesh file (OBJ; the
     formats Drake computes a convex hull of): the vertices of Drake's own hull of it, so the
     numpy distance and the collision checker measure the same polytope. ``ValueError`` naming
-    the file when Drake cannot read it."""
+    the file when it is not a regular file of at most 64 MiB or Drake cannot read it."""
+    from toolbox.manipulation.model_files import MAX_MESH_BYTES
+    from toolbox.safe_files import check_regular_file
+
     scale = tuple(float(v) for v in (scale if np.ndim(scale) else (scale,) * 3))
+    check_regular_file(file, MAX_MESH_BYTES, "mesh file")  # before Drake reads it
     try:
         hull = MeshShape(str(file), np.array(scale)).GetConvexHull()
     except RuntimeError as error:
@@ -102,20 +106,23 @@ def scene_file_obstacles(path: str, packages: tuple[tuple[str, str], ...] = ()) 
 
     ``packages``: (name, folder or package.xml) pairs for its ``package://`` URLs (the
     shipped ``toolbox_robots`` is known too). ``ValueError`` with Drake's first line when the
-    file does not parse; :class:`UnsupportedGeometry` for a shape with no obstacle kind.
+    file does not parse, or it or a file it names is not a regular file of bounded size
+    (:func:`~toolbox.manipulation.model_files.check_model_files`); :class:`UnsupportedGeometry`
+    for a shape with no obstacle kind.
     """
-    from toolbox.manipulation.robot import add_packages
+    from toolbox.manipulation.model_files import check_model_files, package_folders
+    from toolbox.manipulation.robot import _first_line, add_packages
 
     builder = RobotDiagramBuilder(time_step=0.0)
     parser = builder.parser()
-    add_packages(parser.package_map(), dict(packages))
+    add_packages(parser.package_map(), dict(packages), loc=("scenes", "packages"))
+    check_model_files(path, package_folders(dict(packages)), "scene file")  # before Drake reads them
     parser.SetAutoRenaming(True)
     try:
         parser.AddModels(path)
         builder.plant().Finalize()
     except RuntimeError as error:  # Drake's parser reports a bad file as RuntimeError
-        first = str(error).strip().splitlines()[0] if str(error).strip() else "cannot parse"
-        raise ValueError(f"{path}: Drake cannot parse it: {first}") from None
+        raise ValueError(f"{path}: Drake cannot parse it: {_first_line(error)}") from None
     diagram = builder.Build()
     return proximity_obstacles(diagram, diagram.CreateDefaultContext())
 

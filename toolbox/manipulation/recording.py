@@ -25,10 +25,12 @@ from pydrake.geometry import (GeometryInstance, IllustrationProperties, Mesh, Me
                               MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role)
 from pydrake.planning import RobotDiagramBuilder
 
+from toolbox.manipulation.model_files import MAX_MESH_BYTES
 from toolbox.manipulation.obstacles import Box, Convex, Cylinder
 from toolbox.manipulation.robot import DEFAULT_ROBOT, add_arm_and_scene, arm_kinematics
 from toolbox.manipulation.robot_config import RobotConfig
 from toolbox.report.meshcat import RED, Canvas, CameraView, Colour, Key, fit_distance, overlay
+from toolbox.safe_files import FileProblem, check_regular_file, read_bytes
 
 LIBRARY: Colour = (0.35, 0.45, 0.75, 0.45)
 STRAIGHT: Colour = (0.05, 0.05, 0.05, 1.0)
@@ -266,21 +268,35 @@ def _show(episode: Episode, animate: bool) -> tuple[Canvas, str]:
 
 
 def _names_missing_texture(obj: Path) -> bool:
-    """Whether an OBJ file's material library names a texture file that is not there."""
+    """Whether an OBJ file's material library, or a texture it names, is not there or is not a
+    regular file of at most ``MAX_MESH_BYTES`` (Meshcat would read it as it is)."""
     try:
-        lines = obj.read_text(errors="replace").splitlines()
-    except OSError:
-        return False
+        lines = _text(obj).splitlines()
+    except FileProblem:
+        return False  # the model's build checked its meshes; this one changed since
     for line in lines:
         if line.startswith("mtllib "):
             mtl = obj.parent / line.split(None, 1)[1].strip()
-            if not mtl.is_file():
-                continue  # no materials at all: meshcat draws the geometry's own colour
-            for entry in mtl.read_text(errors="replace").splitlines():
+            try:
+                entries = _text(mtl, "material file").splitlines()
+            except FileProblem as problem:
+                if problem.missing:
+                    continue  # no materials at all: meshcat draws the geometry's own colour
+                return True
+            for entry in entries:
                 words = entry.split()
-                if words and words[0].startswith("map_") and not (mtl.parent / words[-1]).is_file():
-                    return True
+                if words and words[0].startswith("map_"):
+                    try:
+                        check_regular_file(mtl.parent / words[-1], MAX_MESH_BYTES, "texture")
+                    except FileProblem:
+                        return True
     return False
+
+
+def _text(path: Path, what: str = "mesh file") -> str:
+    """A mesh's or material's text, as ``read_text(errors="replace")`` reads it, within bounds."""
+    text = read_bytes(path, MAX_MESH_BYTES, what).decode("utf-8", "replace")
+    return text.replace("\r\n", "\n").replace("\r", "\n")
 
 
 def _without_missing_textures(plant, scene_graph, arm, folder: Path) -> None:
@@ -299,7 +315,7 @@ def _without_missing_textures(plant, scene_graph, arm, folder: Path) -> None:
             if not _names_missing_texture(path):
                 continue
             copy = folder / f"{geometry.get_value()}_{path.name}"
-            copy.write_text("".join(line for line in path.read_text(errors="replace").splitlines(True)
+            copy.write_text("".join(line for line in _text(path).splitlines(True)
                                     if not line.startswith(("mtllib ", "usemtl "))))
             colour = inspector.GetIllustrationProperties(geometry).GetPropertyOrDefault(
                 "phong", "diffuse", Rgba(0.9, 0.9, 0.9, 1.0))

@@ -34,7 +34,9 @@ from pydrake.planning import (
 from pydrake.systems.framework import Context
 
 from toolbox.domain import ConfigError
+from toolbox.manipulation.model_files import MAX_PACKAGE_XML_BYTES, check_robot_files
 from toolbox.manipulation.robot_config import RobotConfig
+from toolbox.safe_files import FileProblem, check_folder, check_regular_file
 
 # Drake logs an INFO line per collision checker; keep its warnings and errors only.
 logging.getLogger("drake").setLevel(logging.WARNING)
@@ -73,17 +75,32 @@ def add_toolbox_packages(package_map: PackageMap) -> PackageMap:
     return package_map
 
 
-def add_packages(package_map: PackageMap, packages: dict[str, str]) -> PackageMap:
+def add_packages(package_map: PackageMap, packages: dict[str, str],
+                 loc: tuple = ("robot", "packages")) -> PackageMap:
     """``package_map`` with ``toolbox_robots`` and ``packages`` (NAME -> a folder, or its
-    ``package.xml``, as a path or ``dataset://`` URL)."""
+    ``package.xml``, as a path or ``dataset://`` URL). A package that is neither, or that Drake
+    refuses, is a :class:`ConfigError` at ``loc + (NAME,)``."""
     add_toolbox_packages(package_map)
     for name, reference in packages.items():
         path = resolve_reference(reference)
-        if path.is_file():
-            package_map.AddPackageXml(str(path))
-        elif not package_map.Contains(name):
-            package_map.Add(name, str(path))
+        try:
+            if path.is_file():
+                check_regular_file(path, MAX_PACKAGE_XML_BYTES, "package.xml")
+                package_map.AddPackageXml(str(path))
+            elif not package_map.Contains(name):
+                check_folder(path, "package folder")
+                package_map.Add(name, str(path))
+        except FileProblem as problem:
+            raise ConfigError((*loc, name), str(problem)) from None
+        except RuntimeError as error:  # Drake's PackageMap refuses it (a bad package.xml, ...)
+            raise ConfigError((*loc, name), f"{reference}: {_first_line(error)}") from None
     return package_map
+
+
+def _first_line(error: Exception) -> str:
+    """The first line of Drake's message."""
+    text = str(error).strip()
+    return text.splitlines()[0] if text else type(error).__name__
 
 
 def robot_package_map(package_map: PackageMap, robot: RobotConfig) -> PackageMap:
@@ -113,8 +130,7 @@ def _parse(parser: Parser, reference: str) -> list[ModelInstanceIndex]:
         else:
             models = parser.AddModels(str(resolve_reference(reference)))
     except RuntimeError as error:  # Drake's parser reports a bad file as RuntimeError
-        first = str(error).strip().splitlines()[0] if str(error).strip() else "cannot parse"
-        raise ConfigError(("robot", "model"), f"{reference}: {first}") from None
+        raise ConfigError(("robot", "model"), f"{reference}: {_first_line(error)}") from None
     finally:
         drake_log.setLevel(level)
     _PARSED.add(reference)
@@ -139,8 +155,13 @@ def _movable_joints(plant: MultibodyPlant, arm: ModelInstanceIndex) -> list:
 
 def add_robot(plant: MultibodyPlant, robot: RobotConfig = DEFAULT_ROBOT) -> ModelInstanceIndex:
     """Parse the robot into an unfinalized ``plant``, weld its base, weld the joints it does
-    not plan at their held positions and apply the limit overrides."""
-    models = _parse(make_parser(plant, robot), robot.model)
+    not plan at their held positions and apply the limit overrides. The model file and the
+    files it names are checked (kinds and sizes) before Drake reads them."""
+    parser = make_parser(plant, robot)  # checks the packages
+    problem = check_robot_files(robot, ("model",))
+    if problem is not None:
+        raise ConfigError(("robot", problem[0]), problem[1])
+    models = _parse(parser, robot.model)
     arm = models[0]
     if robot.base_link is not None and not plant.HasBodyNamed(robot.base_link, arm):
         raise ConfigError(("robot", "base_link"), f"no body {robot.base_link!r} in {robot.model}")

@@ -18,9 +18,9 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import AfterValidator, BeforeValidator, Field, ValidationInfo
+from pydantic import AfterValidator, BeforeValidator, Field, ValidationInfo, model_validator
 
-from toolbox.schema import StrictModel
+from toolbox.schema import StrictModel, check_files
 
 DEFAULT_MODEL = "package://toolbox_robots/toolbox_iiwa14/urdf/iiwa14_primitive.urdf"
 URL_SCHEMES = ("package://", "dataset://")
@@ -44,19 +44,43 @@ def _file_reference(value: str, info: ValidationInfo) -> str:
 
 def _folder_reference(value: str, info: ValidationInfo) -> str:
     """Like a file reference, but a folder (or a ``package.xml``) is expected."""
+    return _folder(value, info, package_xml=True)
+
+
+def _plain_folder_reference(value: str, info: ValidationInfo) -> str:
+    """Like a file reference, but a folder (of a bounded number of entries) is expected."""
+    return _folder(value, info, package_xml=False)
+
+
+def _folder(value: str, info: ValidationInfo, package_xml: bool) -> str:
     from pathlib import Path
+
+    from toolbox.manipulation.model_files import MAX_PACKAGE_XML_BYTES
+    from toolbox.safe_files import FileProblem, check_regular_file, list_folder
 
     if value.startswith(URL_SCHEMES):
         return value
     base = (info.context or {}).get("base_dir")
     path = Path(value) if Path(value).is_absolute() or base is None else Path(base) / value
-    if not path.exists():
-        raise ValueError(f"folder not found: {path}")
+    try:
+        list_folder(path)
+    except FileProblem as problem:
+        if problem.missing:
+            raise ValueError(f"folder not found: {path}") from None
+        if problem.kind is None:  # unreadable, or too many entries
+            raise ValueError(str(problem)) from None
+        if problem.kind != "a regular file" or not package_xml:
+            raise ValueError(f"not a folder: {path} (it is {problem.kind})") from None
+        try:
+            check_regular_file(path, MAX_PACKAGE_XML_BYTES, "package.xml")
+        except FileProblem as problem:
+            raise ValueError(str(problem)) from None
     return str(path.resolve())
 
 
 FileReference = Annotated[str, AfterValidator(_file_reference)]
 FolderReference = Annotated[str, AfterValidator(_folder_reference)]
+PlainFolderReference = Annotated[str, AfterValidator(_plain_folder_reference)]
 Floats = Annotated[tuple[float, ...], BeforeValidator(_list_to_tuple)]
 Names = Annotated[tuple[str, ...], BeforeValidator(_list_to_tuple)]
 Pose6 = Annotated[tuple[float, float, float, float, float, float], BeforeValidator(_list_to_tuple)]
@@ -79,6 +103,18 @@ class RobotConfig(StrictModel):
     position_upper_rad: Floats | None = Field(default=None, description="Upper position limits of the planned joints, overriding the model's.")
     velocity_limits_rad_s: Floats | None = Field(default=None, description="Velocity limits of the planned joints (TOPPRA), overriding the model's.")
     acceleration_limits_rad_s2: Floats | None = Field(default=None, description="Acceleration limits of the planned joints (TOPPRA), overriding the model's (postprocess.acceleration_limit_rad_s2 fills in where both are missing).")
+
+    @model_validator(mode="after")
+    def _model_files_readable(self, info: ValidationInfo) -> RobotConfig:
+        """As a scenario file loads: the model files and every file they name are regular
+        files of bounded size (:mod:`toolbox.manipulation.model_files`)."""
+        if check_files(info):
+            from toolbox.manipulation.model_files import check_robot_files
+
+            problem = check_robot_files(self)
+            if problem is not None:
+                raise ValueError(f"{problem[0]}: {problem[1]}")
+        return self
 
     def is_default(self) -> bool:
         """Whether this is the shipped iiwa14 as the toolbox ships it."""

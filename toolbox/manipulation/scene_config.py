@@ -12,10 +12,10 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BeforeValidator, Field, model_validator
+from pydantic import BeforeValidator, Field, ValidationInfo, model_validator
 
-from toolbox.manipulation.robot_config import FolderReference
-from toolbox.schema import ExistingFile, StrictModel
+from toolbox.manipulation.robot_config import FolderReference, PlainFolderReference
+from toolbox.schema import ExistingFile, StrictModel, check_files
 
 MBM_FAMILIES = ("bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage",
                 "table_pick", "table_under_pick")
@@ -43,7 +43,7 @@ class MoveItProblems(StrictModel):
     """
 
     kind: Literal["moveit_problems"] = "moveit_problems"
-    problems: FolderReference = Field(default="dataset://motionbenchmaker/panda/problems", description="Folder with one sub-folder of problem files per family: a path or dataset:// URL.")
+    problems: PlainFolderReference = Field(default="dataset://motionbenchmaker/panda/problems", description="Folder with one sub-folder of problem files per family: a path or dataset:// URL.")
     train_families: Names = Field(default=MBM_FAMILIES, description="Families whose problems train.")
     test_families: Names = Field(default=MBM_FAMILIES, description="Families whose problems test.")
     train_fraction: float = Field(default=0.5, gt=0.0, lt=1.0, description="Share of a family's problems that train when the family is in both lists.")
@@ -100,6 +100,27 @@ class SceneFiles(StrictModel):
                     if getattr(entry, key) is None and getattr(self, key) is None:
                         raise ValueError(f"{split}.{i}: no {key}: give scenes.{key} for every "
                                          f"entry, or {key} in this entry")
+        return self
+
+    @model_validator(mode="after")
+    def _scene_files_readable(self, info: ValidationInfo) -> SceneFiles:
+        """As a scenario file loads: every scene file and every file it names is a regular
+        file of bounded size (:mod:`toolbox.manipulation.model_files`)."""
+        if not check_files(info):
+            return self
+        from toolbox.manipulation.model_files import check_model_files, package_folders
+        from toolbox.safe_files import FileProblem
+
+        try:
+            folders = package_folders(self.packages)
+        except FileProblem as problem:
+            raise ValueError(f"packages: {problem}") from None
+        for split in ("train", "test"):
+            for i, entry in enumerate(getattr(self, split)):
+                try:
+                    check_model_files(entry.file, folders, "scene file")
+                except FileProblem as problem:
+                    raise ValueError(f"{split}.{i}.file: {problem}") from None
         return self
 
 

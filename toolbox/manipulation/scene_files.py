@@ -48,6 +48,8 @@ def file_scene(source: SceneFiles, split: str, index: int, kin, robot) -> Scene:
     try:
         return scene_of_file(entries[index].file, split, index, q_start, q_goal, kin, robot,
                              tuple(sorted(source.packages.items())))
+    except ConfigError:  # located already (a package of scenes.packages)
+        raise
     except ValueError as error:
         raise ConfigError(("scenes", split, index), str(error)) from None
 

@@ -6,6 +6,7 @@ import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 from toolbox.domain import ConfigError
+from toolbox.safe_files import FileProblem, read_bytes
 
 MAX_SRDF_BYTES = 4 * 1024 * 1024
 
@@ -13,10 +14,12 @@ MAX_SRDF_BYTES = 4 * 1024 * 1024
 def disabled_pairs(path: Path) -> list[tuple[str, str]]:
     """The link pairs whose collisions the SRDF disables, in file order."""
     path = Path(path)
-    if path.stat().st_size > MAX_SRDF_BYTES:
-        raise ConfigError(("robot", "srdf"), f"{path}: larger than {MAX_SRDF_BYTES} bytes")
     try:
-        root = ElementTree.parse(path).getroot()  # the stdlib parser expands no external entities
+        data = read_bytes(path, MAX_SRDF_BYTES, "SRDF file")
+    except FileProblem as problem:
+        raise ConfigError(("robot", "srdf"), str(problem)) from None
+    try:
+        root = ElementTree.fromstring(data)  # the stdlib parser expands no external entities
     except ElementTree.ParseError as error:
         line, column = error.position
         raise ConfigError(("robot", "srdf"), f"{path}:{line}:{column + 1}: {error}") from None
