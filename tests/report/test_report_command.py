@@ -7,7 +7,7 @@ from toolbox.report.__main__ import main
 
 @pytest.mark.parametrize("make, message", [
     (lambda d: None, "results.json: not found"),
-    (lambda d: (d / "results.json").mkdir(), "cannot be read (Is a directory)"),
+    (lambda d: (d / "results.json").mkdir(), "cannot read results file: it is a directory, not a regular file"),
     (lambda d: (d / "results.json").write_bytes(b"\xff\xfe"), "not UTF-8 text (byte 0)"),
     (lambda d: (d / "results.json").write_text("{"), "results.json:1:2: not valid JSON"),
     (lambda d: (d / "results.json").write_text("[]"), "the top level is not an object"),

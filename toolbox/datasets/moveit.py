@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from toolbox.safe_files import FileProblem, list_folder
 from toolbox.scenario import ScenarioError
 from toolbox.scenario_yaml import dotted, line, read_yaml, shown
 
@@ -156,12 +157,18 @@ class ProblemFiles:
 def family_files(folder) -> list[ProblemFiles]:
     """The ``sceneNNNN.yaml`` + ``requestNNNN.yaml`` pairs of ``folder``, by index, unread."""
     folder = Path(folder)
-    if not folder.is_dir():
-        raise ProblemError(line(f"{folder}:1:1", "not a folder of sceneNNNN.yaml and requestNNNN.yaml files"))
+    try:
+        names = list_folder(folder, "problem folder")
+    except FileProblem as problem:
+        message = "not a folder of sceneNNNN.yaml and requestNNNN.yaml files" + (
+            f" ({problem.kind})" if problem.kind else "")
+        if problem.kind is None and not problem.missing:  # unreadable, or too many entries
+            message = problem.message
+        raise ProblemError(line(f"{folder}:1:1", message)) from None
     numbered: dict[str, dict[str, Path]] = {"scene": {}, "request": {}}
-    for path in folder.iterdir():
-        if match := _NUMBERED.fullmatch(path.name):
-            numbered[match[1]][match[2]] = path
+    for name in names:
+        if match := _NUMBERED.fullmatch(name):
+            numbered[match[1]][match[2]] = folder / name
     scenes, requests = numbered["scene"], numbered["request"]
     if not scenes:
         raise ProblemError(line(f"{folder}:1:1", "no sceneNNNN.yaml files in this folder"))

@@ -19,14 +19,14 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BeforeValidator, Field, field_validator, model_validator
+from pydantic import BeforeValidator, Field, ValidationInfo, field_validator, model_validator
 
 from toolbox.manipulation.evaluation_config import (CertificationConfig, FallbackConfig, FeatureConfig,
                                                    PostprocessConfig)
 from toolbox.manipulation.fixed_obstacles import FixedObstacles, repeated_name, support_problem
 from toolbox.manipulation.robot_config import RobotConfig
 from toolbox.manipulation.scene_config import SceneSource
-from toolbox.schema import ExistingFile, StrictModel
+from toolbox.schema import ExistingFile, StrictModel, check_files
 
 
 def _list_to_tuple(value: object) -> object:
@@ -246,6 +246,17 @@ class SeedLibraryConfig(StrictModel):
         if self.n_left + self.n_right + self.n_direct < 1 and self.library_file is None:
             raise ValueError("seeds: n_left + n_right + n_direct must be >= 1, or name a library_file")
         return self
+
+    @field_validator("library_file")
+    @classmethod
+    def _library_readable(cls, path: str | None, info: ValidationInfo) -> str | None:
+        """As a scenario file loads: a regular file of bounded size holding a library's JSON
+        (its joints are checked against the robot's when the domain is built)."""
+        if path is not None and check_files(info):
+            from toolbox.manipulation.data_library import read_library
+
+            read_library(path)
+        return path
 
     @field_validator("goal_approach_axis")
     @classmethod

@@ -81,17 +81,20 @@ def _scene_files_by_content(scenes: dict) -> None:
                 entry["file"] = _digest([json.dumps(shapes, sort_keys=True).encode()])
     elif scenes["kind"] == "moveit_problems" and not scenes["problems"].startswith("dataset://"):
         from toolbox.datasets import family_files
+        from toolbox.safe_files import read_bytes
+        from toolbox.scenario_yaml import MAX_FILE_BYTES
 
         folder = Path(scenes["problems"])
         chunks = []
         for family in sorted({*scenes["train_families"], *scenes["test_families"]}):
             try:
                 listed = family_files(folder / family)
-            except ValueError:
+                for files in listed:
+                    for path in (files.scene_file, files.request_file):
+                        chunks += [f"{family}/{path.name}".encode(),
+                                   read_bytes(path, MAX_FILE_BYTES, "problem file")]
+            except ValueError:  # the problem's reader says what is wrong when it is read
                 return
-            for files in listed:
-                for path in (files.scene_file, files.request_file):
-                    chunks += [f"{family}/{path.name}".encode(), path.read_bytes()]
         scenes["problems"] = _digest(chunks)
 
 
@@ -106,7 +109,10 @@ def config_for_key(manipulation) -> dict:
         _scene_files_by_content(config["scenes"])
     for entry in config["obstacles"]["fixed"]:  # a mesh by its bytes, not its place
         if entry.get("shape") == "mesh":
-            entry["file"] = _digest([Path(entry["file"]).read_bytes()])
+            from toolbox.manipulation.model_files import MAX_MESH_BYTES
+            from toolbox.safe_files import read_bytes
+
+            entry["file"] = _digest([read_bytes(entry["file"], MAX_MESH_BYTES, "mesh file")])
     for path, (switch, off) in INERT_WHILE.items():
         *parents, leaf = path
         section = _section(config, parents)

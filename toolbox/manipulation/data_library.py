@@ -32,6 +32,8 @@ import numpy as np
 
 FORMAT = "toolbox seed library"
 VERSION = 1
+MAX_LIBRARY_BYTES = 16 << 20
+"""Largest library file read (30 seeds of 5 knots for 7 joints take 20 KB)."""
 
 
 def residuals(q_start: np.ndarray, q_goal: np.ndarray, path: np.ndarray,
@@ -74,15 +76,25 @@ def save(path: Path, fractions, centres, sizes, joint_names, source: dict) -> Pa
     return atomic_write_text(path, json.dumps(doc, indent=1) + "\n")
 
 
+def read_library(path: str | Path) -> tuple[dict, bytes]:
+    """A library file's document and bytes: a regular file of at most
+    :data:`MAX_LIBRARY_BYTES`, JSON nested at most 64 levels, of this :data:`FORMAT` and
+    :data:`VERSION`; else a ``ValueError`` naming the file."""
+    from toolbox.safe_files import parse_json, read_bytes
+
+    data = read_bytes(path, MAX_LIBRARY_BYTES, "seed library file")
+    doc = parse_json(data, path, "seed library file")
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
+        raise ValueError(f"{path}: not a {FORMAT!r} file of version {VERSION}")
+    return doc, data
+
+
 def load(path: str | Path, joint_names) -> tuple[np.ndarray, np.ndarray, str]:
     """The knots' fractions, the seeds' residuals and the file's sha256; ``ValueError`` (naming
     the file) when it is not a library for these joints."""
     path = Path(path)
-    data = path.read_bytes()
+    doc, data = read_library(path)
     try:
-        doc = json.loads(data)
-        if doc.get("format") != FORMAT or doc.get("version") != VERSION:
-            raise ValueError(f"not a {FORMAT!r} file of version {VERSION}")
         fractions = np.asarray(doc["knots"], dtype=float)
         centres = np.asarray(doc["residuals_rad"], dtype=float)
         names = list(doc["joint_names"])

@@ -22,10 +22,17 @@ from toolbox.manipulation.scene_config import MoveItProblems
 from toolbox.manipulation.scenes import Scene
 
 
-def _folder(source: MoveItProblems) -> Path:
+def _folder(source: MoveItProblems) -> tuple[Path, list[str]]:
+    """The problems folder and its families (its sub-folders), listed within bounds."""
     from toolbox.manipulation.robot import resolve_reference
+    from toolbox.safe_files import FileProblem, list_folder
 
-    return resolve_reference(source.problems)
+    folder = resolve_reference(source.problems)
+    try:
+        names = list_folder(folder, "problem folder")
+    except FileProblem as problem:
+        raise ConfigError(("scenes", "problems"), str(problem)) from None
+    return folder, [name for name in names if (folder / name).is_dir()]
 
 
 @functools.cache
@@ -43,8 +50,7 @@ def _read(files):
 def split_problems(source: MoveItProblems) -> dict[str, list]:
     """The problems' files of each split, families in turn (see the module docstring); a
     problem is read when its environment is built."""
-    folder = _folder(source)
-    known = sorted(p.name for p in folder.iterdir() if p.is_dir())
+    folder, known = _folder(source)
     for key in ("train_families", "test_families"):
         for family in getattr(source, key):
             if family not in known:

@@ -53,6 +53,7 @@ from toolbox.navigation.textons import (
     TextonModel,
     WorldPatchHistogram,
 )
+from toolbox.safe_files import MAX_REFERENCED_FILE_BYTES, read_bytes
 
 __all__ = ["BUILTIN_POLICIES", "NavigationDomain", "RoverState"]
 
@@ -131,7 +132,7 @@ class NavigationDomain:
         for key in ("overhead_png", "class_map_png", "cost_map_png"):
             if key in config["map"]:  # a map file counts by its content, not where it lies
                 path = Path(config["map"][key])
-                files[key] = hashlib.sha256(path.read_bytes()).hexdigest()
+                files[key] = hashlib.sha256(read_bytes(path, MAX_REFERENCED_FILE_BYTES, "map file")).hexdigest()
                 config["map"][key] = path.name
         return {"domain": "navigation", "version": _EVALUATION_VERSION,
                 "random_seed": self.random_seed, "config": config, "files": files}

@@ -224,9 +224,14 @@ def read_png(path: str, mode: str) -> np.ndarray:
     """Read an image file as a numpy array in PIL ``mode`` ("RGB" or "L")."""
     from PIL import Image, UnidentifiedImageError
 
+    from toolbox.safe_files import MAX_REFERENCED_FILE_BYTES, FileProblem, check_regular_file
+
     try:
+        check_regular_file(path, MAX_REFERENCED_FILE_BYTES, "map file")  # no FIFO, no device
         with Image.open(Path(path)) as image:
             return np.asarray(image.convert(mode))
+    except FileProblem as error:
+        raise MapFileError(f"{path}: map file not found" if error.missing else str(error)) from None
     except FileNotFoundError as error:
         raise MapFileError(f"{path}: map file not found") from error
     except (UnidentifiedImageError, OSError, ValueError) as error:

@@ -9,7 +9,8 @@ its ``report.paper`` different from the scenario results.json recorded. Each war
 support, a quantity results.json does not carry) is printed as one line on stderr.
 
 Exit status 0 with the page's path; 2 with one line when DIR holds no readable, complete
-results file (missing, a folder, not UTF-8, not JSON, or without the keys a report needs),
+results file (missing, a folder or a FIFO, over 1 GiB, not UTF-8, not JSON, nested deeper than
+64 levels, or without the keys a report needs),
 or the located problems of a bad or foreign FILE.
 """
 
@@ -22,20 +23,26 @@ from pathlib import Path
 
 from toolbox.report.html import write_report
 from toolbox.report.paper import paper_rows, with_claims
+from toolbox.safe_files import MAX_JSON_DEPTH, FileProblem, json_depth, read_bytes
 
 REQUIRED = ("schema", "scenario", "sizes", "action_ids", "objective", "methods")
 """Top-level keys every results.json written by ``toolbox.run`` has."""
+MAX_RESULTS_BYTES = 1 << 30
+"""Largest results.json read (the paper's navigation run writes 3 MB)."""
 
 
 def _results(path: Path) -> dict:
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"{path}: not found (run `python -m toolbox.run SCENARIO.yaml` first)") from None
+        data = read_bytes(path, MAX_RESULTS_BYTES, "results file")
+        text = data.decode("utf-8")
+    except FileProblem as problem:
+        if problem.missing:
+            raise ValueError(f"{path}: not found (run `python -m toolbox.run SCENARIO.yaml` first)") from None
+        raise ValueError(str(problem)) from None
     except UnicodeDecodeError as exc:
         raise ValueError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if (depth := json_depth(data)) > MAX_JSON_DEPTH:
+        raise ValueError(f"{path}:1:1: not a toolbox results file (nested {depth} levels deep)")
     try:
         results = json.loads(text)
     except json.JSONDecodeError as exc:
