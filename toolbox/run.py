@@ -17,10 +17,15 @@ import logging
 import os
 import re
 import socket
+import sqlite3
+import stat
 import sys
+import tempfile
 from pathlib import Path
 
+from toolbox.safe_files import file_kind
 from toolbox.scenario import ScenarioError, load_scenario
+from toolbox.store import LOCK_NAME
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -52,15 +57,59 @@ def _setup_logging(out_dir: Path, verbose: bool) -> None:
     logger.addHandler(console)
 
 
+RUN_FILES = ("store.sqlite", "store.sqlite-wal", "store.sqlite-shm", LOCK_NAME, "run.log",
+             "results.json", "index.html")
+"""Files a run writes in its output folder: where they exist they must be regular files."""
+SQLITE_HEADER = b"SQLite format 3\x00"
+
+
 def _output_folder(out_dir: Path) -> str | None:
-    """Why ``out_dir`` cannot hold a run's output (None when it can); creates nothing."""
+    """Why ``out_dir`` cannot hold a run's output (None when it can); leaves nothing behind.
+
+    The nearest folder of ``out_dir`` that exists (itself or a parent) must be a folder in
+    which a folder can be created (tried: a pseudo-filesystem such as ``/proc`` or ``/sys``
+    says yes to ``access`` but refuses), and the files of an earlier run must be regular files.
+    """
     for parent in [out_dir, *out_dir.parents]:
-        if parent.exists():
-            if not parent.is_dir():
-                return f"--out {out_dir}: {parent} is a file, not a folder"
-            if not os.access(parent, os.W_OK | os.X_OK):
-                return f"--out {out_dir}: {parent} is not writable"
-            return None
+        try:
+            mode = os.stat(parent).st_mode
+        except (FileNotFoundError, NotADirectoryError):  # a file above is named below
+            continue
+        except (OSError, ValueError) as exc:
+            return f"--out {out_dir}: cannot use {parent} ({getattr(exc, 'strerror', None) or exc})"
+        if not stat.S_ISDIR(mode):
+            return f"--out {out_dir}: {parent} is {file_kind(mode)}, not a folder"
+        if not os.access(parent, os.W_OK | os.X_OK):
+            return f"--out {out_dir}: {parent} is not writable"
+        try:
+            os.rmdir(tempfile.mkdtemp(prefix=".toolbox-probe-", dir=parent))
+        except OSError as exc:
+            return f"--out {out_dir}: cannot create a folder in {parent} ({exc.strerror or exc})"
+        for name in RUN_FILES if parent == out_dir else ():
+            try:
+                mode = os.stat(out_dir / name).st_mode
+            except FileNotFoundError:
+                continue
+            except OSError as exc:
+                return f"--out {out_dir}: cannot use {out_dir / name} ({exc.strerror or exc})"
+            if not stat.S_ISREG(mode):
+                return f"--out {out_dir}: {out_dir / name} is {file_kind(mode)}, not a regular file"
+        return _store_problem(out_dir / "store.sqlite") if parent == out_dir else None
+    return None
+
+
+def _store_problem(path: Path) -> str | None:
+    """Why an earlier run's store is no SQLite database (None if there is none or it is one,
+    or it is empty, as SQLite leaves a new one); reads its first 16 bytes, writes nothing."""
+    try:
+        with open(path, "rb") as handle:
+            header = handle.read(len(SQLITE_HEADER))
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        return f"--out {path.parent}: cannot read {path} ({exc.strerror or exc})"
+    if header and header != SQLITE_HEADER:
+        return f"--out {path.parent}: {path} is not an evaluation store (not an SQLite database)"
     return None
 
 
@@ -95,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
         print(problem, file=sys.stderr)
         return 2
     from toolbox import pipeline
-    from toolbox.store import RunLock, StoreLocked
+    from toolbox.store import RunLock, Store, StoreLocked
 
     try:
         domain = pipeline.prepare(scenario)  # every check that needs the domain; writes nothing
@@ -105,8 +154,13 @@ def main(argv: list[str] | None = None) -> int:
     with contextlib.ExitStack() as held:
         try:
             held.enter_context(RunLock(out_dir))  # creates out_dir; one run per folder
+            Store(out_dir / "store.sqlite").close()  # the store opens (a new one or the last run's)
         except StoreLocked as exc:
             print(exc, file=sys.stderr)
+            return 2
+        except (OSError, sqlite3.DatabaseError) as exc:
+            reason = getattr(exc, "strerror", None) or str(exc)
+            print(f"--out {out_dir}: cannot write the run's files there ({reason})", file=sys.stderr)
             return 2
         return _run(args, scenario, domain, out_dir)
 

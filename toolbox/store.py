@@ -17,11 +17,13 @@ One run at a time writes an output folder: :class:`RunLock` holds an exclusive l
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import io
 import json
 import os
 import sqlite3
+import stat
 import threading
 import time
 from collections.abc import Collection, Iterable, Mapping
@@ -200,7 +202,12 @@ class RunLock:
             if held is not None:
                 held[1] += 1
                 return self
-            fd = os.open(key, os.O_RDWR | os.O_CREAT, 0o644)
+            if os.path.islink(self.path):  # the pid is written into the lock: never elsewhere
+                raise OSError(errno.ELOOP, "the lock file is a symbolic link", str(self.path))
+            fd = os.open(key, os.O_RDWR | os.O_CREAT | os.O_NONBLOCK | os.O_CLOEXEC, 0o644)
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                os.close(fd)
+                raise OSError(errno.EINVAL, "the lock file is not a regular file", str(self.path))
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
