@@ -14,8 +14,13 @@ import os
 from pathlib import Path
 
 from toolbox.datasets.catalog import dataset
+from toolbox.safe_files import FileProblem, copy_at_most, open_regular, read_json
 
 MANIFEST = "manifest.json"
+MAX_FILE_BYTES = 64 << 20
+"""Largest file of a dataset folder (the largest kept one is 2.3 MB)."""
+MAX_MANIFEST_BYTES = 16 << 20
+"""Largest manifest (the MotionBenchMaker one lists 2862 files in 330 KB)."""
 
 
 class DatasetError(ValueError):
@@ -49,11 +54,12 @@ def dataset_path(name: str) -> Path:
     return folder
 
 
-def file_sha256(path: Path, chunk: int = 1 << 20) -> str:
+def file_sha256(path: Path) -> str:
+    """The sha256 of a regular file of at most :data:`MAX_FILE_BYTES`
+    (:class:`~toolbox.safe_files.FileProblem` for anything else)."""
     digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        while block := handle.read(chunk):
-            digest.update(block)
+    with open_regular(path, MAX_FILE_BYTES, "dataset file") as handle:
+        copy_at_most(handle, None, MAX_FILE_BYTES, digest)
     return digest.hexdigest()
 
 
@@ -72,7 +78,7 @@ def verify(folder: Path, sha256: str | None = None) -> tuple[int, list[str]]:
     ``sha256``, if given, must be the archive the manifest says the folder came from.
     """
     try:
-        manifest = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+        manifest = read_json(folder / MANIFEST, MAX_MANIFEST_BYTES, "manifest")
         files, source = dict(manifest["files"]), dict(manifest["source"])
     except (OSError, ValueError, KeyError, TypeError) as exc:
         return 0, [f"{folder / MANIFEST}: unreadable manifest ({exc})"]
@@ -81,8 +87,14 @@ def verify(folder: Path, sha256: str | None = None) -> tuple[int, list[str]]:
         problems.append(f"made from another archive (sha256 {source.get('sha256')}, expected {sha256})")
     for rel, expected in files.items():
         path = folder / rel
-        if not path.is_file() or path.is_symlink():
+        if ".." in Path(rel).parts or Path(rel).is_absolute():
+            problems.append(f"{rel}: not a path inside the folder")
+        elif not path.is_file() or path.is_symlink():
             problems.append(f"{rel}: missing")
-        elif file_sha256(path) != expected:
-            problems.append(f"{rel}: changed (sha256 differs from the manifest)")
+        else:
+            try:
+                if file_sha256(path) != expected:
+                    problems.append(f"{rel}: changed (sha256 differs from the manifest)")
+            except FileProblem as problem:
+                problems.append(f"{rel}: {problem.message}")
     return len(files), problems

@@ -1,18 +1,25 @@
 """Fetching a dataset: download the pinned archive, verify it, keep only what is needed.
 
 :func:`fetch` is idempotent: a folder already in the cache whose manifest verifies is left
-alone. Otherwise the archive (or a local copy, ``archive=``) is checked against the sha256
-pinned in :mod:`toolbox.datasets.catalog` before anything is unpacked, the wanted members are
-copied into a temporary folder next to the target (never with ``tarfile.extract``: each
-member's name is checked and mapped to a path below the folder, links and devices are refused,
-and ``tarfile.data_filter`` is asked too where Python has it), the manifest is written last,
-and the folder is renamed into place.
+alone. Otherwise the archive (or a local copy, ``archive=``: a regular file of at most
+:data:`MAX_ARCHIVE_BYTES`, refused without opening it if it is a FIFO or a device) is copied
+into a private temporary file while its sha256 is computed, and checked against the sha256
+pinned in :mod:`toolbox.datasets.catalog` before anything is unpacked; what is unpacked is that
+verified copy. The wanted members are copied into a temporary folder next to the target (never
+with ``tarfile.extract``: each member's name is checked and mapped to a path below the folder,
+links, devices and sparse members are refused, and ``tarfile.data_filter`` is asked too where
+Python has it), within bounds counted while reading, whatever the headers say: at most
+:data:`MAX_MEMBERS` members, :data:`MAX_MEMBER_BYTES` per kept file, :data:`MAX_UNPACKED_BYTES`
+of member contents in all (archive and problem archives, kept or skipped) and
+:data:`MAX_HEADER_BYTES` per long-name or pax header. The manifest is written last and the
+folder renamed into place; a failure removes the temporary folder and file, so it leaves nothing.
 """
 
 from __future__ import annotations
 
+import bz2
 import hashlib
-import io
+import lzma
 import os
 import re
 import shutil
@@ -20,15 +27,29 @@ import sys
 import tarfile
 import tempfile
 import urllib.request
+import zlib
 from pathlib import Path, PurePosixPath
-from typing import Callable, TextIO
+from typing import BinaryIO, Callable, TextIO
 
-from toolbox.datasets.cache import MANIFEST, DatasetError, cache_root, verify, write_manifest
+from toolbox.datasets.cache import MANIFEST, MAX_FILE_BYTES, DatasetError, cache_root, verify, write_manifest
 from toolbox.datasets.catalog import Dataset, dataset
+from toolbox.safe_files import FileProblem, copy_at_most, open_regular, size_text
 
-MAX_MEMBER_BYTES = 64 << 20
+MAX_ARCHIVE_BYTES = 256 << 20
+"""Largest archive read (the pinned vamp-planner source distribution is 65 MB)."""
+MAX_MEMBER_BYTES = MAX_FILE_BYTES
 """Largest single file kept from an archive (the largest wanted one is 2.3 MB)."""
+MAX_UNPACKED_BYTES = 512 << 20
+"""Most bytes of member contents read from an archive and its problem archives together,
+kept or skipped (the pinned archive holds 123 MB, its two problem archives 10 MB)."""
+MAX_MEMBERS = 20_000
+"""Most members of an archive and its problem archives together (the pinned ones: 269, 2 x 1408)."""
+MAX_HEADER_BYTES = 1 << 20
+"""Largest GNU long-name or pax header block (tarfile reads one whole into memory)."""
 _PROBLEM = re.compile(r"problems/([A-Za-z0-9_.-]+)/([A-Za-z0-9_.-]+\.yaml)")
+_HEADER_TYPES = (tarfile.GNUTYPE_LONGNAME, tarfile.GNUTYPE_LONGLINK, tarfile.XHDTYPE, tarfile.XGLTYPE,
+                 tarfile.SOLARIS_XHDTYPE)
+_CORRUPT = (tarfile.TarError, EOFError, OSError, ValueError, zlib.error, lzma.LZMAError)
 PACKAGE_XML = """<?xml version="1.0"?>
 <!-- Written by toolbox.datasets: the URDFs here say package://meshes/..., so this folder is
      the package "meshes" (add this file to a Drake PackageMap, one robot's at a time). -->
@@ -59,49 +80,59 @@ def fetch(name: str, *, archive: Path | None = None, out: TextIO | None = None) 
         print(f"{target} does not verify ({problems[0]}{' …' if len(problems) > 1 else ''}); "
               "fetching it again", file=out)
     root.mkdir(parents=True, exist_ok=True)
-    data = _archive_bytes(entry, archive, root, out)
-    staging = Path(tempfile.mkdtemp(prefix=f".{entry.name}.", dir=root))
-    try:
-        _unpack(entry, data, staging)
-        count = write_manifest(staging, {"url": entry.url, "sha256": entry.sha256,
-                                         "license": entry.license})
-        _move_into_place(staging, target)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+    with tempfile.TemporaryFile(prefix=f".{entry.name}.", suffix=".archive", dir=root) as copy:
+        _verified_copy(entry, archive, copy, out)
+        staging = Path(tempfile.mkdtemp(prefix=f".{entry.name}.", dir=root))
+        try:
+            _unpack(entry, copy, staging)
+            count = write_manifest(staging, {"url": entry.url, "sha256": entry.sha256,
+                                             "license": entry.license})
+            _move_into_place(staging, target)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
     print(f"{entry.name}: sha256 {entry.sha256} verified; {count} files in {target}", file=out)
     return target
 
 
 # --- the archive -----------------------------------------------------------------------------
-def _archive_bytes(entry: Dataset, archive: Path | None, root: Path, out: TextIO) -> bytes:
-    """The archive's bytes, from ``archive`` or downloaded, once its sha256 is the pinned one."""
+def _verified_copy(entry: Dataset, archive: Path | None, copy: BinaryIO, out: TextIO) -> None:
+    """Copy the archive (``archive``, or downloaded) into ``copy``, rewound, once its sha256
+    is the pinned one."""
+    digest = hashlib.sha256()
     if archive is not None:
         try:
-            data = Path(archive).read_bytes()
+            with open_regular(archive, MAX_ARCHIVE_BYTES, "archive") as source:
+                size = copy_at_most(source, copy, MAX_ARCHIVE_BYTES, digest)
+        except FileProblem as problem:
+            raise DatasetError(f"{problem}; nothing was installed") from None
         except OSError as exc:
             raise DatasetError(f"{archive}: cannot read the archive ({exc.strerror or exc})") from None
+        if size > MAX_ARCHIVE_BYTES:
+            raise DatasetError(f"{archive}: archive is larger than {size_text(MAX_ARCHIVE_BYTES)}; "
+                               "nothing was installed")
         where = str(archive)
     else:
-        data, where = _download(entry, out), entry.url
-    digest = hashlib.sha256(data).hexdigest()
-    if digest != entry.sha256:
-        raise DatasetError(f"{entry.filename}: sha256 mismatch: expected {entry.sha256}, got {digest} "
-                           f"(from {where}); nothing was installed")
-    return data
+        _download(entry, out, copy, digest)
+        where = entry.url
+    if digest.hexdigest() != entry.sha256:
+        raise DatasetError(f"{entry.filename}: sha256 mismatch: expected {entry.sha256}, got "
+                           f"{digest.hexdigest()} (from {where}); nothing was installed")
+    copy.seek(0)
 
 
-def _download(entry: Dataset, out: TextIO) -> bytes:
+def _download(entry: Dataset, out: TextIO, copy: BinaryIO, digest) -> None:
     request = urllib.request.Request(entry.url, headers={"User-Agent": "toolbox.datasets"})
-    chunks, done = [], 0
+    done, limit = 0, min(2 * entry.size_bytes, MAX_ARCHIVE_BYTES)
     progress = _Progress(entry.filename, entry.size_bytes, out)
     try:
         with urllib.request.urlopen(request, timeout=60) as response:
             while block := response.read(1 << 20):
-                chunks.append(block)
                 done += len(block)
-                if done > 2 * entry.size_bytes:
-                    raise DatasetError(f"{entry.url}: more than twice the expected {entry.size_bytes} "
-                                       "bytes; stopped")
+                if done > limit:
+                    raise DatasetError(f"{entry.url}: more than the expected {entry.size_bytes} "
+                                       f"bytes (at most {limit}); stopped")
+                digest.update(block)
+                copy.write(block)
                 progress.update(done)
     except OSError as exc:  # URLError, timeouts, resets
         progress.close(done)
@@ -109,7 +140,6 @@ def _download(entry: Dataset, out: TextIO) -> bytes:
         raise DatasetError(f"{entry.url}: download failed ({reason}); try again, or download the "
                            "file yourself and pass it with --archive FILE") from None
     progress.close(done)
-    return b"".join(chunks)
 
 
 class _Progress:
@@ -136,23 +166,78 @@ class _Progress:
 
 
 # --- unpacking -------------------------------------------------------------------------------
-def _unpack(entry: Dataset, data: bytes, staging: Path) -> None:
+class _Budget:
+    """What unpacking one archive (with its problem archives) may still read and write."""
+
+    def __init__(self, label: str) -> None:
+        self.label, self.members, self.read, self.written = label, 0, 0, 0
+
+    def member(self, member: tarfile.TarInfo, label: str) -> None:
+        """Count a member and its contents (kept or skipped, both cost reading them)."""
+        self.members += 1
+        if self.members > MAX_MEMBERS:
+            raise DatasetError(f"{label}: more than {MAX_MEMBERS} archive members; refusing the archive")
+        self.read += max(member.size, 0)
+        if self.read > MAX_UNPACKED_BYTES:
+            raise DatasetError(f"{label}: refusing archive member {member.name!r}: the members hold "
+                               f"more than {size_text(MAX_UNPACKED_BYTES)} in all")
+
+    def copy(self, source: BinaryIO, path: Path, name: str, label: str) -> None:
+        """Copy a member's bytes into ``path``, counting them as they are read."""
+        limit = min(MAX_MEMBER_BYTES, MAX_UNPACKED_BYTES - self.written)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "wb") as target:
+            done = copy_at_most(source, target, limit)
+        self.written += done
+        if done > limit:
+            cap = (f"{size_text(MAX_MEMBER_BYTES)} per file" if limit == MAX_MEMBER_BYTES
+                   else f"{size_text(MAX_UNPACKED_BYTES)} in all")
+            raise DatasetError(f"{label}: refusing archive member {name!r}: more than {cap}")
+
+
+class _BoundedTarInfo(tarfile.TarInfo):
+    """A member header that refuses, before tarfile reads them, a long-name or pax block of
+    more than :data:`MAX_HEADER_BYTES` (tarfile reads one whole into memory) and sparse members
+    (whose maps tarfile reads without bound)."""
+
+    def _proc_member(self, archive):
+        if self.type == tarfile.GNUTYPE_SPARSE:
+            self._refuse_sparse()
+        if self.type in _HEADER_TYPES and self.size > MAX_HEADER_BYTES:
+            raise DatasetError(f"refusing an archive header block of {self.size} bytes (more than "
+                               f"{size_text(MAX_HEADER_BYTES)})")
+        return super()._proc_member(archive)
+
+    def _refuse_sparse(self, *args) -> None:
+        raise DatasetError(f"refusing archive member {self.name!r}: a sparse file")
+
+    # tarfile's readers of sparse maps (old GNU, and the pax formats 0.0, 0.1 and 1.0)
+    _proc_sparse = _proc_gnusparse_00 = _proc_gnusparse_01 = _proc_gnusparse_10 = _refuse_sparse
+
+
+def _open(source: BinaryIO, mode: str) -> tarfile.TarFile:
+    return tarfile.open(fileobj=source, mode=mode, tarinfo=_BoundedTarInfo)
+
+
+def _unpack(entry: Dataset, archive: BinaryIO, staging: Path) -> None:
     """Copy the wanted members of the archive into ``staging``."""
+    budget = _Budget(entry.filename)
     try:
-        with tarfile.open(fileobj=io.BytesIO(data), mode="r:*") as outer:
+        with _open(archive, "r:*") as outer:
             for member in outer:
+                budget.member(member, entry.filename)
                 rel = _relative(member.name, entry.archive_root)
                 if rel is None:
                     continue
                 keep = _destination(entry, rel)
-                if keep is None:
+                if keep is None or not _regular_member(member, entry.filename):
                     continue
-                payload = _read_member(outer, member, entry.filename)
-                if keep.name == "problems.tar.bz2":
-                    _unpack_problems(payload, staging / keep.parent, f"{entry.filename}:{member.name}")
-                else:
-                    _write(staging, keep, payload)
-    except (tarfile.TarError, EOFError, OSError, ValueError) as exc:
+                with outer.extractfile(member) as source:
+                    if keep.name == "problems.tar.bz2":
+                        _unpack_problems(source, staging / keep.parent, f"{entry.filename}:{member.name}", budget)
+                    else:
+                        budget.copy(source, _path(staging, keep), member.name, entry.filename)
+    except _CORRUPT as exc:
         if isinstance(exc, DatasetError):
             raise
         if getattr(exc, "errno", None) is not None:  # the disk, not the archive (gzip's errors have none)
@@ -162,8 +247,8 @@ def _unpack(entry: Dataset, data: bytes, staging: Path) -> None:
         if not (staging / robot).is_dir():
             raise DatasetError(f"{entry.filename}: no resources/{robot}/ in the archive")
         if (staging / robot / "meshes").is_dir():
-            _write(staging, PurePosixPath(robot, "meshes", "package.xml"),
-                   PACKAGE_XML.format(robot=robot, license=entry.license).encode())
+            _path(staging, PurePosixPath(robot, "meshes", "package.xml")).write_text(
+                PACKAGE_XML.format(robot=robot, license=entry.license), encoding="utf-8")
 
 
 def _relative(name: str, root: str) -> PurePosixPath | None:
@@ -186,57 +271,56 @@ def _destination(entry: Dataset, rel: PurePosixPath) -> PurePosixPath | None:
     return None
 
 
-def _read_member(archive: tarfile.TarFile, member: tarfile.TarInfo, label: str) -> bytes | None:
-    """The bytes of a regular file member; None for a folder; an error for anything else."""
+def _regular_member(member: tarfile.TarInfo, label: str) -> bool:
+    """True for a regular file member, False for a folder; an error for anything else."""
     if hasattr(tarfile, "data_filter"):  # Python >= 3.11.4 / 3.12: the 'data' extraction filter
         try:
             tarfile.data_filter(member, "/nonexistent-destination")
         except tarfile.FilterError as exc:
             raise DatasetError(f"{label}: refusing archive member {member.name!r} ({exc})") from None
     if member.isdir():
-        return None
+        return False
     if not member.isfile():
         raise DatasetError(f"{label}: refusing archive member {member.name!r}: a link or special "
                            "file, not a regular file")
     if member.size > MAX_MEMBER_BYTES:
         raise DatasetError(f"{label}: refusing archive member {member.name!r}: {member.size} bytes "
                            f"(more than {MAX_MEMBER_BYTES})")
-    handle = archive.extractfile(member)
-    return b"" if handle is None else handle.read()
+    return True
 
 
-def _unpack_problems(data: bytes | None, folder: Path, label: str) -> None:
-    """``problems/<family>_<robot>/NAME.yaml`` of a problems archive into ``folder/problems/<family>/``."""
-    if data is None:
-        return
+def _unpack_problems(source: BinaryIO, folder: Path, label: str, budget: _Budget) -> None:
+    """``problems/<family>_<robot>/NAME.yaml`` of a problems archive (read as a stream) into
+    ``folder/problems/<family>/``."""
     suffix = f"_{folder.name}"
     try:
-        with tarfile.open(fileobj=io.BytesIO(data), mode="r:bz2") as inner:
+        # bz2 decompressed here, in bounded steps: tarfile's own stream decompression inflates
+        # a whole chunk at once, and a chunk of a bzip2 bomb holds gigabytes
+        with bz2.BZ2File(source) as stream, _open(stream, "r|") as inner:
             for member in inner:
+                budget.member(member, label)
                 _relative(member.name, "problems")  # refuses hostile names
-                payload = _read_member(inner, member, label)
-                if payload is None:
+                if not _regular_member(member, label):
                     continue
                 match = _PROBLEM.fullmatch(member.name)
                 if match is None:
                     raise DatasetError(f"{label}: unexpected member {member.name!r} (expected "
                                        "problems/<family>/<file>.yaml)")
                 family = match[1].removesuffix(suffix)
-                _write(folder.parent, PurePosixPath(folder.name, "problems", family, match[2]), payload)
-    except (tarfile.TarError, EOFError, OSError, ValueError) as exc:
+                rel = PurePosixPath(folder.name, "problems", family, match[2])
+                budget.copy(inner.extractfile(member), _path(folder.parent, rel), member.name, label)
+    except _CORRUPT as exc:
         if isinstance(exc, DatasetError):
             raise
         raise DatasetError(f"{label}: corrupt problem archive ({exc})") from None
 
 
-def _write(staging: Path, rel: PurePosixPath, payload: bytes | None) -> None:
-    if payload is None:
-        return
+def _path(staging: Path, rel: PurePosixPath) -> Path:
+    """Where ``rel`` goes below ``staging`` (checked again after :func:`_relative`)."""
     path = staging.joinpath(*rel.parts)
-    if staging.resolve() not in path.resolve().parents:  # belt and braces after _relative
+    if staging.resolve() not in path.resolve().parents:
         raise DatasetError(f"refusing to write {rel} outside {staging}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_bytes(payload)
+    return path
 
 
 def _move_into_place(staging: Path, target: Path, replace: Callable = os.replace) -> None:
