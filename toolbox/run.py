@@ -4,7 +4,8 @@ Loads and validates the scenario, evaluates every library action on every enviro
 (in parallel, resuming from the store), fits and tests every method, and writes
 ``results.json``, ``index.html``, ``model/`` and the domain's pictures and recordings to the
 output folder (default ``reports/<scenario name>/``). Exit status 0 on success; 2 on bad input,
-a lost worker or scheduler, or an output folder another run is writing (one line per
+a lost worker or scheduler, an output folder it cannot write (``/proc/x``, a file, a device, an
+earlier run's files that are not regular files) or one another run is writing (one line per
 problem, no traceback, nothing written for bad input); 1 on an internal error (one line, the
 traceback in ``run.log``); 130 when interrupted.
 """
