@@ -503,15 +503,27 @@ def test_a_member_over_the_per_file_cap_is_refused(cache, tmp_path, monkeypatch)
                              "67108865 bytes (more than 67108864)")
 
 
-def test_a_problem_archive_bomb_stops_at_the_same_total(cache, tmp_path, monkeypatch):
-    monkeypatch.setattr(fetching, "MAX_UNPACKED_BYTES", 10 << 20)
-    problems = _problems_archive([(f"problems/box_panda/scene000{i}.yaml", 4 << 20) for i in range(3)])
-    path = tmp_path / "a.tar.gz"
+def _with_problems(path: Path, problems: bytes) -> Path:
     with tarfile.open(path, "w:gz") as archive:
         info = tarfile.TarInfo(f"{TOP}/resources/panda/problems.tar.bz2")
         info.size = len(problems)
         archive.addfile(info, io.BytesIO(problems))
-    _refused(cache, _pinned(monkeypatch, path), "refusing archive member 'problems/box_panda/scene0002.yaml'")
+    return path
+
+
+def test_a_problem_archive_bomb_stops_at_the_same_total(cache, tmp_path, monkeypatch):
+    monkeypatch.setattr(fetching, "MAX_UNPACKED_BYTES", 5 << 19)  # the outer member counts too
+    problems = _problems_archive([(f"problems/box_panda/scene000{i}.yaml", 1 << 20) for i in range(3)])
+    _refused(cache, _pinned(monkeypatch, _with_problems(tmp_path / "a.tar.gz", problems)),
+             "refusing archive member 'problems/box_panda/scene0002.yaml': the members hold more than "
+             "2621440 bytes (2560 KiB) in all")
+
+
+def test_a_problem_file_over_its_readers_limit_is_refused_before_it_is_written(cache, tmp_path, monkeypatch):
+    problems = _problems_archive([("problems/box_panda/scene0001.yaml", 60 << 20)])
+    _refused(cache, _pinned(monkeypatch, _with_problems(tmp_path / "a.tar.gz", problems)),
+             "refusing archive member 'problems/box_panda/scene0001.yaml': 62914560 bytes (more than "
+             "1048576, a problem file's limit)")
 
 
 def test_the_member_count_is_capped(cache, tmp_path, monkeypatch):

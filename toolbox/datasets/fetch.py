@@ -9,7 +9,8 @@ verified copy. The wanted members are copied into a temporary folder next to the
 with ``tarfile.extract``: each member's name is checked and mapped to a path below the folder,
 links, devices and sparse members are refused, and ``tarfile.data_filter`` is asked too where
 Python has it), within bounds counted while reading, whatever the headers say: at most
-:data:`MAX_MEMBERS` members, :data:`MAX_MEMBER_BYTES` per kept file, :data:`MAX_UNPACKED_BYTES`
+:data:`MAX_MEMBERS` members, :data:`MAX_MEMBER_BYTES` per kept file (:data:`MAX_PROBLEM_FILE_BYTES`
+per problem file), :data:`MAX_UNPACKED_BYTES`
 of member contents in all (archive and problem archives, kept or skipped) and
 :data:`MAX_HEADER_BYTES` per long-name or pax header. The manifest is written last and the
 folder renamed into place; a failure removes the temporary folder and file, so it leaves nothing.
@@ -34,11 +35,14 @@ from typing import BinaryIO, Callable, TextIO
 from toolbox.datasets.cache import MANIFEST, MAX_FILE_BYTES, DatasetError, cache_root, verify, write_manifest
 from toolbox.datasets.catalog import Dataset, dataset
 from toolbox.safe_files import FileProblem, copy_at_most, open_regular, size_text
+from toolbox.scenario_yaml import MAX_FILE_BYTES as MAX_PROBLEM_YAML_BYTES
 
 MAX_ARCHIVE_BYTES = 256 << 20
 """Largest archive read (the pinned vamp-planner source distribution is 65 MB)."""
 MAX_MEMBER_BYTES = MAX_FILE_BYTES
 """Largest single file kept from an archive (the largest wanted one is 2.3 MB)."""
+MAX_PROBLEM_FILE_BYTES = MAX_PROBLEM_YAML_BYTES
+"""Largest problem file kept (its reader reads at most this; the largest pinned one is 9 KB)."""
 MAX_UNPACKED_BYTES = 512 << 20
 """Most bytes of member contents read from an archive and its problem archives together,
 kept or skipped (the pinned archive holds 123 MB, its two problem archives 10 MB)."""
@@ -182,15 +186,17 @@ class _Budget:
             raise DatasetError(f"{label}: refusing archive member {member.name!r}: the members hold "
                                f"more than {size_text(MAX_UNPACKED_BYTES)} in all")
 
-    def copy(self, source: BinaryIO, path: Path, name: str, label: str) -> None:
-        """Copy a member's bytes into ``path``, counting them as they are read."""
-        limit = min(MAX_MEMBER_BYTES, MAX_UNPACKED_BYTES - self.written)
+    def copy(self, source: BinaryIO, path: Path, name: str, label: str, per_file: int | None = None) -> None:
+        """Copy a member's bytes into ``path``, counting them as they are read (at most
+        ``per_file`` of them, by default :data:`MAX_MEMBER_BYTES`)."""
+        per_file = MAX_MEMBER_BYTES if per_file is None else per_file
+        limit = min(per_file, MAX_UNPACKED_BYTES - self.written)
         path.parent.mkdir(parents=True, exist_ok=True)
         with open(path, "wb") as target:
             done = copy_at_most(source, target, limit)
         self.written += done
         if done > limit:
-            cap = (f"{size_text(MAX_MEMBER_BYTES)} per file" if limit == MAX_MEMBER_BYTES
+            cap = (f"{size_text(per_file)} per file" if limit == per_file
                    else f"{size_text(MAX_UNPACKED_BYTES)} in all")
             raise DatasetError(f"{label}: refusing archive member {name!r}: more than {cap}")
 
@@ -302,13 +308,17 @@ def _unpack_problems(source: BinaryIO, folder: Path, label: str, budget: _Budget
                 _relative(member.name, "problems")  # refuses hostile names
                 if not _regular_member(member, label):
                     continue
+                if member.size > MAX_PROBLEM_FILE_BYTES:
+                    raise DatasetError(f"{label}: refusing archive member {member.name!r}: {member.size} "
+                                       f"bytes (more than {MAX_PROBLEM_FILE_BYTES}, a problem file's limit)")
                 match = _PROBLEM.fullmatch(member.name)
                 if match is None:
                     raise DatasetError(f"{label}: unexpected member {member.name!r} (expected "
                                        "problems/<family>/<file>.yaml)")
                 family = match[1].removesuffix(suffix)
                 rel = PurePosixPath(folder.name, "problems", family, match[2])
-                budget.copy(inner.extractfile(member), _path(folder.parent, rel), member.name, label)
+                budget.copy(inner.extractfile(member), _path(folder.parent, rel), member.name, label,
+                            MAX_PROBLEM_FILE_BYTES)
     except _CORRUPT as exc:
         if isinstance(exc, DatasetError):
             raise
