@@ -34,6 +34,7 @@ import numpy as np
 
 from toolbox.datasets.moveit_file import MAX_JOINT_VALUE, MAX_PRIMITIVES, ProblemError, ProblemFile
 from toolbox.scenario_yaml import line, shown
+from toolbox.safe_files import FileProblem, list_folder
 
 KINDS = {"box": 3, "cylinder": 2, "sphere": 1}
 """The supported primitive kinds and how many ``dimensions`` each has."""
@@ -152,12 +153,18 @@ class ProblemFiles:
 def family_files(folder) -> list[ProblemFiles]:
     """The ``sceneNNNN.yaml`` + ``requestNNNN.yaml`` pairs of ``folder``, by index, unread."""
     folder = Path(folder)
-    if not folder.is_dir():
-        raise ProblemError(line(f"{folder}:1:1", "not a folder of sceneNNNN.yaml and requestNNNN.yaml files"))
+    try:
+        names = list_folder(folder, "problem folder")
+    except FileProblem as problem:
+        message = "not a folder of sceneNNNN.yaml and requestNNNN.yaml files" + (
+            f" ({problem.kind})" if problem.kind else "")
+        if problem.kind is None and not problem.missing:  # unreadable, or too many entries
+            message = problem.message
+        raise ProblemError(line(f"{folder}:1:1", message)) from None
     numbered: dict[str, dict[str, Path]] = {"scene": {}, "request": {}}
-    for path in folder.iterdir():
-        if match := _NUMBERED.fullmatch(path.name):
-            numbered[match[1]][match[2]] = path
+    for name in names:
+        if match := _NUMBERED.fullmatch(name):
+            numbered[match[1]][match[2]] = folder / name
     scenes, requests = numbered["scene"], numbered["request"]
     if not scenes:
         raise ProblemError(line(f"{folder}:1:1", "no sceneNNNN.yaml files in this folder"))
