@@ -12,3 +12,11 @@ def load(folder, method: str | None = None):
     from toolbox.model import load as _load
 
     return _load(folder, method)
+
+
+def __getattr__(name: str):
+    if name == "BundleError":  # imported on first use, like load
+        from toolbox.bundle_read import BundleError
+
+        return BundleError
+    raise AttributeError(f"module 'toolbox' has no attribute {name!r}")

@@ -9,10 +9,14 @@ A bundle is a folder::
 ``manifest.json`` holds the scenario (as run), the library's action ids, the reference ids,
 the objective and its normalizer, the domain's evaluation key (what the robot, scenes and
 optimizer were), the toolbox / scikit-learn / Drake versions and a SHA-256 per file.
-Estimators are written with skops (``skops.io``), not pickle: loading builds objects of an
-allow-list of types only (this toolbox's learners and scikit-learn's estimators) and runs no
-code from the file. :func:`load` checks every checksum and version first and raises
-``ValueError`` naming the file or what differs.
+Estimators are written with skops (``skops.io``), not pickle. A bundle may come from a
+stranger, so :func:`load` treats it as data: it checks the manifest's every field
+(:mod:`toolbox.bundle_manifest`), reads the method's file once without following links and
+checks its checksum and zip structure on those bytes (:mod:`toolbox.bundle_read`), checks
+every node of its schema against an exact allow-list of types before skops builds anything
+(:mod:`toolbox.bundle_types`, :mod:`toolbox.bundle_schema`), builds it from the same bytes
+and checks its trees (:mod:`toolbox.bundle_trees`). Every refusal is one
+:class:`~toolbox.bundle_read.BundleError` (a ``ValueError``) naming the file and what is wrong.
 
 :class:`Planner` is the query side: ``select(environment)`` lists actions for one
 environment (the rover's N paths for a state, the arm's seeds for a scene) in
@@ -34,18 +38,14 @@ from typing import Any
 import numpy as np
 
 import toolbox
+from toolbox.bundle_manifest import BUNDLE_SCHEMA, MANIFEST, STRICT_VERSIONS, check_files, read_manifest
+from toolbox.bundle_read import MAX_SKOPS_BYTES, BundleError, inspect_skops, read_bytes
+from toolbox.bundle_schema import check_schema
+from toolbox.bundle_trees import check_trees
+from toolbox.bundle_types import KIND_CLASSES
 from toolbox.domain import BundledFiles, Domain, Evaluation, Features
 from toolbox.files import atomic_write_bytes, atomic_write_text
 from toolbox.store import as_stored
-
-BUNDLE_SCHEMA = 1
-MANIFEST = "manifest.json"
-STRICT_VERSIONS = ("toolbox", "scikit-learn")
-"""Versions a bundle must match to load (estimators are objects of these packages); numpy and
-Drake versions are recorded only."""
-TRUSTED_PREFIXES = ("toolbox.conseqopt.", "sklearn.")
-"""Types a bundle may contain: the toolbox's learners and scikit-learn's estimators."""
-
 
 def _version(package: str) -> str | None:
     try:
@@ -203,7 +203,15 @@ class Planner:
                 F = co.context_action_features(as_stored(np.asarray(features.X, dtype=float))[None],
                                                self.method["n_predict"])[0]
             inputs = as_stored(np.asarray(F, dtype=float)[: self.method["n_predict"]])[None]
-        picks = self.estimator.predict(inputs.astype(float), n_slots=n)[0]
+        try:
+            picks = np.asarray(self.estimator.predict(inputs.astype(float), n_slots=n)[0])
+        except (ArithmeticError, AttributeError, IndexError, KeyError, TypeError) as exc:
+            raise BundleError(f"{self.folder / self.method['file']}: the model fails to list actions "
+                              f"({type(exc).__name__}: {str(exc)[:120]})") from None
+        if picks.shape != (n,) or picks.dtype.kind not in "iu" or np.any(picks < 0) \
+                or np.any(picks >= self.method["n_predict"]):
+            raise BundleError(f"{self.folder / self.method['file']}: the model listed {picks.tolist()[:8]}, "
+                              f"not {n} of the bundle's first {self.method['n_predict']} actions")
         return [self.action_ids[int(j)] for j in picks]
 
     def select(self, environment: Any, budget: int | None = None) -> list[str]:
@@ -248,67 +256,73 @@ class Planner:
 
 
 def _manifest(folder: Path) -> dict:
-    path = folder / MANIFEST
-    if not path.is_file():
-        raise ValueError(f"{path}: not found; a bundle is the model/ folder a run writes "
-                         "(python -m toolbox.run SCENARIO.yaml)")
-    try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path}: not a bundle manifest (truncated or corrupt: {exc})") from None
-    if not isinstance(manifest, dict) or manifest.get("schema") != BUNDLE_SCHEMA:
-        raise ValueError(f"{path}: not a bundle manifest of schema {BUNDLE_SCHEMA}")
-    return manifest
+    return read_manifest(Path(folder))
 
 
-def _check(folder: Path, manifest: dict, names: list[str]) -> None:
-    """Versions must match; the files ``names`` must be there and unchanged."""
+def _check_versions(folder: Path, manifest: dict) -> None:
+    """The toolbox and scikit-learn versions must be this installation's."""
     here = versions()
     differ = [f"{k} {v} (this installation: {here.get(k)})" for k, v in manifest["versions"].items()
               if k in STRICT_VERSIONS and here.get(k) != v]
     if differ:
-        raise ValueError(f"{folder}: the bundle was written with {', '.join(differ)}; retrain with "
-                         "python -m toolbox.run on this installation")
-    _check_files(folder, manifest, names)
+        raise BundleError(f"{folder}: the bundle was written with {', '.join(differ)}; retrain with "
+                          "python -m toolbox.run on this installation")
 
 
 def _check_files(folder: Path, manifest: dict, names: list[str]) -> None:
     """The files ``names`` must be listed, there and unchanged."""
-    for name in names:
-        digest = manifest["files"].get(name)
-        path = folder / name
-        if digest is None:
-            raise ValueError(f"{path}: not listed in the manifest")
-        if Path(name).name != name or not path.is_file():
-            raise ValueError(f"{path}: listed in the manifest but missing")
-        if _sha256(path) != digest:
-            raise ValueError(f"{path}: checksum mismatch (the file was changed after the run wrote it)")
+    check_files(Path(folder), manifest, names)
+
+
+def _checked_file(folder: Path, method: dict, digest: str) -> tuple[bytes, list[str]]:
+    """The bytes of ``method``'s file and the types it builds, once its checksum, zip and
+    schema are checked."""
+    path = folder / method["file"]
+    try:
+        data = read_bytes(folder, method["file"], MAX_SKOPS_BYTES, "model file")
+    except FileNotFoundError:
+        raise BundleError(f"{path}: listed in the manifest but missing") from None
+    if hashlib.sha256(data).hexdigest() != digest:
+        raise BundleError(f"{path}: checksum mismatch (the file was changed after the run wrote it)")
+    schema, headers = inspect_skops(data, path)
+    try:
+        parsed = json.loads(schema)
+    except (ValueError, RecursionError) as exc:
+        raise BundleError(f"{path}: schema.json is not JSON ({str(exc)[:120]})") from None
+    return data, check_schema(parsed, headers, KIND_CLASSES[method["kind"]], path)
+
+
+def _estimator(folder: Path, method: dict, digest: str):
+    """The estimator of ``method``'s file, built by skops from its checked bytes."""
+    data, trusted = _checked_file(folder, method, digest)
+    import skops.io as sio  # after the checks: its first import takes seconds
+    path = folder / method["file"]
+    try:
+        estimator = sio.loads(data, trusted=trusted)
+    except Exception as exc:  # the checked nodes still hold data the estimator classes refuse
+        raise BundleError(f"{path}: cannot be built ({type(exc).__name__}: {str(exc)[:160]})") from None
+    check_trees(estimator, path)
+    return estimator
 
 
 def load(folder, method: str | None = None) -> Planner:
     """The planner of one method of a bundle (default: its first learned method).
 
-    Raises ``ValueError`` for a missing or corrupt bundle, a missing or changed file of the
-    method, another toolbox or scikit-learn version, or an unknown method name. Only the
-    method's own file is read and checked: a bundle may be shipped without the others.
+    Raises :class:`~toolbox.bundle_read.BundleError` (a ``ValueError``) for a missing,
+    corrupt or hostile bundle, a missing or changed file of the method, another toolbox or
+    scikit-learn version, or an unknown method name. Only the method's own file is read and
+    checked: a bundle may be shipped without the others.
     """
-    import skops.io as sio
-
     folder = Path(folder)
     manifest = _manifest(folder)
     entries = {m["name"]: m for m in manifest["methods"]}
     if not entries:
-        raise ValueError(f"{folder}: the bundle holds no fitted method")
+        raise BundleError(f"{folder}: the bundle holds no fitted method")
     if method is None:
         method = next((m["name"] for m in manifest["methods"] if m["role"] == "learned"),
                       manifest["methods"][0]["name"])
-    if method not in entries:
-        raise ValueError(f"The 'method' parameter must be one of {list(entries)}. Got {method!r} instead.")
-    _check(folder, manifest, [entries[method]["file"]])
-    path = folder / entries[method]["file"]
-    untrusted = sio.get_untrusted_types(file=path)
-    refused = [t for t in untrusted if not t.startswith(TRUSTED_PREFIXES)]
-    if refused:
-        raise ValueError(f"{path}: holds types outside the allow-list: {refused[:5]}")
-    estimator = sio.load(path, trusted=untrusted)
-    return Planner(folder, manifest, entries[method], estimator)
+    if not isinstance(method, str) or method not in entries:
+        raise BundleError(f"The 'method' parameter must be one of {list(entries)}. Got {method!r} instead.")
+    _check_versions(folder, manifest)
+    entry = entries[method]
+    return Planner(folder, manifest, entry, _estimator(folder, entry, manifest["files"][entry["file"]]))
