@@ -1,6 +1,10 @@
 """Every committed reference report's saved model stays loadable by this toolbox: the
 evaluation key that its scenario gives today is the one the run wrote into the bundle (a new
-scenario field must not change it: see ``toolbox.manipulation.config_key.NEUTRAL_VALUES``)."""
+scenario field must not change it: see ``toolbox.manipulation.config_key.NEUTRAL_VALUES``),
+and each of its model files passes the checks of a bundle from a stranger (manifest fields,
+checksum, zip structure, every schema node on the allow-list). The versions a bundle must
+match are checked apart: a bundle written by another scikit-learn is refused by
+``toolbox.load`` with a message saying so."""
 
 from __future__ import annotations
 
@@ -10,7 +14,8 @@ import pytest
 
 from toolbox.datasets import DatasetNotFound
 from toolbox.evaluation import build_domain, evaluation_key
-from toolbox.model import Planner, _manifest
+from toolbox.bundle_types import ALLOWED, KIND_CLASSES
+from toolbox.model import STRICT_VERSIONS, Planner, _checked_file, _estimator, _manifest, versions
 
 REPORTS = Path(__file__).resolve().parents[1] / "reports"
 COMMITTED = ("manipulation_paper", "mbm_panda", "mbm_panda_data_library", "mbm_panda_data_library_chomp100",
@@ -33,3 +38,20 @@ def test_a_committed_bundle_has_the_key_its_scenario_gives_today(name):
         pytest.skip(f"needs a dataset: {error}")
     assert evaluation_key(scenario, domain) == manifest["evaluation_key"]
     assert list(domain.action_ids()) == manifest["action_ids"]
+
+
+@pytest.mark.parametrize("name", COMMITTED)
+def test_every_model_file_of_a_committed_bundle_passes_the_allow_list(name):
+    folder = REPORTS / name / "model"
+    manifest = _manifest(folder)
+    present = [m for m in manifest["methods"] if (folder / m["file"]).is_file()]
+    assert present, "a committed bundle carries at least one model file"
+    allowed = {qualified for _, qualified in ALLOWED}
+    same_versions = all(versions()[k] == manifest["versions"][k] for k in STRICT_VERSIONS)
+    for method in present:
+        digest = manifest["files"][method["file"]]
+        _, trusted = _checked_file(folder, method, digest)
+        assert set(trusted) <= allowed and trusted, method["file"]
+        if same_versions:  # built as toolbox.load builds it, its trees checked
+            built = type(_estimator(folder, method, digest))
+            assert f"{built.__module__}.{built.__qualname__}" in KIND_CLASSES[method["kind"]]
