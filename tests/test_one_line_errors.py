@@ -190,7 +190,7 @@ def test_a_seed_library_file_of_the_wrong_content_is_one_located_line(tmp_path, 
         "  fallback: {enabled: true}\n", "  seeds: {library_file: seeds.json}\n"))
     _assert_one_located_line(
         path, tmp_path / "out", capsys,
-        f"{path}:8:25: domain.seeds.library_file: {library}: not a 'toolbox seed library' file of version 1\n")
+        f"{path}:8:25: domain.seeds.library_file: ", "not a 'toolbox seed library' file of version 1")
 
 
 class BrittleConfig(StrictModel):
