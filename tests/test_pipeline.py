@@ -238,7 +238,7 @@ def test_domain_that_cannot_be_built_is_a_located_error(tmp_path):
     path.write_text(path.read_text().replace("n_groups: 4", "n_groups: 13"))
     bad = _cli([path, "--out", tmp_path / "r"], tmp_path)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
-    assert "pipe.yaml:7:3: domain: n_groups (13) must be <= n_actions (12)" in bad.stderr
+    assert "pipe.yaml:9:13: domain.n_groups: must be <= n_actions (12)" in bad.stderr
 
 
 def test_a_second_run_on_the_same_folder_stops_at_once(tmp_path):

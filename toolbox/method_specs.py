@@ -34,8 +34,8 @@ class RidgeSpec(StrictModel):
     """Ridge regression on standardized features."""
 
     kind: Literal["ridge"] = "ridge"
-    alpha: float = Field(1.0, gt=0)
-    """L2 regularization strength of the ridge regression (on standardized features)."""
+    alpha: float = Field(1.0, gt=0, le=1e12)
+    """L2 regularization strength of the ridge regression (on standardized features); at most 1e12."""
 
     def build(self):
         from sklearn.linear_model import Ridge
@@ -51,8 +51,8 @@ class ExtraTreesSpec(StrictModel):
     kind: Literal["extra_trees"] = "extra_trees"
     n_estimators: int = Field(100, ge=1, le=2000)
     """Number of trees."""
-    min_samples_leaf: int = Field(5, ge=1)
-    """Fewest training samples a leaf may hold; larger values smooth the predictions."""
+    min_samples_leaf: int = Field(5, ge=1, le=1_000_000)
+    """Fewest training samples a leaf may hold; larger values smooth the predictions. At most 1e6."""
     max_features: float = Field(1.0, gt=0, le=1)
     """Fraction of the features considered at each split (1.0 = all)."""
 
@@ -71,8 +71,8 @@ class GradientBoostingSpec(StrictModel):
     """Boosting iterations (one tree each)."""
     learning_rate: float = Field(0.1, gt=0, le=1)
     """Shrinkage of each tree's contribution."""
-    max_leaf_nodes: int = Field(15, ge=2)
-    """Largest number of leaves of each tree."""
+    max_leaf_nodes: int = Field(15, ge=2, le=4096)
+    """Largest number of leaves of each tree; at most 4096 (times max_iter trees)."""
 
     def build(self):
         from sklearn.ensemble import HistGradientBoostingRegressor
@@ -102,12 +102,12 @@ class SlackSVMSpec(StrictModel):
     """Online linear SVM with slack rescaling (the paper's rover learner)."""
 
     kind: Literal["slack_svm"] = "slack_svm"
-    alpha: float = Field(1e-3, gt=0)
-    """L2 regularization strength; the SGD step is 1 / (alpha (t + t0))."""
+    alpha: float = Field(1e-3, gt=0, le=1e12)
+    """L2 regularization strength; the SGD step is 1 / (alpha (t + t0)). At most 1e12."""
     n_epochs: int = Field(5, ge=1, le=1000)
     """Shuffled passes of stochastic subgradient descent over the training examples."""
-    eta0: float = Field(0.5, gt=0)
-    """First SGD step size (it fixes t0 = 1 / (alpha eta0))."""
+    eta0: float = Field(0.5, gt=0, le=1e6)
+    """First SGD step size (it fixes t0 = 1 / (alpha eta0)); at most 1e6."""
 
     def build(self):
         from toolbox import conseqopt as co
@@ -137,9 +137,9 @@ class _Method(StrictModel):
 
     name: str | None = Field(None, min_length=1, max_length=60,
                              description="display name; default: the kind")
-    closed_loop_slots: list[int] | None = Field(
-        None, min_length=1, description="budgets N at which this method drives a domain's "
-        "closed loop (some of evaluation.closed_loop_slots); default: all of them")
+    closed_loop_slots: list[Annotated[int, Field(ge=1, le=1000)]] | None = Field(
+        None, min_length=1, max_length=32, description="budgets N at which this method drives a "
+        "domain's closed loop (some of evaluation.closed_loop_slots); default: all of them")
 
     @property
     def display_name(self) -> str:
@@ -171,8 +171,8 @@ class _RegressionMethod(_Method):
         False, description="list from the whole library, including the scenario's `new_actions` "
         "it was not trained on (Algorithm 2's claim)")
     max_train_actions: int | None = Field(
-        None, ge=1, description="train on this many actions per environment (at random, the best "
-        "always included); for large libraries")
+        None, ge=1, le=100_000, description="train on this many actions per environment (at "
+        "random, the best always included); for large libraries")
 
 
 class ConSeqOptRegressorMethod(_RegressionMethod):
@@ -306,8 +306,9 @@ class CrossValidatedMethod(_Method):
     fixed list where the context does not pay."""
 
     kind: Literal["cross_validated"]
-    candidates: list[Candidate] = Field(min_length=2)
-    """The methods compared; names default to their kinds and must be distinct."""
+    candidates: list[Candidate] = Field(min_length=2, max_length=16)
+    """The methods compared (2 to 16, each fitted once per fold); names default to their kinds
+    and must be distinct."""
     folds: int = Field(5, ge=2, le=20)
     """Folds over the training environments (consecutive blocks)."""
     role: ClassVar[str] = "learned"

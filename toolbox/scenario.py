@@ -55,6 +55,7 @@ from toolbox.method_specs import (
 )
 from toolbox.paper_claims import CLOSED_LOOP_METRICS, PAIRED_METRICS, PaperComparison
 from toolbox.schema import StrictModel
+from toolbox.workload import MAX_WORKERS, workload_problem
 
 # --- domains: one of the registered domains' config models (toolbox.registry) ---------------
 from toolbox import registry
@@ -99,7 +100,8 @@ class BestCostObjective(StrictModel):
     """The paper's Eq. (1): (N_o - min cost in the list) / N_o."""
 
     kind: Literal["best_cost"] = "best_cost"
-    normalizer: float | None = Field(None, gt=0, description="N_o; default: largest training cost")
+    normalizer: float | None = Field(None, gt=0, le=1e12, description="N_o; default: largest "
+                                     "training cost; at most 1e12")
 
 
 class SuccessObjective(StrictModel):
@@ -114,10 +116,12 @@ ObjectiveSpec = Annotated[Union[BestCostObjective, SuccessObjective], Field(disc
 class EvaluationSettings(StrictModel):
     """How the expensive evaluation runs (the CLI's --workers overrides ``workers``)."""
 
-    workers: int | None = Field(None, ge=1, le=512, description="processes; default: all cores")
-    closed_loop_slots: list[int] = Field(
-        default_factory=list, description="budgets N for a domain's closed-loop runs (e.g. the "
-        "rover's [5, 10, 30]); default: just `slots`")
+    workers: int | None = Field(None, ge=1, le=MAX_WORKERS, description="processes; default: all "
+                                "cores (never more than the tasks waiting)")
+    closed_loop_slots: list[Annotated[int, Field(ge=1, le=1000)]] = Field(
+        default_factory=list, max_length=32, description="budgets N for a domain's closed-loop "
+        "runs (e.g. the rover's [5, 10, 30]), each in [1, slots]; default: just `slots`; at most "
+        "32 budgets, each a closed loop of every test run")
     dagger_rounds: int = Field(
         0, ge=0, le=20, description="DAgger-style rounds for the methods that drive a closed "
         "loop: roll the fitted method out from training start/goal pairs, evaluate the states it "
@@ -155,15 +159,19 @@ class Scenario(StrictModel):
     description: str = Field("", description="free text shown at the top of the report")
     random_seed: int = Field(ge=0, le=2**32 - 1, description="every environment and learner "
                              "derives its own generator from it (SeedSequence)")
-    train: int = Field(ge=1, le=1_000_000, description="training environments")
-    test: int = Field(ge=1, le=1_000_000, description="test environments")
+    train: int = Field(ge=1, le=1_000_000, description="training environments; (train + test) x "
+                       "the domain's actions may be at most 2e7 evaluations storing at most 5e8 "
+                       "numbers (toolbox.workload: what a 24 GB, 2-core machine holds)")
+    test: int = Field(ge=1, le=1_000_000, description="test environments (and a domain's "
+                      "closed-loop runs: test x budgets x steps at most 1e7)")
     slots: int = Field(ge=1, le=1000, description="the largest N; curves for k = 1..N")
     new_actions: int = Field(0, ge=0, le=10_000, description="the library's last K actions are hidden "
                              "from training; methods with `predict_with_new_actions` may list them")
     objective: ObjectiveSpec = Field(BestCostObjective(), description="what a list is worth")
     domain: DomainConfig = Field(description="the robot domain and its environments")
-    methods: list[Method] = Field(min_length=1, description="methods to compare (the oracle is "
-                                  "always added for the gap)")
+    methods: list[Method] = Field(min_length=1, max_length=64, description="methods to compare "
+                                  "(the oracle is always added for the gap); at most 64, each "
+                                  "fitted and tested on every environment")
     evaluation: EvaluationSettings = EvaluationSettings()
     """How the expensive evaluation runs: workers, closed-loop budgets, DAgger rounds."""
     report: ReportSettings = ReportSettings()
@@ -181,6 +189,13 @@ class Scenario(StrictModel):
                     f"methods.{seen[method.display_name]}); give each method a distinct 'name'"
                 )
             seen[method.display_name] = i
+        return self
+
+    @model_validator(mode="after")
+    def _workload_within_bounds(self):
+        """The products of environments, actions and stored numbers (``toolbox.workload``)."""
+        if (problem := workload_problem(self)) is not None:
+            raise ValueError(problem)
         return self
 
     @model_validator(mode="after")

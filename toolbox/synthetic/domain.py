@@ -24,8 +24,6 @@ class SyntheticDomain:
     """:class:`toolbox.conseqopt.GroupedProblem` as a domain: one sample per environment."""
 
     def __init__(self, config: SyntheticConfig, random_seed: int):
-        if config.n_groups > config.n_actions:
-            raise ValueError(f"n_groups ({config.n_groups}) must be <= n_actions ({config.n_actions})")
         self.config = config
         self.random_seed = random_seed
         self.problem = GroupedProblem(
