@@ -17,8 +17,9 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal
 
-from pydantic import BeforeValidator, Field, PositiveFloat, model_validator
+from pydantic import Field, model_validator
 
+from toolbox.manipulation.bounds import MAX_FIXED, MAX_SCENE_M, AsTuple, Rpy, Size, Size3, Vec3
 from toolbox.manipulation.shapes import Box, Convex, Cylinder, Obstacle, Sphere
 from toolbox.schema import ExistingFile, StrictModel
 
@@ -27,13 +28,9 @@ PREFIX = "fixed_"
 _UNIT_TOLERANCE = 1e-6
 
 
-def _list_to_tuple(value: object) -> object:
-    return tuple(value) if isinstance(value, list) else value
-
-
-Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_list_to_tuple)]
-Size3 = Annotated[tuple[PositiveFloat, PositiveFloat, PositiveFloat], BeforeValidator(_list_to_tuple)]
-Quaternion = Annotated[tuple[float, float, float, float], BeforeValidator(_list_to_tuple)]
+Unit = Annotated[float, Field(ge=-1.0, le=1.0)]
+Quaternion = Annotated[tuple[Unit, Unit, Unit, Unit], AsTuple]
+Scale = Annotated[float, Field(gt=0.0, le=MAX_SCENE_M)]
 
 
 def rpy_to_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
@@ -49,8 +46,8 @@ class _Placed(StrictModel):
     """Name, position and orientation shared by every shape."""
 
     name: str = Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$", description="Name of the obstacle (letters, digits, _); it is fixed_NAME in the scene.")
-    position_m: Vec3 = Field(description="Centre of the obstacle in the world frame (robot base at the origin), in metres.")
-    rpy_rad: Vec3 = Field(default=(0.0, 0.0, 0.0), description="Orientation as roll, pitch, yaw about the world x, y, z axes (Drake's RollPitchYaw), in radians; or give quaternion_wxyz.")
+    position_m: Vec3 = Field(description="Centre of the obstacle in the world frame (robot base at the origin), in metres; within ±1000 m (MAX_SCENE_M: the arm reaches about 1 m).")
+    rpy_rad: Rpy = Field(default=(0.0, 0.0, 0.0), description="Orientation as roll, pitch, yaw about the world x, y, z axes (Drake's RollPitchYaw), in radians (within ±1000); or give quaternion_wxyz.")
     quaternion_wxyz: Quaternion | None = Field(default=None, description="Orientation as a unit quaternion (w, x, y, z); instead of rpy_rad.")
 
     @model_validator(mode="after")
@@ -76,7 +73,7 @@ class FixedBox(_Placed):
     """A box of full extents ``size_m`` along its own x, y, z axes."""
 
     shape: Literal["box"] = "box"
-    size_m: Size3 = Field(description="Full extents (x, y, z) of the box in its own frame, in metres; each > 0.")
+    size_m: Size3 = Field(description="Full extents (x, y, z) of the box in its own frame, in metres; each > 0 (Drake refuses a box of size 0) and at most 1000 m.")
 
     def obstacle(self) -> Obstacle:
         roll, pitch, yaw = self.rpy_rad
@@ -89,8 +86,8 @@ class FixedCylinder(_Placed):
     """A cylinder along its own z axis."""
 
     shape: Literal["cylinder"] = "cylinder"
-    radius_m: PositiveFloat = Field(description="Radius of the cylinder, in metres.")
-    length_m: PositiveFloat = Field(description="Length of the cylinder along its own z axis, in metres.")
+    radius_m: Size = Field(description="Radius of the cylinder, in metres; positive, at most 1000 m.")
+    length_m: Size = Field(description="Length of the cylinder along its own z axis, in metres; positive, at most 1000 m.")
 
     def obstacle(self) -> Obstacle:
         return Cylinder(self.scene_name, self.position_m, self.radius_m, self.length_m,
@@ -101,7 +98,7 @@ class FixedSphere(_Placed):
     """A sphere (its orientation, if given, changes nothing)."""
 
     shape: Literal["sphere"] = "sphere"
-    radius_m: PositiveFloat = Field(description="Radius of the sphere, in metres.")
+    radius_m: Size = Field(description="Radius of the sphere, in metres; positive, at most 1000 m.")
 
     def obstacle(self) -> Obstacle:
         return Sphere(self.scene_name, self.position_m, self.radius_m)
@@ -113,11 +110,15 @@ class FixedMesh(_Placed):
     place the mesh's own frame."""
 
     shape: Literal["mesh"] = "mesh"
-    file: ExistingFile = Field(description="The mesh file (OBJ), relative to the scenario file.")
-    scale: Size3 = Field(default=(1.0, 1.0, 1.0), description="Scale of the mesh along its own x, y, z axes.")
+    file: ExistingFile = Field(description="The mesh file (OBJ), relative to the scenario file; its vertices must be finite numbers, within 1000 m of its origin once scaled.")
+    scale: Annotated[tuple[Scale, Scale, Scale], AsTuple] = Field(default=(1.0, 1.0, 1.0), description="Scale of the mesh along its own x, y, z axes; each positive and at most 1000.")
 
     @model_validator(mode="after")
     def _has_a_hull(self) -> FixedMesh:
+        from toolbox.manipulation.mesh_check import obj_vertex_problem
+
+        if (problem := obj_vertex_problem(self.file, self.scale, MAX_SCENE_M)) is not None:
+            raise ValueError(f"file: {problem}")
         self.obstacle()  # the hull is read here, so a bad mesh stops the load at its key
         return self
 
@@ -133,7 +134,8 @@ class FixedMesh(_Placed):
 
 FixedObstacle = Annotated[FixedBox | FixedCylinder | FixedSphere | FixedMesh,
                           Field(discriminator="shape")]
-FixedObstacles = Annotated[tuple[FixedObstacle, ...], BeforeValidator(_list_to_tuple)]
+FixedObstacles = Annotated[tuple[FixedObstacle, ...], AsTuple, Field(max_length=MAX_FIXED)]
+"""At most :data:`~toolbox.manipulation.bounds.MAX_FIXED` obstacles (every scene holds all)."""
 
 
 def repeated_name(fixed: tuple) -> str | None:

@@ -26,6 +26,7 @@ from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RotationMatrix
 from pydrake.planning import RobotDiagramBuilder
 
+from toolbox.manipulation.mesh_check import obj_vertex_problem
 from toolbox.manipulation.shapes import Box, Convex, Cylinder, Obstacle, Sphere
 
 def convex_from_mesh(name: str, file: str, scale=(1.0, 1.0, 1.0), center_m=(0.0, 0.0, 0.0),
@@ -33,8 +34,10 @@ def convex_from_mesh(name: str, file: str, scale=(1.0, 1.0, 1.0), center_m=(0.0,
     """The :class:`~toolbox.manipulation.shapes.Convex` obstacle of a mesh file (OBJ; the
     formats Drake computes a convex hull of): the vertices of Drake's own hull of it, so the
     numpy distance and the collision checker measure the same polytope. ``ValueError`` naming
-    the file when Drake cannot read it."""
+    the file when Drake cannot read it or an OBJ vertex is not a finite number."""
     scale = tuple(float(v) for v in (scale if np.ndim(scale) else (scale,) * 3))
+    if str(file).lower().endswith(".obj") and (problem := obj_vertex_problem(file)) is not None:
+        raise ValueError(problem)  # Drake would take the hull of NaN or infinite vertices
     try:
         hull = MeshShape(str(file), np.array(scale)).GetConvexHull()
     except RuntimeError as error:
@@ -117,7 +120,12 @@ def scene_file_obstacles(path: str, packages: tuple[tuple[str, str], ...] = ()) 
         first = str(error).strip().splitlines()[0] if str(error).strip() else "cannot parse"
         raise ValueError(f"{path}: Drake cannot parse it: {first}") from None
     diagram = builder.Build()
-    return proximity_obstacles(diagram, diagram.CreateDefaultContext())
+    try:
+        return proximity_obstacles(diagram, diagram.CreateDefaultContext())
+    except UnsupportedGeometry:
+        raise
+    except ValueError as error:  # a mesh it names: say which file named it
+        raise ValueError(f"{error} (a mesh of {path})") from None
 
 
 __all__ = ["UnsupportedGeometry", "convex_from_mesh", "proximity_obstacles", "scene_file_obstacles"]

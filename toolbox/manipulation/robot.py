@@ -190,6 +190,11 @@ def _override_limits(plant, arm, planned, robot: RobotConfig, field: str, setter
         joint = plant.GetJointByName(name, arm)
         lo = [lower[i]] if lower is not None else getattr(joint, f"{field}_lower_limits")()
         hi = [upper[i]] if upper is not None else getattr(joint, f"{field}_upper_limits")()
+        if not np.all(np.asarray(lo, dtype=float) <= np.asarray(hi, dtype=float)):  # Drake aborts
+            source = {True: "given here", False: f"of {robot.model}"}
+            raise ConfigError(("robot", key), f"joint {name}: the lower {field} limit {lo[0]:g} "
+                              f"({source[lower is not None]}) is above the upper one {hi[0]:g} "
+                              f"({source[upper is not None]})")
         getattr(joint, setter)(np.asarray(lo, dtype=float), np.asarray(hi, dtype=float))
 
 

@@ -18,16 +18,13 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import AfterValidator, BeforeValidator, Field, ValidationInfo
+from pydantic import AfterValidator, Field, ValidationInfo, model_validator
 
-from toolbox.schema import StrictModel
+from toolbox.manipulation.bounds import MAX_JOINTS, MAX_NAMES, AsTuple, Coordinate, JointValue
+from toolbox.schema import StrictModel, check_files
 
 DEFAULT_MODEL = "package://toolbox_robots/toolbox_iiwa14/urdf/iiwa14_primitive.urdf"
 URL_SCHEMES = ("package://", "dataset://")
-
-
-def _list_to_tuple(value: object) -> object:
-    return tuple(value) if isinstance(value, list) else value
 
 
 def _file_reference(value: str, info: ValidationInfo) -> str:
@@ -57,28 +54,60 @@ def _folder_reference(value: str, info: ValidationInfo) -> str:
 
 FileReference = Annotated[str, AfterValidator(_file_reference)]
 FolderReference = Annotated[str, AfterValidator(_folder_reference)]
-Floats = Annotated[tuple[float, ...], BeforeValidator(_list_to_tuple)]
-Names = Annotated[tuple[str, ...], BeforeValidator(_list_to_tuple)]
-Pose6 = Annotated[tuple[float, float, float, float, float, float], BeforeValidator(_list_to_tuple)]
+Limits = Annotated[tuple[JointValue, ...], AsTuple, Field(max_length=MAX_JOINTS)]
+Rate = Annotated[float, Field(gt=0.0, le=1e6)]
+Rates = Annotated[tuple[Rate, ...], AsTuple, Field(max_length=MAX_JOINTS)]
+Pose6 = Annotated[tuple[Coordinate, Coordinate, Coordinate, JointValue, JointValue, JointValue], AsTuple]
 
 
 class RobotConfig(StrictModel):
     """The arm: a model file, where it stands, which joints plan and where the tool is."""
 
     model: FileReference = Field(default=DEFAULT_MODEL, description="URDF or SDFormat file of the robot: package://NAME/..., dataset://NAME/... or a path relative to the scenario file.")
-    packages: dict[str, FolderReference] = Field(default_factory=dict, description="Packages the model's package:// URLs name: NAME -> a folder (or its package.xml), a path or dataset:// URL.")
+    packages: dict[str, FolderReference] = Field(default_factory=dict, max_length=1000, description="Packages the model's package:// URLs name: NAME -> a folder (or its package.xml), a path or dataset:// URL.")
     base_link: str | None = Field(default="iiwa_link_0", description="Body welded to the world at base_pose; None = the model's first body.")
-    base_pose: Pose6 = Field(default=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), description="Pose of base_link in the world: x, y, z in metres, roll, pitch, yaw in radians.")
-    joints: Names | None = Field(default=None, description="Planned joints, base to tip, by name; None = every movable joint of the model, in its order. They must form a serial chain of revolute and prismatic joints.")
-    held_positions: dict[str, float] = Field(default_factory=dict, description="Positions (rad or m) at which movable joints that are not planned are welded; an unplanned joint not listed is welded at 0 (clipped into its limits).")
+    base_pose: Pose6 = Field(default=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), description="Pose of base_link in the world: x, y, z in metres (within ±1000 m), roll, pitch, yaw in radians (within ±1000).")
+    joints: Annotated[tuple[str, ...], AsTuple, Field(max_length=MAX_JOINTS)] | None = Field(default=None, description="Planned joints, base to tip, by name (at most 64); None = every movable joint of the model, in its order. They must form a serial chain of revolute and prismatic joints.")
+    held_positions: dict[str, JointValue] = Field(default_factory=dict, max_length=MAX_NAMES, description="Positions (rad or m) at which movable joints that are not planned are welded; an unplanned joint not listed is welded at 0 (clipped into its limits).")
     tool_frame: str | None = Field(default="gripper_tcp", description="Frame whose origin is the tool point (pre-grasp IK, features, pictures); None = the last planned joint's child body.")
     srdf: FileReference | None = Field(default=None, description="SRDF file whose disable_collisions pairs are filtered from self-collision checks.")
-    disable_collisions: Annotated[tuple[Annotated[tuple[str, str], BeforeValidator(_list_to_tuple)], ...], BeforeValidator(_list_to_tuple)] = Field(default=(), description="More pairs of robot bodies [a, b] whose collisions are filtered (beside the SRDF's), e.g. two parts of a wrist whose models overlap.")
+    disable_collisions: Annotated[tuple[Annotated[tuple[str, str], AsTuple], ...], AsTuple, Field(max_length=MAX_NAMES)] = Field(default=(), description="More pairs of robot bodies [a, b] whose collisions are filtered (beside the SRDF's), e.g. two parts of a wrist whose models overlap.")
     collision_spheres: FileReference | None = Field(default=None, description="A spherized model of the same robot (same body names) whose sphere collision geometry CHOMP uses; None = spheres generated from the model's collision geometry. Success is always decided on the model's own geometry.")
-    position_lower_rad: Floats | None = Field(default=None, description="Lower position limits of the planned joints, overriding the model's.")
-    position_upper_rad: Floats | None = Field(default=None, description="Upper position limits of the planned joints, overriding the model's.")
-    velocity_limits_rad_s: Floats | None = Field(default=None, description="Velocity limits of the planned joints (TOPPRA), overriding the model's.")
-    acceleration_limits_rad_s2: Floats | None = Field(default=None, description="Acceleration limits of the planned joints (TOPPRA), overriding the model's (postprocess.acceleration_limit_rad_s2 fills in where both are missing).")
+    position_lower_rad: Limits | None = Field(default=None, description="Lower position limits of the planned joints, overriding the model's; each within ±1000 and at most the joint's upper limit.")
+    position_upper_rad: Limits | None = Field(default=None, description="Upper position limits of the planned joints, overriding the model's; each within ±1000.")
+    velocity_limits_rad_s: Rates | None = Field(default=None, description="Velocity limits of the planned joints (TOPPRA), overriding the model's; each positive (the joint moves from -v to v) and at most 1e6.")
+    acceleration_limits_rad_s2: Rates | None = Field(default=None, description="Acceleration limits of the planned joints (TOPPRA), overriding the model's (postprocess.acceleration_limit_rad_s2 fills in where both are missing); each positive and at most 1e6.")
+
+    @model_validator(mode="after")
+    def _limits_ordered(self) -> RobotConfig:
+        """Lower limits at most the upper ones (Drake aborts otherwise), one per planned joint."""
+        lower, upper = self.position_lower_rad, self.position_upper_rad
+        if lower is not None and upper is not None:
+            if len(lower) != len(upper):
+                raise ValueError(f"position_upper_rad: has {len(upper)} values; position_lower_rad "
+                                 f"has {len(lower)}")
+            for i, (lo, hi) in enumerate(zip(lower, upper)):
+                if lo > hi:
+                    name = f" ({self.joints[i]})" if self.joints and i < len(self.joints) else ""
+                    raise ValueError(f"position_lower_rad.{i}: the lower limit {lo:g} of joint {i}"
+                                     f"{name} is above its upper limit {hi:g}")
+        for key in ("position_lower_rad", "position_upper_rad", "velocity_limits_rad_s",
+                    "acceleration_limits_rad_s2"):
+            values = getattr(self, key)
+            if values is not None and self.joints is not None and len(values) != len(self.joints):
+                raise ValueError(f"{key}: has {len(values)} values for {len(self.joints)} planned "
+                                 "joints")
+        return self
+
+    @model_validator(mode="after")
+    def _model_files_usable(self, info: ValidationInfo) -> RobotConfig:
+        """As a scenario file loads: the model files' joint limits and collision meshes."""
+        if check_files(info):
+            from toolbox.manipulation.model_files import robot_problem
+
+            if (problem := robot_problem(self)) is not None:
+                raise ValueError(problem)
+        return self
 
     def is_default(self) -> bool:
         """Whether this is the shipped iiwa14 as the toolbox ships it."""

@@ -14,6 +14,7 @@ from typing import Annotated, Literal
 
 from pydantic import BeforeValidator, Field, model_validator
 
+from toolbox.manipulation.bounds import MAX_NAMES, AsTuple, Joints, Names
 from toolbox.manipulation.robot_config import FolderReference
 from toolbox.schema import ExistingFile, StrictModel
 
@@ -21,12 +22,6 @@ MBM_FAMILIES = ("bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "c
                 "table_pick", "table_under_pick")
 
 
-def _list_to_tuple(value: object) -> object:
-    return tuple(value) if isinstance(value, list) else value
-
-
-Names = Annotated[tuple[str, ...], BeforeValidator(_list_to_tuple)]
-Joints = Annotated[tuple[float, ...], BeforeValidator(_list_to_tuple)]
 SCENE_SUFFIXES = (".sdf", ".dmd.yaml")
 
 
@@ -70,8 +65,8 @@ class SceneFile(StrictModel):
     goal_rad: Joints | None = Field(default=None, description="Goal positions of the planned joints (rad or m); None = scenes.goal_rad.")
 
 
-Entries = Annotated[tuple[Annotated[SceneFile, BeforeValidator(_file_entry)], ...],
-                    BeforeValidator(_list_to_tuple)]
+Entries = Annotated[tuple[Annotated[SceneFile, BeforeValidator(_file_entry)], ...], AsTuple,
+                    Field(max_length=MAX_NAMES)]
 
 
 class SceneFiles(StrictModel):
@@ -81,11 +76,11 @@ class SceneFiles(StrictModel):
     start_rad: [...], goal_rad: [...]}``; environment ``i`` of a split is its entry ``i``."""
 
     kind: Literal["scene_files"] = "scene_files"
-    train: Entries = Field(description="Training environments: scene files (paths relative to the scenario file) or {file, start_rad, goal_rad} mappings.")
+    train: Entries = Field(description="Training environments: scene files (paths relative to the scenario file) or {file, start_rad, goal_rad} mappings; at most 10000 (every file is parsed before the run).")
     test: Entries = Field(description="Test environments, like train.")
     start_rad: Joints | None = Field(default=None, description="Start of every entry that gives none (planned joints, rad or m).")
     goal_rad: Joints | None = Field(default=None, description="Goal of every entry that gives none (planned joints, rad or m).")
-    packages: dict[str, FolderReference] = Field(default_factory=dict, description="Packages the files' package:// URLs name (e.g. a model directive's add_model file): NAME -> a folder (or its package.xml).")
+    packages: dict[str, FolderReference] = Field(default_factory=dict, max_length=1000, description="Packages the files' package:// URLs name (e.g. a model directive's add_model file): NAME -> a folder (or its package.xml).")
 
     @model_validator(mode="after")
     def _complete_entries(self) -> SceneFiles:
