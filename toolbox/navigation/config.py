@@ -15,35 +15,32 @@ colour missing from the legend or an all-lethal map is an error at its key.
 
 from __future__ import annotations
 
-from typing import Annotated, ClassVar, Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, ValidationInfo, model_validator
 
-from toolbox.navigation.regimes import RegimesConfig, regime_terrains
-from toolbox.schema import ExistingFile, StrictModel, check_files, png_size
-
-Channel = Annotated[int, Field(ge=0, le=255)]
-RGB = tuple[Channel, Channel, Channel]
-"""An 8-bit colour; YAML lists are accepted (the field is lax only about list vs. tuple)."""
-
-
-def _rgb(default: tuple[int, int, int]) -> RGB:
-    return Field(default, strict=False)  # type: ignore[return-value]
-
+from toolbox.navigation.bounds import (MAX_SIGMA_CELLS, MAX_SPAN_CELLS, Distance, Metres)
+from toolbox.navigation.map_config import (MAP_SIDE_PIXELS, RGB, BlobObstacles, ClassMapFiles,
+                                           CostMapFiles, LegendEntry, MapSource, ProceduralMap,
+                                           RectangleObstacles, RoadConfig, VegetationConfig, rgb_field)
+from toolbox.navigation.regimes import regime_terrains
+from toolbox.schema import StrictModel, check_files
+from toolbox.workload import Workload
 
 class TerrainClass(StrictModel):
     """One terrain class: how it looks from above and what it costs to cross."""
 
     name: str = Field(min_length=1, description="Name of the class, used by map sources and legends; names must be unique.")
-    colour_rgb: RGB = _rgb((128, 128, 128))
+    colour_rgb: RGB = rgb_field((128, 128, 128))
     """Base colour (8-bit RGB) of the class in procedural overhead images."""
     texture: Literal["noise", "stripes", "speckle"] = Field("noise", description="Pattern added to the base colour in procedural overhead images.")
     texture_amplitude: float = Field(25.0, ge=0.0, le=255.0)
     """Peak deviation of the texture from ``colour_rgb``, in 8-bit units."""
-    texture_period_m: float = Field(2.0, gt=0.0)
-    """Correlation length (noise), stripe period (stripes) or dot spacing (speckle)."""
-    cost_per_m: float = Field(1.0, gt=0.0)
-    """Mobility cost per metre travelled; ignored when ``lethal``."""
+    texture_period_m: Metres = 2.0
+    """Correlation length (noise), stripe period (stripes) or dot spacing (speckle), in metres;
+    at most 512 cells of a procedural map (its noise filter's scale is half of it)."""
+    cost_per_m: float = Field(1.0, gt=0.0, le=1e6)
+    """Mobility cost per metre travelled; ignored when ``lethal``. At most 1e6."""
     lethal: bool = Field(False, description="The rover cannot cross this class: its cells cost infinity.")
 
 
@@ -65,179 +62,23 @@ def default_terrain_classes() -> list[TerrainClass]:
 
 
 # --------------------------------------------------------------------------------------
-# Map sources
-
-
-class VegetationConfig(StrictModel):
-    """Vegetation regions: one smooth noise field cut at quantiles into classes."""
-
-    classes: list[str] = Field(default_factory=lambda: ["grass", "brush", "woods"], min_length=1, description="Terrain classes of the vegetation regions, from the lowest noise values up.")
-    fractions: list[Annotated[float, Field(ge=0.0)]] = Field(
-        default_factory=lambda: [0.40, 0.25, 0.35], min_length=1
-    )
-    """Area fraction of each class (normalized to sum 1); low noise values get the first."""
-    feature_size_m: float = Field(6.0, gt=0.0)
-    """Correlation length of the noise field (standard deviation of its Gaussian)."""
-
-    @model_validator(mode="after")
-    def _same_length(self) -> VegetationConfig:
-        if len(self.classes) != len(self.fractions):
-            raise ValueError(
-                f"vegetation.classes has {len(self.classes)} entries but vegetation.fractions "
-                f"has {len(self.fractions)}: give one fraction per class"
-            )
-        if sum(self.fractions) <= 0.0:
-            raise ValueError("vegetation.fractions must not all be 0")
-        return self
-
-
-class RoadConfig(StrictModel):
-    """Roads as smooth polylines between two map edges."""
-
-    terrain: str = Field("road", description="Terrain class painted along the roads.")
-    count: int = Field(5, ge=0, description="Number of roads.")
-    width_m: float = Field(2.0, gt=0.0, description="Width of each road, in metres.")
-    n_control_points: int = Field(5, ge=2, description="Control points of each road's smooth polyline.")
-    wiggle_fraction: float = Field(0.25, ge=0.0, le=1.0)
-    """Sideways scatter of the control points, as a fraction of the map size."""
-
-
-class BlobObstacles(StrictModel):
-    """Blobs (ponds, rock fields): the top ``area_fraction`` of a smooth noise field."""
-
-    kind: Literal["blobs"] = "blobs"
-    terrain: str = Field("water", description="Terrain class of the blobs.")
-    area_fraction: float = Field(0.10, ge=0.0, le=0.9, description="Fraction of the map area the blobs cover.")
-    feature_size_m: float = Field(3.0, gt=0.0, description="Correlation length of the blobs' noise field, in metres.")
-
-
-class RectangleObstacles(StrictModel):
-    """Rotated rectangles (buildings) placed off the roads."""
-
-    kind: Literal["rectangles"] = "rectangles"
-    terrain: str = Field("building", description="Terrain class of the rectangles.")
-    count: int = Field(25, ge=0, description="Rectangles to place; placement gives up after 20 x count attempts.")
-    side_min_m: float = Field(3.0, gt=0.0, description="Smallest side length of a rectangle, in metres.")
-    side_max_m: float = Field(10.0, gt=0.0, description="Largest side length of a rectangle, in metres.")
-
-    @model_validator(mode="after")
-    def _ordered(self) -> RectangleObstacles:
-        if self.side_max_m < self.side_min_m:
-            raise ValueError("side_max_m must be >= side_min_m")
-        return self
-
-
-Obstacles = Annotated[BlobObstacles | RectangleObstacles, Field(discriminator="kind")]
-
-
-class ProceduralMap(StrictModel):
-    """Maps generated from a seed: vegetation, then blobs, then roads, then rectangles."""
-
-    kind: Literal["procedural"] = "procedural"
-    size_cells: int = Field(256, ge=16, le=4096, description="Side of the square map, in cells.")
-    cell_size_m: float = Field(0.5, gt=0.0, description="Side of one map cell, in metres; library paths are sampled at this step.")
-    vegetation: VegetationConfig = Field(default_factory=VegetationConfig, description="Vegetation regions, which cover the whole map first.")
-    roads: RoadConfig = Field(default_factory=RoadConfig, description="Roads, painted over the vegetation and blobs.")
-    obstacles: list[Obstacles] = Field(
-        default_factory=lambda: [BlobObstacles(), RectangleObstacles()], description="Obstacles: blobs are painted before the roads, rectangles after them and off the roads."
-    )
-    regimes: RegimesConfig | None = Field(None, description="Regions repainted in terrain regimes (streets, blocks, posts, open), after everything else; null = none.")
-    n_train_maps: int = Field(8, ge=1)
-    """Training maps (environments of split ``train`` come from runs on these)."""
-    n_test_maps: int = Field(8, ge=1)
-    """Held-out maps for split ``test`` and the closed loop."""
-
-
-MAP_SIDE_PIXELS = (16, 4096)
-"""Smallest and largest side of a map image, as ``ProceduralMap.size_cells``."""
-
-
-class _MapFiles(StrictModel):
-    """Map files whose PNG headers are checked as a scenario file loads."""
-
-    map_key: ClassVar[str]
-    """The field of the map image beside ``overhead_png``."""
-
-    @model_validator(mode="after")
-    def _pngs_of_one_size(self, info: ValidationInfo) -> _MapFiles:
-        if not check_files(info):
-            return self
-        low, high = MAP_SIDE_PIXELS
-        sizes = {}
-        for name in ("overhead_png", self.map_key):
-            try:
-                width, height = sizes[name] = png_size(getattr(self, name))
-            except ValueError as error:
-                raise ValueError(f"{name}: {error}") from None
-            if not low <= min(width, height) <= max(width, height) <= high:
-                raise ValueError(f"{name}: map of {width}x{height} pixels; each side must have {low} "
-                                 f"to {high} pixels")
-        if sizes[self.map_key] != sizes["overhead_png"]:
-            raise ValueError(f"{self.map_key}: size %dx%d does not match overhead_png (%dx%d)"
-                             % (*sizes[self.map_key], *sizes["overhead_png"]))
-        return self
-
-
-class LegendEntry(StrictModel):
-    """A class-map colour and the terrain class it stands for."""
-
-    colour_rgb: RGB = _rgb((0, 0, 0))
-    """Colour (8-bit RGB) of the class in the class-map PNG."""
-    terrain: str = Field(description="Terrain class the colour stands for.")
-
-
-class ClassMapFiles(_MapFiles):
-    """A real site: overhead colour PNG plus a class-map PNG whose colours are in ``legend``."""
-
-    kind: Literal["class_map_files"] = "class_map_files"
-    map_key: ClassVar[str] = "class_map_png"
-    overhead_png: ExistingFile = Field(description="Path of the overhead colour PNG the features are computed from.")
-    class_map_png: ExistingFile = Field(description="Path of the class-map PNG (same size) whose colours are looked up in legend.")
-    legend: list[LegendEntry] = Field(min_length=1, description="Class-map colours and the terrain class of each; every colour of the map must be listed.")
-    cell_size_m: float = Field(0.5, gt=0.0, description="Side of one pixel (map cell) on the ground, in metres.")
-    test_fraction: float = Field(0.5, gt=0.0, lt=1.0)
-    """The rightmost ``test_fraction`` of the columns holds test starts and goals."""
-
-
-class CostMapFiles(_MapFiles):
-    """A real site: overhead colour PNG plus a grey cost-map PNG.
-
-    A grey value ``v`` costs ``cost_per_m_at_0 + v / 255 * (cost_per_m_at_255 - cost_per_m_at_0)``
-    per metre; values ``>= lethal_at_or_above`` are lethal.
-    """
-
-    kind: Literal["cost_map_files"] = "cost_map_files"
-    map_key: ClassVar[str] = "cost_map_png"
-    overhead_png: ExistingFile = Field(description="Path of the overhead colour PNG the features are computed from.")
-    cost_map_png: ExistingFile = Field(description="Path of the grey cost-map PNG (same size) whose values give the cost per metre.")
-    cost_per_m_at_0: float = Field(1.0, gt=0.0, description="Cost per metre of grey value 0.")
-    cost_per_m_at_255: float = Field(20.0, gt=0.0, description="Cost per metre of grey value 255 (linear in between).")
-    lethal_at_or_above: int = Field(255, ge=1, le=256, description="Grey values at or above this are lethal; 256 = none.")
-    cell_size_m: float = Field(0.5, gt=0.0, description="Side of one pixel (map cell) on the ground, in metres.")
-    test_fraction: float = Field(0.5, gt=0.0, lt=1.0, description="The rightmost test_fraction of the columns holds test starts and goals.")
-
-
-MapSource = Annotated[ProceduralMap | ClassMapFiles | CostMapFiles, Field(discriminator="kind")]
-
-
-# --------------------------------------------------------------------------------------
 # Rover, library, features, training states, penalties
 
 
 class RoverConfig(StrictModel):
-    min_start_goal_distance_m: float = Field(40.0, ge=0.0, description="Smallest straight-line distance from a start to its goal, in metres.")
-    max_start_goal_distance_m: float = Field(80.0, gt=0.0, description="Largest straight-line distance from a start to its goal, in metres.")
-    goal_radius_m: float = Field(2.0, gt=0.0, description="A run reaches the goal once the rover is within this distance of it, in metres.")
-    max_steps: int = Field(150, ge=1, description="Most planning steps of one run; a run not at the goal by then fails.")
+    min_start_goal_distance_m: Distance = Field(40.0, description="Smallest straight-line distance from a start to its goal, in metres; below the diagonal of the map inside margin_m.")
+    max_start_goal_distance_m: Metres = Field(80.0, description="Largest straight-line distance from a start to its goal, in metres.")
+    goal_radius_m: Metres = Field(2.0, description="A run reaches the goal once the rover is within this distance of it, in metres.")
+    max_steps: int = Field(150, ge=1, le=10_000, description="Most planning steps of one run; a run not at the goal by then fails. At most 10000 (test runs x budgets x max_steps at most 1e7).")
     execute_fraction: float = Field(0.25, gt=0.0, le=1.0)
     """Fraction of the chosen path's length driven before replanning."""
-    heading_penalty_m: float = Field(8.0, ge=0.0)
+    heading_penalty_m: Distance = 8.0
     """Heading term of a path's cost: ending at angle d from the direction in which the
     cost-to-go falls fastest costs ``heading_penalty_m * cost_per_m(end) * (1 - cos d) / 2``
     more (the 8-connected cost-to-go is that of a point that turns on the spot). The default
     is about a U-turn at the library's tightest radius (pi / 0.4 per m = 7.9 m). 0 = off."""
-    margin_m: float = Field(5.0, ge=0.0)
-    """Starts and goals keep this distance from the map border."""
+    margin_m: Distance = 5.0
+    """Starts and goals keep this distance from the map border (less than half the map side)."""
     start_min_free_paths_fraction: float = Field(0.1, ge=0.0, le=1.0)
     """A start pose is accepted only if at least this fraction of the library paths from it
     is free of lethal cells (at least one path always), so runs start in the open."""
@@ -245,7 +86,9 @@ class RoverConfig(StrictModel):
     @model_validator(mode="after")
     def _ordered(self) -> RoverConfig:
         if self.max_start_goal_distance_m < self.min_start_goal_distance_m:
-            raise ValueError("max_start_goal_distance_m must be >= min_start_goal_distance_m")
+            raise ValueError(f"max_start_goal_distance_m: must be >= min_start_goal_distance_m "
+                             f"({self.min_start_goal_distance_m:g}); found "
+                             f"{self.max_start_goal_distance_m:g}")
         return self
 
 
@@ -256,8 +99,8 @@ class LibraryConfig(StrictModel):
     segments). ``n_curvature_levels ** 2`` paths, at least 529 (>= 500).
     """
 
-    length_m: float = Field(10.0, gt=0.0, description="Arc length of every library path, in metres (rounded to whole map cells).")
-    max_curvature_per_m: float = Field(0.4, gt=0.0, description="Largest absolute start and end curvature of a path, in 1/m.")
+    length_m: Metres = Field(10.0, description="Arc length of every library path, in metres (rounded to whole map cells); at most 1024 cells (MAX_SPAN_CELLS: every path is sampled once per cell).")
+    max_curvature_per_m: float = Field(0.4, gt=0.0, le=1000.0, description="Largest absolute start and end curvature of a path, in 1/m; at most 1000.")
     n_curvature_levels: int = Field(31, ge=23, le=101, description="Levels, evenly from -max to +max, that k0 and k1 each take.")
 
     @property
@@ -267,19 +110,20 @@ class LibraryConfig(StrictModel):
 
 class TextonConfig(StrictModel):
     n_textons: int = Field(25, ge=2, le=256, description="Textons (k-means clusters) of the shared codebook: the length of each histogram.")
-    filter_scales_px: list[Annotated[float, Field(gt=0.0)]] = Field(
-        default_factory=lambda: [1.0, 2.0, 4.0], min_length=1, description="Gaussian scales (sigma, in pixels) of the filter bank; 6 responses per scale."
+    filter_scales_px: list[Annotated[float, Field(gt=0.0, le=MAX_SIGMA_CELLS)]] = Field(
+        default_factory=lambda: [1.0, 2.0, 4.0], min_length=1, max_length=16, description="Gaussian scales (sigma, in pixels) of the filter bank; 6 responses per scale. At most 16 scales, each at most 256 pixels (MAX_SIGMA_CELLS)."
     )
-    n_fit_pixels: int = Field(20000, ge=100)
-    """Pixels sampled from the training maps to fit k-means (once, shared by all maps)."""
-    kmeans_n_init: int = Field(2, ge=1, description="k-means restarts when the codebook is fitted (scikit-learn's n_init).")
+    n_fit_pixels: int = Field(20000, ge=100, le=2_000_000)
+    """Pixels sampled from the training maps to fit k-means (once, shared by all maps); at most
+    2e6 (k-means on 2e6 x 18 filter responses)."""
+    kmeans_n_init: int = Field(2, ge=1, le=100, description="k-means restarts when the codebook is fitted (scikit-learn's n_init); at most 100.")
 
 
 class PaperFeatures(StrictModel):
     """The paper's features: world-frame texton histogram of the patch around the rover."""
 
     kind: Literal["paper"] = "paper"
-    patch_radius_m: float = Field(10.0, gt=0.0, description="Radius of the patch around the rover whose texton histogram is the feature vector, in metres.")
+    patch_radius_m: Metres = Field(10.0, description="Radius of the patch around the rover whose texton histogram is the feature vector, in metres; at most 1024 cells (MAX_SPAN_CELLS).")
     per_action: bool = False
     """Also give per-path features F (see :class:`RoverFrameFeatures`)."""
 
@@ -289,11 +133,10 @@ class RoverFrameFeatures(StrictModel):
     goal's bearing (cos, sin) and distance relative to the heading."""
 
     kind: Literal["rover_frame"] = "rover_frame"
-    range_bands_m: list[Annotated[float, Field(gt=0.0)]] = Field(
-        default_factory=lambda: [10.0], min_length=1
-    )
-    """Outer radii of the range bands, increasing."""
-    goal_distance_scale_m: float = Field(50.0, gt=0.0, description="The goal distance feature is the distance over this, capped at 4, in metres.")
+    range_bands_m: list[Metres] = Field(default_factory=lambda: [10.0], min_length=1, max_length=16)
+    """Outer radii of the range bands, increasing; at most 16 bands, the last at most 1024 cells
+    (MAX_SPAN_CELLS)."""
+    goal_distance_scale_m: Metres = Field(50.0, description="The goal distance feature is the distance over this, capped at 4, in metres.")
     per_action: bool = False
     """Also give per-path features F (n_paths x (n_textons + 2)): the texton histogram of the
     cells under each path, its progress towards the goal (distance gained / length) and the
@@ -303,7 +146,7 @@ class RoverFrameFeatures(StrictModel):
     @model_validator(mode="after")
     def _increasing(self) -> RoverFrameFeatures:
         if any(b <= a for a, b in zip(self.range_bands_m, self.range_bands_m[1:])):
-            raise ValueError("range_bands_m must increase")
+            raise ValueError(f"range_bands_m: must increase; found {self.range_bands_m}")
         return self
 
 
@@ -316,9 +159,9 @@ class TrainingStatesConfig(StrictModel):
     visit_policies: list[Literal["oracle", "green_kelly", "random"]] = Field(
         default_factory=lambda: ["oracle", "green_kelly", "random"], min_length=1, description="Policies whose runs visit the training states, taken in turn, one per run."
     )
-    visit_n_paths: int = Field(30, ge=1)
+    visit_n_paths: int = Field(30, ge=1, le=100_000)
     """Budget N of the visiting Green–Kelly and random policies."""
-    states_per_run: int = Field(8, ge=1)
+    states_per_run: int = Field(8, ge=1, le=10_000)
     """Environment index i is state i % states_per_run of run i // states_per_run."""
 
 
@@ -334,8 +177,8 @@ class FailurePenaltyConfig(StrictModel):
       charge of any method on that pair, so it never costs less than a finished run.
     """
 
-    path_factor: float = Field(1.5, ge=1.0, description="Factor on max(worst finite path cost, cost-to-go + length x highest mobility cost), charged for a lethal path.")
-    run_cost_to_go_factor: float = Field(2.0, ge=1.0, description="Factor on the cost-to-go from where a failed run stopped, added to what it drove.")
+    path_factor: float = Field(1.5, ge=1.0, le=1e6, description="Factor on max(worst finite path cost, cost-to-go + length x highest mobility cost), charged for a lethal path.")
+    run_cost_to_go_factor: float = Field(2.0, ge=1.0, le=1e6, description="Factor on the cost-to-go from where a failed run stopped, added to what it drove.")
 
 
 class NavigationConfig(StrictModel):
@@ -343,7 +186,7 @@ class NavigationConfig(StrictModel):
 
     kind: Literal["navigation"] = "navigation"
     terrain_classes: list[TerrainClass] = Field(
-        default_factory=default_terrain_classes, min_length=1, description="Terrain classes: the look and the cost per metre of each."
+        default_factory=default_terrain_classes, min_length=1, max_length=256, description="Terrain classes (at most 256): the look and the cost per metre of each."
     )
     map: MapSource = Field(default_factory=ProceduralMap, description="Where the maps come from, chosen by kind: procedural, class-map files or cost-map files.")
     rover: RoverConfig = Field(default_factory=RoverConfig, description="Starts, goals and the receding-horizon runs of the rover.")
@@ -395,3 +238,64 @@ class NavigationConfig(StrictModel):
                     raise ValueError(f"map.{key}: {text[len(prefix):]}") from None
             raise ValueError(f"map.{second}: {text}") from None
         return self
+
+    @model_validator(mode="after")
+    def _lengths_fit_the_cells(self) -> NavigationConfig:
+        """Lengths counted in map cells: what a path, a patch and a texture span, and whether
+        starts and goals fit on a procedural map."""
+        cell = self.map.cell_size_m
+        features = self.features
+        spans = [("library.length_m", self.library.length_m),
+                 ("features.patch_radius_m", features.patch_radius_m) if isinstance(features, PaperFeatures)
+                 else (f"features.range_bands_m.{len(features.range_bands_m) - 1}", features.range_bands_m[-1])]
+        for key, metres in spans:
+            if metres / cell > MAX_SPAN_CELLS:
+                raise ValueError(f"{key}: {metres:g} m is {metres / cell:.3g} cells of {cell:g} m; "
+                                 f"at most {MAX_SPAN_CELLS} cells")
+        if isinstance(self.map, ProceduralMap):
+            for i, terrain_class in enumerate(self.terrain_classes):
+                if terrain_class.texture_period_m / cell > 2 * MAX_SIGMA_CELLS:
+                    raise ValueError(f"terrain_classes.{i}.texture_period_m: at most "
+                                     f"{2 * MAX_SIGMA_CELLS:g} cells ({2 * MAX_SIGMA_CELLS * cell:g} m)"
+                                     f"; found {terrain_class.texture_period_m:g}")
+        if isinstance(self.map, ProceduralMap):  # map files: when the domain reads them
+            if (problem := self.start_goal_problem(self.map.size_cells, self.map.size_cells)):
+                raise ValueError(f"{'.'.join(problem[0])}: {problem[1]}")
+        return self
+
+    def start_goal_problem(self, width: int, height: int) -> tuple[tuple[str, ...], str] | None:
+        """Why no start and goal fit on a map of ``width`` x ``height`` cells inside
+        ``rover.margin_m`` (None when some may): the key path in this section and a message."""
+        rover, cell = self.rover, self.map.cell_size_m
+        inner = (width * cell - 2 * rover.margin_m, height * cell - 2 * rover.margin_m)
+        if min(inner) <= 0:
+            return (("rover", "margin_m"), f"{rover.margin_m:g} m from every border leaves no room "
+                    f"on a map of {width * cell:g} x {height * cell:g} m")
+        diagonal = (inner[0] ** 2 + inner[1] ** 2) ** 0.5
+        for key, needed in (("min_start_goal_distance_m", rover.min_start_goal_distance_m),
+                            ("goal_radius_m", 1.01 * rover.goal_radius_m)):
+            if needed > diagonal:
+                return (("rover", key), f"no start and goal {needed:g} m apart fit on the map (its "
+                        f"diagonal inside margin_m is {diagonal:.4g} m)")
+        return None
+
+    def workload(self) -> Workload:
+        """What one rover state costs (``toolbox.workload``): every library path stores its
+        outcomes (and, with ``features.per_action``, n_textons + 2 features); the state its
+        context features; a closed-loop run takes at most ``rover.max_steps`` steps."""
+        n_textons, features = self.textons.n_textons, self.features
+        per_path = 3 + (n_textons + 2 if features.per_action else 0)
+        context = n_textons if isinstance(features, PaperFeatures) else 3 * len(features.range_bands_m) * n_textons + 3
+        return Workload(actions=self.library.n_paths, actions_from="domain.library.n_curvature_levels²",
+                        numbers_per_evaluation=per_path,
+                        numbers_from="3 outcomes" + (" + domain.textons.n_textons + 2" if features.per_action else ""),
+                        numbers_per_environment=context, steps_per_run=self.rover.max_steps,
+                        steps_from="domain.rover.max_steps")
+
+
+__all__ = [  # the map sources live in toolbox.navigation.map_config and are named here too
+    "MAP_SIDE_PIXELS", "BlobObstacles", "ClassMapFiles", "CostMapFiles", "FailurePenaltyConfig",
+    "FeatureConfig", "LegendEntry", "LibraryConfig", "MapSource", "NavigationConfig",
+    "PaperFeatures", "ProceduralMap", "RectangleObstacles", "RoadConfig", "RoverConfig",
+    "RoverFrameFeatures", "TerrainClass", "TextonConfig", "TrainingStatesConfig",
+    "VegetationConfig", "default_terrain_classes"]

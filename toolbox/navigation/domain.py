@@ -30,8 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from toolbox.domain import Evaluation, Features, Policy
-from toolbox.navigation.config import NavigationConfig, PaperFeatures
+from toolbox.domain import ConfigError, Evaluation, Features, Policy
+from toolbox.navigation.config import NavigationConfig, PaperFeatures, ProceduralMap
 from toolbox.navigation.driving import BUILTIN_POLICIES, drive_closed_loop, make_chooser
 from toolbox.navigation.green_kelly import green_kelly_order
 from toolbox.navigation.library import GoalField, PathLibrary, build_library
@@ -53,6 +53,7 @@ from toolbox.navigation.textons import (
     TextonModel,
     WorldPatchHistogram,
 )
+from toolbox.schema import png_size
 
 __all__ = ["BUILTIN_POLICIES", "NavigationDomain", "RoverState"]
 
@@ -109,6 +110,9 @@ class NavigationDomain:
         # labels padded by the paths' reach: per-path lookups from an on-map pose need no clamping
         self.maps = Maps(config, self.random_seed, self.library,
                          label_pad=self._path_histograms.reach_cells + 1)
+        if not isinstance(config.map, ProceduralMap):  # a procedural map's was checked as it loaded
+            if (problem := config.start_goal_problem(*png_size(config.map.overhead_png))) is not None:
+                raise ConfigError(*problem)
 
     # ---------------------------------------------------------------- Domain protocol
 

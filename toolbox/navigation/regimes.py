@@ -24,6 +24,7 @@ import numpy as np
 from pydantic import Field
 from scipy import ndimage
 
+from toolbox.navigation.bounds import MAX_REGION_SITES_CELLS, Metres
 from toolbox.schema import StrictModel
 
 
@@ -39,8 +40,8 @@ class StreetsRegime(StrictModel):
     kind: Literal["streets"] = "streets"
     ground: str = Field("woods", description="Terrain class between the streets.")
     street: str = Field("road", description="Terrain class of the streets.")
-    spacing_m: float = Field(12.0, gt=0.0, description="Distance between neighbouring parallel streets, in metres.")
-    width_m: float = Field(2.0, gt=0.0, description="Width of each street, in metres.")
+    spacing_m: Metres = Field(12.0, description="Distance between neighbouring parallel streets, in metres.")
+    width_m: Metres = Field(2.0, description="Width of each street, in metres.")
 
 
 class BlocksRegime(StrictModel):
@@ -49,8 +50,8 @@ class BlocksRegime(StrictModel):
     kind: Literal["blocks"] = "blocks"
     ground: str = Field("grass", description="Terrain class of the corridors.")
     block: str = Field("building", description="Terrain class of the blocks.")
-    block_m: float = Field(8.0, gt=0.0, description="Side of each square block, in metres.")
-    corridor_m: float = Field(3.0, gt=0.0, description="Width of the corridors between blocks, in metres.")
+    block_m: Metres = Field(8.0, description="Side of each square block, in metres.")
+    corridor_m: Metres = Field(3.0, description="Width of the corridors between blocks, in metres.")
 
 
 class PostsRegime(StrictModel):
@@ -59,8 +60,8 @@ class PostsRegime(StrictModel):
     kind: Literal["posts"] = "posts"
     ground: str = Field("brush", description="Terrain class between the posts.")
     post: str = Field("building", description="Terrain class of the posts.")
-    radius_m: float = Field(0.75, gt=0.0, description="Radius of each post, in metres.")
-    spacing_m: float = Field(5.0, gt=0.0, description="Mean distance between neighbouring posts (one per spacing² of area), in metres.")
+    radius_m: Metres = Field(0.75, description="Radius of each post, in metres.")
+    spacing_m: Metres = Field(5.0, description="Mean distance between neighbouring posts (one per spacing² of area), in metres; at least half a cell (at most four posts per cell).")
 
 
 Regime = Annotated[OpenRegime | StreetsRegime | BlocksRegime | PostsRegime,
@@ -70,8 +71,23 @@ Regime = Annotated[OpenRegime | StreetsRegime | BlocksRegime | PostsRegime,
 class RegimesConfig(StrictModel):
     """Regions of the map, each repainted in one regime (see :mod:`toolbox.navigation.regimes`)."""
 
-    region_size_m: float = Field(40.0, gt=0.0, description="Spacing of the grid on which the region sites are jittered, in metres.")
-    kinds: list[Regime] = Field(min_length=1, description="The regimes, dealt to the regions in a shuffled round-robin.")
+    region_size_m: Metres = Field(40.0, description="Spacing of the grid on which the region sites are jittered, in metres; map cells x region sites at most 2.5e8 (each cell measures its distance to every site).")
+    kinds: list[Regime] = Field(min_length=1, max_length=64, description="The regimes (at most 64), dealt to the regions in a shuffled round-robin.")
+
+
+def regime_problem(regimes: RegimesConfig, size_cells: int, cell_size_m: float) -> str | None:
+    """Why ``regimes`` cannot paint a map of ``size_cells`` cells of ``cell_size_m`` (None when
+    they can), as ``KEY: message`` below ``regimes``."""
+    n_side = max(1, int(np.ceil(size_cells / (regimes.region_size_m / cell_size_m))))
+    work = size_cells ** 2 * n_side ** 2
+    if work > MAX_REGION_SITES_CELLS:
+        return (f"region_size_m: {size_cells}² cells x {n_side ** 2} region sites = {work:.3g} "
+                f"distances; at most {MAX_REGION_SITES_CELLS:.3g}: use larger regions")
+    for i, regime in enumerate(regimes.kinds):
+        if isinstance(regime, PostsRegime) and regime.spacing_m < cell_size_m / 2:
+            return (f"kinds.{i}.spacing_m: at least half a cell ({cell_size_m / 2:g} m); "
+                    f"found {regime.spacing_m:g}")
+    return None
 
 
 def regime_terrains(regimes: RegimesConfig | None) -> list[tuple[str, str]]:
