@@ -24,6 +24,8 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+from toolbox.workload import worker_count  # noqa: E402
+
 
 def holdout_scenario(scenario, family: str):
     """``scenario`` with ``family`` tested and every other family of its lists training."""
@@ -88,7 +90,7 @@ def main() -> int:
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--families", nargs="*", default=None,
                         help="held-out families (default: every family of the scenario)")
-    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--workers", type=worker_count, default=None)
     parser.add_argument("--summarize", action="store_true",
                         help="only write the table from the runs already in OUT")
     args = parser.parse_args()

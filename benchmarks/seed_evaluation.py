@@ -32,6 +32,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from toolbox.workload import worker_count  # noqa: E402
+
 _DOMAIN = None
 
 
@@ -130,7 +132,7 @@ def run(optimizer: dict, n_scenes: int, workers: int, base: dict, entropy: int,
     tasks = [(config_json, entropy, i, with_fallback, independent_step) for i in range(n_scenes)]
     t0 = time.perf_counter()
     if workers > 1:
-        with mp.get_context("fork").Pool(workers) as pool:
+        with mp.get_context("fork").Pool(min(workers, n_scenes)) as pool:
             rows = pool.map(_evaluate_scene, tasks, chunksize=1)
     else:
         rows = [_evaluate_scene(t) for t in tasks]
@@ -263,7 +265,7 @@ def main() -> None:
     parser.add_argument("--scenes", type=int, default=24, help="scenes for CHOMP")
     parser.add_argument("--trajopt-scenes", type=int, default=6,
                         help="scenes for KinematicTrajectoryOptimization (0 skips it)")
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--workers", type=worker_count, default=2)
     parser.add_argument("--seed", type=int, default=2012)
     parser.add_argument("--config", default="{}",
                         help="JSON overrides of the manipulation section (without optimizer)")

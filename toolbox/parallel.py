@@ -1,7 +1,9 @@
 """One ``concurrent.futures.Executor`` interface: in-process, a local process pool, or Dask.
 
 * ``workers=1``: :class:`InProcessExecutor` runs each task when it is submitted.
-* ``workers=N``: a :class:`WorkerPool` of N processes started with the *spawn* method
+* ``workers=N``: a :class:`WorkerPool` of up to N processes (at most ``MAX_WORKERS``),
+  each started when a task is submitted and finds none idle, so a pool never starts more
+  processes than it was given tasks; started with the *spawn* method
   (forking after scikit-learn's k-means or Drake's threads have started deadlocked silently)
   and one BLAS/OpenMP thread each, so that N workers use N cores. When a worker dies the
   pool is replaced by a fresh one; the workers exit when the process that started them is
@@ -30,6 +32,8 @@ from concurrent.futures import (FIRST_COMPLETED, CancelledError, Executor, Futur
                                 ProcessPoolExecutor, wait)
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+
+from toolbox.workload import MAX_WORKERS
 
 log = logging.getLogger("toolbox")
 
@@ -220,6 +224,8 @@ def make_executor(workers: int | None = None, scheduler: str | None = None, *,
             client.close(timeout=5 if client.status == "running" else 1)
         return
     workers = workers or default_workers()
+    if not 1 <= workers <= MAX_WORKERS:
+        raise ValueError(f"workers must be in [1, {MAX_WORKERS}]; found {workers}")
     if workers == 1:
         yield InProcessExecutor()
         return

@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 from toolbox.scenario import ScenarioError, load_scenario
+from toolbox.workload import MAX_WORKERS
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -29,8 +30,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default: reports/<scenario name>/)")
     parser.add_argument("--workers", type=int, default=None,
-                        help="worker processes for evaluation (default: scenario's, else all cores; "
-                             "1 = in process)")
+                        help=f"worker processes for evaluation, 1 to {MAX_WORKERS} (default: "
+                             "scenario's, else all cores; 1 = in process; never more than tasks)")
     parser.add_argument("--scheduler", default=None, metavar="ADDR",
                         help="Dask scheduler address, e.g. tcp://host:8786 (overrides --workers)")
     parser.add_argument("--fresh", action="store_true",
@@ -81,8 +82,8 @@ def _scheduler_address(address: str) -> str | None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    if args.workers is not None and args.workers < 1:
-        print(f"--workers must be >= 1; found {args.workers}", file=sys.stderr)
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        print(f"--workers must be in [1, {MAX_WORKERS}]; found {args.workers}", file=sys.stderr)
         return 2
     try:
         scenario = load_scenario(args.scenario)
