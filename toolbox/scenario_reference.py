@@ -20,6 +20,7 @@ import inspect
 import json
 import re
 import sys
+import types
 import typing
 from pathlib import Path
 from typing import Any, Literal
@@ -120,16 +121,50 @@ def _type_text(annotation) -> str:
     return " or ".join(parts)
 
 
+_SYMBOLS = (("ge", "≥"), ("gt", ">"), ("le", "≤"), ("lt", "<"), ("min_length", "min length"),
+            ("max_length", "max length"), ("pattern", "pattern"))
+
+
 def _constraints(field: FieldInfo) -> str:
+    """The field's own bounds, then those of its elements (``each ≥ 0, ≤ 100``) and of the
+    values of a mapping, found inside unions and ``Annotated`` types too."""
+    return ", ".join(dict.fromkeys(_metadata_bounds(field.metadata) + _annotation_bounds(field.annotation)))
+
+
+def _metadata_bounds(metadata) -> list[str]:
     out = []
-    for meta in field.metadata:
-        for name, symbol in (("ge", "≥"), ("gt", ">"), ("le", "≤"), ("lt", "<"),
-                             ("min_length", "min length"), ("max_length", "max length"),
-                             ("pattern", "pattern")):
+    for meta in metadata:
+        if isinstance(meta, FieldInfo):  # a Field(...) inside an Annotated type
+            out += _metadata_bounds(meta.metadata)
+            continue
+        for name, symbol in _SYMBOLS:
             value = getattr(meta, name, None)
             if value is not None:
-                out.append(f"{symbol} {value}")
-    return ", ".join(out)
+                out.append(f"{symbol} {_number(value)}")
+    return out
+
+
+def _annotation_bounds(annotation) -> list[str]:
+    """Bounds written in the type: ``Annotated`` metadata (inside unions too), and, prefixed
+    ``each``, those of a list's or tuple's elements and a mapping's values."""
+    origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    out: list[str] = []
+    if origin is typing.Annotated:
+        out = _metadata_bounds(args[1:]) + _annotation_bounds(args[0])
+    elif origin in (typing.Union, types.UnionType):
+        out = [b for member in args for b in _annotation_bounds(member)]
+    elif origin in (list, tuple, dict):
+        elements = args[1:] if origin is dict else [a for a in args if a is not Ellipsis]
+        out = [b if b.startswith("each ") else f"each {b}"
+               for element in dict.fromkeys(elements) for b in _annotation_bounds(element)]
+    return list(dict.fromkeys(out))
+
+
+def _number(value) -> str:
+    """A bound as written (``1000000.0`` as ``1e+06``, so the column stays short)."""
+    if isinstance(value, float) and (abs(value) >= 1e5 or 0 < abs(value) < 1e-3):
+        return f"{value:g}"
+    return str(value)
 
 
 def _default_text(owner: type[BaseModel], field: FieldInfo) -> str:
