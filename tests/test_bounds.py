@@ -113,6 +113,13 @@ CASES = [
      "per policy; at most 1e+07"),
     ("navigation-dagger-steps", NAVIGATION, {"evaluation": {"dagger_rounds": 20, "dagger_runs": 100_000}},
      "evaluation.dagger_runs", "20 rounds x 100000 runs x 150 steps (domain.rover.max_steps) = 3e+08 steps"),
+    ("navigation-concat-training-matrix", NAVIGATION, {"train": 2400, "test": 580, "slots": 30, "domain": {
+        "features": {"kind": "rover_frame", "per_action": True}}, "methods": [{"kind": "conseqopt_regressor"}]},
+     "methods.0", "its training matrix is train x actions x features x slots (aggregate: concat) = 2400 x "
+     "961 x 27 x 30 = 1.87e+09 numbers; at most 5e+08: set max_train_actions, aggregate: min"),
+    ("navigation-derived-features", NAVIGATION, {"methods": [{"kind": "sort_first_slot"}]}, "methods.0",
+     "the domain gives no per-action features (domain.features.per_action), and deriving them from its 78 "
+     "context features for 961 actions would take 1.46e+09 numbers; at most 5e+07"),
     # manipulation counts
     ("seeds-n_left", MANIPULATION, {"domain": {"seeds": {"n_left": 1_000_000_000}}}, "domain.seeds.n_left",
      "Input should be less than or equal to 1000; found 1000000000"),
@@ -385,5 +392,18 @@ def test_map_files_too_small_for_the_rover_are_refused_before_the_run_writes(tmp
     done = _run(path, "--out", out, "--workers", 1, cwd=tmp_path)
     expected = (_located(path, "domain.rover.min_start_goal_distance_m") + "no start and goal 40 m "
                 "apart fit on the map (its diagonal inside margin_m is 8.485 m)\n")
+    assert (done.returncode, done.stdout, done.stderr) == (2, "", expected)
+    assert not out.exists()
+
+
+def test_a_limit_given_against_the_models_other_limit_is_refused_before_drake_asserts(tmp_path):
+    path = _write(tmp_path, {**MANIPULATION, "train": 1, "test": 1, "slots": 1},
+                  {"domain": {"robot": {"position_lower_rad": [3.0] + [0.0] * 6}}})
+    load_scenario(path)  # the model's own limits are read when the robot is built
+    out = tmp_path / "out"
+    done = _run(path, "--out", out, "--workers", 1, cwd=tmp_path)
+    expected = (_located(path, "domain.robot.position_lower_rad") + "joint iiwa_joint_1: the lower "
+                "position limit 3 (given here) is above the upper one 2.96706 (of "
+                "package://toolbox_robots/toolbox_iiwa14/urdf/iiwa14_primitive.urdf)\n")
     assert (done.returncode, done.stdout, done.stderr) == (2, "", expected)
     assert not out.exists()

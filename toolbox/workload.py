@@ -7,7 +7,9 @@ from what a 24 GB, 2-core machine holds and a run on it can finish:
 * :data:`MAX_EVALUATIONS`: (train + test) environments x the actions evaluated on each;
 * :data:`MAX_STORED_NUMBERS`: the numbers those evaluations store (outcomes, per-action
   features, replayable arrays such as a trajectory's waypoints x joints) and the environments'
-  own features;
+  own features; and the training matrix of a method that scores actions by their features
+  (training environments x actions x features, times the slots for ``aggregate: concat``,
+  whose last slot sees the differences to every earlier pick);
 * :data:`MAX_CLOSED_LOOP_STEPS`: the steps of a domain's closed-loop runs (test runs at every
   budget, and DAgger's roll-outs);
 * :data:`MAX_DELAY_S`: a domain's fixed seconds per environment (the synthetic ``delay_s``);
@@ -48,6 +50,8 @@ class Workload:
     ``actions``: the most actions evaluated on an environment (library and references);
     ``numbers_per_evaluation``: numbers stored per (environment, action);
     ``numbers_per_environment``: numbers stored per environment (its context features);
+    ``features_per_action``: the per-action features F (0: the domain has none, and a method
+    that needs them derives them from the context features);
     ``steps_per_run``: the most steps of one closed-loop run (0: no closed loop);
     ``delay_s``: fixed seconds spent per environment. Each ``*_from`` names the scenario keys
     that set the figure, for messages.
@@ -58,6 +62,7 @@ class Workload:
     numbers_per_evaluation: int
     numbers_from: str
     numbers_per_environment: int = 0
+    features_per_action: int = 0
     steps_per_run: int = 0
     steps_from: str = ""
     delay_s: float = 0.0
@@ -99,6 +104,8 @@ def workload_problem(scenario) -> str | None:
                 f"each ({w.numbers_from}) = {numbers:.3g} stored numbers; at most "
                 f"{MAX_STORED_NUMBERS:.0e} (4 GB of float64) fit a 24 GB machine: use fewer "
                 "environments, actions or numbers per action")
+    if (problem := _training_matrix_problem(scenario, w)) is not None:
+        return problem
     if w.steps_per_run:
         runs = scenario.test * len(scenario.closed_loop_budgets)
         steps = runs * w.steps_per_run
@@ -116,6 +123,41 @@ def workload_problem(scenario) -> str | None:
     if w.delay_s * environments > MAX_DELAY_S:
         return (f"train: {counted} x {w.delay_s:g} s ({w.delay_from}) = "
                 f"{w.delay_s * environments:.3g} s of delay; at most {MAX_DELAY_S:g} s (a day)")
+    return None
+
+
+def _training_matrix_problem(scenario, w: Workload) -> str | None:
+    """The first method (or cross-validated candidate) reading per-action features whose
+    features cannot be held: derived from the context features beyond the dataset's own cap
+    (``toolbox.dataset.MAX_DERIVED_FEATURES``), or a training matrix at the last slot of more
+    than :data:`MAX_STORED_NUMBERS` numbers."""
+    methods = [(f"methods.{i}", m) for i, m in enumerate(scenario.methods)] + [
+        (f"methods.{i}.candidates.{j}", c) for i, m in enumerate(scenario.methods)
+        for j, c in enumerate(getattr(m, "candidates", None) or ())]
+    for where, method in methods:
+        if not hasattr(method, "max_train_actions"):  # not a method of per-action features
+            continue
+        if not w.features_per_action:
+            from toolbox.dataset import MAX_DERIVED_FEATURES
+
+            x = w.numbers_per_environment
+            derived = max(scenario.train, scenario.test) * w.actions ** 2 * (x + 1)
+            if derived > MAX_DERIVED_FEATURES:
+                return (f"{where}: the domain gives no per-action features (domain.features."
+                        f"per_action), and deriving them from its {x} context features for "
+                        f"{w.actions} actions would take {derived:.3g} numbers; at most "
+                        f"{MAX_DERIVED_FEATURES:.0e}")
+            continue
+        actions = min(w.actions, method.max_train_actions or w.actions)
+        concat = getattr(method, "aggregate", None) == "concat"
+        factor = scenario.slots if concat else 2
+        numbers = scenario.train * actions * w.features_per_action * factor
+        if numbers > MAX_STORED_NUMBERS:
+            return (f"{where}: its training matrix is train x actions x features x "
+                    f"{'slots (aggregate: concat)' if concat else '2'} = {scenario.train} x {actions} "
+                    f"x {w.features_per_action} x {factor} = {numbers:.3g} numbers; at most "
+                    f"{MAX_STORED_NUMBERS:.0e}: set max_train_actions"
+                    + (", aggregate: min" if concat else "") + " or use fewer training environments")
     return None
 
 

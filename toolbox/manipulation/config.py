@@ -283,7 +283,8 @@ class ManipulationConfig(RangeModel):
             actions=seeds.n_left + seeds.n_right + seeds.n_direct + 1 + self.fallback.enabled,
             actions_from="domain.seeds.n_left + n_right + n_direct and the reference actions",
             numbers_per_evaluation=seeds.n_waypoints * joints + per_seed,
-            numbers_from=f"domain.seeds.n_waypoints x {joints} joints + {per_seed}")
+            numbers_from=f"domain.seeds.n_waypoints x {joints} joints + {per_seed}",
+            features_per_action=per_seed - 6)
 
     @model_validator(mode="after")
     def _target_supported(self) -> ManipulationConfig:

@@ -289,7 +289,9 @@ class NavigationConfig(StrictModel):
         return Workload(actions=self.library.n_paths, actions_from="domain.library.n_curvature_levels²",
                         numbers_per_evaluation=per_path,
                         numbers_from="3 outcomes" + (" + domain.textons.n_textons + 2" if features.per_action else ""),
-                        numbers_per_environment=context, steps_per_run=self.rover.max_steps,
+                        numbers_per_environment=context,
+                        features_per_action=n_textons + 2 if features.per_action else 0,
+                        steps_per_run=self.rover.max_steps,
                         steps_from="domain.rover.max_steps")
 
 

@@ -45,5 +45,6 @@ class SyntheticConfig(StrictModel):
         ``n_features`` context features."""
         return Workload(actions=self.n_actions + 1, actions_from="domain.n_actions + 1 reference",
                         numbers_per_evaluation=20, numbers_from="17 features and 3 outcomes",
-                        numbers_per_environment=self.n_features, delay_s=self.delay_s,
+                        numbers_per_environment=self.n_features, features_per_action=17,
+                        delay_s=self.delay_s,
                         delay_from="domain.delay_s")
