@@ -28,6 +28,7 @@ from pathlib import Path
 from toolbox.safe_files import file_kind
 from toolbox.scenario import ScenarioError, load_scenario
 from toolbox.store import LOCK_NAME
+from toolbox.workload import MAX_WORKERS
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -36,8 +37,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default: reports/<scenario name>/)")
     parser.add_argument("--workers", type=int, default=None,
-                        help="worker processes for evaluation (default: scenario's, else all cores; "
-                             "1 = in process)")
+                        help=f"worker processes for evaluation, 1 to {MAX_WORKERS} (default: "
+                             "scenario's, else all cores; 1 = in process; never more than tasks)")
     parser.add_argument("--scheduler", default=None, metavar="ADDR",
                         help="Dask scheduler address, e.g. tcp://host:8786 (overrides --workers)")
     parser.add_argument("--fresh", action="store_true",
@@ -170,8 +171,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(args: argparse.Namespace) -> int:
-    if args.workers is not None and args.workers < 1:
-        print(f"--workers must be >= 1; found {args.workers}", file=sys.stderr)
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        print(f"--workers must be in [1, {MAX_WORKERS}]; found {args.workers}", file=sys.stderr)
         return 2
     try:
         scenario = load_scenario(args.scenario)

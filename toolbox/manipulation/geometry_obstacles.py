@@ -26,6 +26,7 @@ from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RotationMatrix
 from pydrake.planning import RobotDiagramBuilder
 
+from toolbox.manipulation.mesh_check import obj_vertex_problem
 from toolbox.manipulation.shapes import Box, Convex, Cylinder, Obstacle, Sphere
 
 def convex_from_mesh(name: str, file: str, scale=(1.0, 1.0, 1.0), center_m=(0.0, 0.0, 0.0),
@@ -39,6 +40,8 @@ def convex_from_mesh(name: str, file: str, scale=(1.0, 1.0, 1.0), center_m=(0.0,
 
     scale = tuple(float(v) for v in (scale if np.ndim(scale) else (scale,) * 3))
     check_regular_file(file, MAX_MESH_BYTES, "mesh file")  # before Drake reads it
+    if str(file).lower().endswith(".obj") and (problem := obj_vertex_problem(file)) is not None:
+        raise ValueError(problem)  # Drake would take the hull of NaN or infinite vertices
     try:
         hull = MeshShape(str(file), np.array(scale)).GetConvexHull()
     except RuntimeError as error:
@@ -124,7 +127,12 @@ def scene_file_obstacles(path: str, packages: tuple[tuple[str, str], ...] = ()) 
     except RuntimeError as error:  # Drake's parser reports a bad file as RuntimeError
         raise ValueError(f"{path}: Drake cannot parse it: {_first_line(error)}") from None
     diagram = builder.Build()
-    return proximity_obstacles(diagram, diagram.CreateDefaultContext())
+    try:
+        return proximity_obstacles(diagram, diagram.CreateDefaultContext())
+    except UnsupportedGeometry:
+        raise
+    except ValueError as error:  # a mesh it names: say which file named it
+        raise ValueError(f"{error} (a mesh of {path})") from None
 
 
 __all__ = ["UnsupportedGeometry", "convex_from_mesh", "proximity_obstacles", "scene_file_obstacles"]
