@@ -124,16 +124,6 @@ class RobotConfig(StrictModel):
         return self
 
     @model_validator(mode="after")
-    def _model_files_usable(self, info: ValidationInfo) -> RobotConfig:
-        """As a scenario file loads: the model files' joint limits and collision meshes."""
-        if check_files(info):
-            from toolbox.manipulation.model_values import robot_problem
-
-            if (problem := robot_problem(self)) is not None:
-                raise ValueError(problem)
-        return self
-
-    @model_validator(mode="after")
     def _model_files_readable(self, info: ValidationInfo) -> RobotConfig:
         """As a scenario file loads: the model files and every file they name are regular
         files of bounded size (:mod:`toolbox.manipulation.model_files`)."""
@@ -143,6 +133,16 @@ class RobotConfig(StrictModel):
             problem = check_robot_files(self)
             if problem is not None:
                 raise ValueError(f"{problem[0]}: {problem[1]}")
+        return self
+
+    @model_validator(mode="after")
+    def _model_files_usable(self, info: ValidationInfo) -> RobotConfig:
+        """As a scenario file loads: the model files' joint limits and collision meshes."""
+        if check_files(info):
+            from toolbox.manipulation.model_values import robot_problem
+
+            if (problem := robot_problem(self)) is not None:
+                raise ValueError(problem)
         return self
 
     def is_default(self) -> bool:
