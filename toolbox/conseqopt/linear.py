@@ -6,8 +6,9 @@ Two things make that fast:
 * :func:`compiled_predict` and :func:`compiled_scores` fold a fitted
   ``[StandardScaler] -> linear model`` (or the cost-sensitive classifiers' linear scores) into
   one :class:`LinearPredictor` ``Z @ W + b``, skipping scikit-learn's per-call input
-  validation (~0.2 ms, several times the arithmetic of a slot). Any other estimator keeps its
-  own ``predict`` / ``decision_function``.
+  validation (~0.2 ms, several times the arithmetic of a slot). A shallow forest of
+  regression trees becomes a :class:`~toolbox.conseqopt.trees.ForestPredictor`. Any other
+  estimator keeps its own ``predict`` / ``decision_function``.
 * :class:`SlotFeatures` keeps the per-action features of the next slot up to date as actions
   are chosen and applies a linear predictor block by block, without building the concatenated
   rows; :func:`first_block_scores` computes the ``F_a`` block of every slot at once.
@@ -22,10 +23,12 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 
 from toolbox.conseqopt.cost_sensitive import CostSensitiveRegression, OnlineSlackRescalingSVM
+from toolbox.conseqopt.trees import ForestPredictor, compiled_forest
 
 __all__ = [
     "CHUNK",
     "LinearPredictor",
+    "Negated",
     "SlotFeatures",
     "compiled_predict",
     "compiled_scores",
@@ -47,13 +50,29 @@ class LinearPredictor:
         return np.asarray(Z, dtype=float) @ self.W + self.b
 
 
+class Negated:
+    """``-predict(Z)``: predicted costs as scores (picklable, unlike a closure)."""
+
+    def __init__(self, predict):
+        self.predict = predict
+
+    def __call__(self, Z) -> np.ndarray:
+        return -self.predict(Z)
+
+
 def compiled_predict(estimator):
-    """A fast ``predict`` for fitted linear models (optionally after a StandardScaler).
+    """A fast ``predict`` for fitted linear models (optionally after a StandardScaler) and
+    shallow forests.
 
     For a fitted ``[StandardScaler] -> linear model`` the prediction is folded into one
-    ``Z @ w + b`` (tested equal to ``estimator.predict``); any other estimator keeps its own
-    ``predict``.
+    ``Z @ w + b``, a forest of regression trees at most
+    :data:`~toolbox.conseqopt.trees.MAX_COMPILED_DEPTH` deep is walked by
+    :class:`~toolbox.conseqopt.trees.ForestPredictor` (both tested equal to
+    ``estimator.predict``); any other estimator keeps its own ``predict``.
     """
+    forest = compiled_forest(estimator)
+    if forest is not None:
+        return forest
     steps = [s for _, s in estimator.steps] if isinstance(estimator, Pipeline) else [estimator]
     *pre, last = steps
     coef = getattr(last, "coef_", None)
@@ -72,12 +91,15 @@ def compiled_predict(estimator):
 def compiled_scores(estimator):
     """A fast ``decision_function`` of a slot's fitted cost-sensitive classifier: linear for
     :class:`CostSensitiveRegression` over one linear multi-output regressor and for
-    :class:`OnlineSlackRescalingSVM`; otherwise the classifier's own ``decision_function``."""
+    :class:`OnlineSlackRescalingSVM`, the negated forest walk for one shallow multi-output
+    forest; otherwise the classifier's own ``decision_function``."""
     if isinstance(estimator, CostSensitiveRegression) and len(estimator.estimators_) == 1 \
             and estimator.n_classes_ > 1:
         predict = compiled_predict(estimator.estimators_[0])
         if isinstance(predict, LinearPredictor):
             return LinearPredictor(-predict.W, -predict.b)
+        if isinstance(predict, ForestPredictor):
+            return Negated(predict)
     if isinstance(estimator, OnlineSlackRescalingSVM):
         W = estimator.coef_.T / estimator.scale_[:, None]
         return LinearPredictor(W, estimator.intercept_ - estimator.mean_ @ W)
