@@ -39,10 +39,12 @@ DATA = {
 
 # name: (unfitted estimator, features it fits on, predict(estimator, data))
 ESTIMATORS = {
-    "classifier-ridge": (ConSeqOptClassifier(n_slots=3, random_state=0), "X", None),
+    "classifier-auto": (ConSeqOptClassifier(n_slots=3, random_state=0), "X", None),
+    "classifier-ridge": (ConSeqOptClassifier(None, n_slots=3, random_state=0), "X", None),
     "classifier-svm": (ConSeqOptClassifier(OnlineSlackRescalingSVM(), n_slots=3, random_state=0),
                        "X", None),
     "regressor-concat": (ConSeqOptRegressor(n_slots=3, random_state=0), "F", None),
+    "regressor-ridge": (ConSeqOptRegressor(None, n_slots=3, random_state=0), "F", None),
     "regressor-min": (ConSeqOptRegressor(n_slots=3, aggregate="min", max_train_actions=4,
                                          random_state=0), "F", None),
     "regressor-signed-tree": (ConSeqOptRegressor(DecisionTreeRegressor(max_depth=3), n_slots=3,

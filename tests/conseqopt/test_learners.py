@@ -25,6 +25,7 @@ from toolbox.conseqopt import (
     StaticGreedy,
     SuccessRateOrder,
     context_action_features,
+    default_regressor,
     paired_difference_ci,
     slot_curves,
 )
@@ -142,7 +143,7 @@ def test_conseqopt_beats_sort_first_slot_and_static_greedy(grouped, learner, kin
 
 def test_regressor_predicts_with_more_actions_than_trained(grouped):
     train, test = grouped
-    model = ConSeqOptRegressor(n_slots=3).fit(train.F, train.costs)
+    model = ConSeqOptRegressor(default_regressor(), n_slots=3).fit(train.F, train.costs)
     # five new actions appended to the library: copies of actions 0..4 with other features
     new = test.F[:, :5, :] + np.random.default_rng(9).normal(scale=0.1, size=test.F[:, :5, :].shape)
     F_big = np.concatenate([test.F, new], axis=1)
@@ -156,7 +157,8 @@ def test_context_action_features_make_regressor_work_on_contexts(grouped):
     train, test = grouped
     F_train = context_action_features(train.X, train.costs.shape[1])
     assert F_train.shape == (310, 30, 30 * 18)
-    lists = ConSeqOptRegressor(n_slots=2).fit(F_train, train.costs).predict(
+    # the linear regressor on these features is Algorithm 1's regression reduction
+    lists = ConSeqOptRegressor(default_regressor(), n_slots=2).fit(F_train, train.costs).predict(
         context_action_features(test.X, 30)
     )
     assert lists.shape == (600, 2)
@@ -218,8 +220,8 @@ def test_svm_learns_a_separable_cost_sensitive_problem():
     assert (svm.predict(X) == best).mean() > 0.95
 
 
-@pytest.mark.parametrize("learner", [ConSeqOptRegressor(n_slots=3), SCP(n_slots=3, n_rounds=1)],
-                         ids=["regressor", "scp"])
+@pytest.mark.parametrize("learner", [ConSeqOptRegressor(default_regressor(), n_slots=3),
+                                     SCP(n_slots=3, n_rounds=1)], ids=["regressor", "scp"])
 def test_compiled_linear_prediction_equals_sklearn(grouped, learner):
     import pickle
 
@@ -280,9 +282,9 @@ def test_oracle_predict_prefix():
 
 
 @pytest.mark.parametrize("learner", [
-    ConSeqOptRegressor(n_slots=6, random_state=0),
-    ConSeqOptRegressor(n_slots=6, aggregate="min", random_state=0),
-    ConSeqOptRegressor(n_slots=6, difference="signed", random_state=0),
+    ConSeqOptRegressor(default_regressor(), n_slots=6, random_state=0),
+    ConSeqOptRegressor(default_regressor(), n_slots=6, aggregate="min", random_state=0),
+    ConSeqOptRegressor(default_regressor(), n_slots=6, difference="signed", random_state=0),
     SCP(n_slots=6, n_rounds=1, random_state=0),
 ], ids=["concat", "min", "signed", "scp"])
 def test_blockwise_linear_scores_equal_scoring_the_concatenated_rows(grouped, learner):

@@ -36,6 +36,7 @@ from toolbox.conseqopt.metrics import (
     summarize,
 )
 from toolbox.conseqopt.objectives import BestCost, Objective, ProbabilityOfSuccess, default_objective
+from toolbox.conseqopt.scoring import list_scorer
 from toolbox.conseqopt.scp import SCP
 from toolbox.conseqopt.synthetic import GroupedProblem, SyntheticSample
 
@@ -61,6 +62,7 @@ __all__ = [
     "context_action_features",
     "default_objective",
     "default_regressor",
+    "list_scorer",
     "paired_difference_ci",
     "slot_curves",
     "summarize",

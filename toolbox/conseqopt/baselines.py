@@ -209,8 +209,11 @@ class SortFirstSlot(BaseEstimator):
 
     Parameters
     ----------
-    estimator : regressor (per-action features) or cost-sensitive classifier (context
-        features), default as in :class:`ConSeqOptRegressor` / :class:`ConSeqOptClassifier`
+    estimator : regressor (per-action features), cost-sensitive classifier (context
+        features), "auto" or None, default None
+        The one-slot learner's ``estimator``: None is its linear default, ``"auto"`` lets it
+        choose by cross-validation (see :class:`ConSeqOptRegressor` /
+        :class:`ConSeqOptClassifier`).
     n_slots : int, default 3
     objective : Objective, default :class:`BestCost` (``ProbabilityOfSuccess`` for boolean
         outcomes)

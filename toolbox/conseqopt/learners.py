@@ -3,17 +3,16 @@
 Both predict, per environment, an ordered list of ``n_slots`` distinct action indices.
 They follow the scikit-learn estimator contract: ``__init__`` only stores parameters, ``fit``
 validates and returns ``self``, learned attributes end in ``_`` and a second ``fit`` forgets
-the first.
+the first. By default (``estimator="auto"``) each chooses its base estimator, linear or
+trees, by cross-validation on its training environments (:mod:`toolbox.conseqopt.auto`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from sklearn.base import BaseEstimator, clone
-from sklearn.linear_model import Ridge
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
 from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import HasMethods, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
 from toolbox.conseqopt._validation import (
@@ -26,6 +25,12 @@ from toolbox.conseqopt._validation import (
     check_predict_features,
     check_predict_slots,
 )
+from toolbox.conseqopt.auto import (
+    choose_base,
+    classifier_candidates,
+    default_regressor,
+    regressor_candidates,
+)
 from toolbox.conseqopt.cost_sensitive import ConstantScores, CostSensitiveRegression
 from toolbox.conseqopt.linear import SlotFeatures, compiled_predict, compiled_scores, first_block_scores
 from toolbox.conseqopt.objectives import default_objective
@@ -36,11 +41,6 @@ __all__ = [
     "context_action_features",
     "default_regressor",
 ]
-
-
-def default_regressor():
-    """Standardized ridge regression: the default squared-loss regressor of every slot."""
-    return make_pipeline(StandardScaler(), Ridge(alpha=1.0))
 
 
 def context_action_features(X, n_actions: int) -> np.ndarray:
@@ -132,24 +132,39 @@ class ConSeqOptClassifier(BaseEstimator):
 
     Parameters
     ----------
-    estimator : cost-sensitive classifier, default :class:`CostSensitiveRegression`
+    estimator : "auto", cost-sensitive classifier or None, default "auto"
         Anything with ``fit(X, costs)`` and ``decision_function(X)`` (higher is better),
-        e.g. :class:`OnlineSlackRescalingSVM`. Cloned once per slot.
+        e.g. :class:`OnlineSlackRescalingSVM`; cloned once per slot. None: the linear
+        default, :class:`CostSensitiveRegression` over ``Ridge(alpha=1.0)``. ``"auto"``:
+        that linear default or :class:`CostSensitiveRegression` over
+        :func:`~toolbox.conseqopt.auto.bounded_extra_trees`, chosen by 3-fold cross-validation
+        over the training environments (the objective of the held-out lists at ``n_slots``;
+        the trees only when they beat the linear one by more than a standard error) and
+        refitted on all of them.
     n_slots : int, default 3
     objective : Objective, default :class:`BestCost` (``ProbabilityOfSuccess`` for boolean
         outcomes)
     random_state : int, RandomState or None
-        Seeds every slot's clone of ``estimator``.
+        Seeds every slot's clone of ``estimator`` (and the folds of ``"auto"``; with an int,
+        the final fit is the one ``estimator=estimator_`` would give).
 
     Attributes
     ----------
+    estimator_ : cost-sensitive classifier
+        The base estimator every slot's classifier is cloned from: ``estimator``, the linear
+        default for None, or the candidate ``"auto"`` chose (unfitted).
+    cv_results_ : dict or None
+        For ``"auto"``: every candidate's held-out scores, as in scikit-learn's searches
+        (``candidate``, ``split{j}_test_score``, ``mean_test_score``, ``std_test_score``,
+        ``rank_test_score``) and ``chosen``; None when ``estimator`` is given.
     objective_ : Objective
         ``objective`` prepared on the training outcomes (e.g. :class:`BestCost`'s ``N_o``).
     estimators_ : list of cost-sensitive classifiers
         The fitted classifier of every slot (a constant scorer for a slot whose losses are the
         same in every training environment).
     scorers_ : list of callables
-        Every slot's ``decision_function``, compiled to one matrix product when it is linear.
+        Every slot's ``decision_function``, compiled to one matrix product when it is linear
+        (to a vectorized walk for a shallow forest).
     n_actions_ : int
         Number of actions in the training outcomes.
     n_features_in_ : int
@@ -158,19 +173,27 @@ class ConSeqOptClassifier(BaseEstimator):
         The lists the trained slots build on the training environments.
     """
 
-    def __init__(self, estimator=None, *, n_slots: int = 3, objective=None, random_state=None):
+    _parameter_constraints = {
+        "estimator": [StrOptions({"auto"}), HasMethods(["fit", "decision_function"]), None],
+    }
+
+    def __init__(self, estimator="auto", *, n_slots: int = 3, objective=None, random_state=None):
         self.estimator = estimator
         self.n_slots = n_slots
         self.objective = objective
         self.random_state = random_state
 
     def fit(self, X, outcomes):
+        self._validate_params()
         outcomes = check_outcomes(outcomes)
         X = check_context(X, n_env=outcomes.shape[0])
         n_slots = check_n_slots(self.n_slots, outcomes.shape[1], type(self).__name__)
         self.objective_ = (self.objective or default_objective(outcomes)).prepare(outcomes)
         base = CostSensitiveRegression() if self.estimator is None else self.estimator
         rng = check_random_state(self.random_state)
+        self.estimator_, self.cv_results_ = choose_base(self, base, X, outcomes,
+                                                        classifier_candidates)
+        base = self.estimator_
         lists = _empty_lists(len(X))
         self.estimators_ = []
         for _ in range(n_slots):
@@ -227,7 +250,13 @@ class ConSeqOptRegressor(BaseEstimator):
 
     Parameters
     ----------
-    estimator : scikit-learn regressor, default standardized ``Ridge(alpha=1.0)``
+    estimator : "auto", scikit-learn regressor or None, default "auto"
+        Cloned once per slot. None: the linear default, standardized ``Ridge(alpha=1.0)``
+        (:func:`default_regressor`). ``"auto"``: that linear default or
+        :func:`~toolbox.conseqopt.auto.bounded_extra_trees`, chosen by 3-fold cross-validation
+        over the training environments (the objective of the held-out lists at ``n_slots``;
+        the trees only when they beat the linear one by more than a standard error) and
+        refitted on all of them.
     n_slots : int, default 3
     objective : Objective, default :class:`BestCost` (``ProbabilityOfSuccess`` for boolean
         outcomes)
@@ -235,16 +264,27 @@ class ConSeqOptRegressor(BaseEstimator):
     aggregate : {"concat", "min"}, default "concat" (the paper's)
     max_train_actions : int or None, default None (all)
     random_state : int, RandomState or None
+        Seeds the subsampled training actions and every slot's clone of ``estimator`` (and
+        the folds of ``"auto"``; with an int, the final fit is the one
+        ``estimator=estimator_`` would give).
 
     Attributes
     ----------
+    estimator_ : regressor
+        The base estimator every slot's regressor is cloned from: ``estimator``, the linear
+        default for None, or the candidate ``"auto"`` chose (unfitted).
+    cv_results_ : dict or None
+        For ``"auto"``: every candidate's held-out scores, as in scikit-learn's searches
+        (``candidate``, ``split{j}_test_score``, ``mean_test_score``, ``std_test_score``,
+        ``rank_test_score``) and ``chosen``; None when ``estimator`` is given.
     objective_ : Objective
         ``objective`` prepared on the training outcomes (e.g. :class:`BestCost`'s ``N_o``).
     estimators_ : list of regressors
         The fitted regressor of every slot (a constant predictor for a slot whose targets never
         vary).
     predictors_ : list of callables
-        Every slot's ``predict``, compiled to one matrix product when it is linear.
+        Every slot's ``predict``, compiled to one matrix product when it is linear (to a
+        vectorized walk for a shallow forest).
     n_actions_ : int
         Number of actions in the training outcomes.
     n_features_in_ : int
@@ -253,7 +293,11 @@ class ConSeqOptRegressor(BaseEstimator):
         The lists the trained slots build on the training environments.
     """
 
-    def __init__(self, estimator=None, *, n_slots: int = 3, objective=None,
+    _parameter_constraints = {
+        "estimator": [StrOptions({"auto"}), HasMethods(["fit", "predict"]), None],
+    }
+
+    def __init__(self, estimator="auto", *, n_slots: int = 3, objective=None,
                  difference: str = "abs", aggregate: str = "concat", max_train_actions=None,
                  random_state=None):
         self.estimator = estimator
@@ -278,7 +322,11 @@ class ConSeqOptRegressor(BaseEstimator):
         check_max_train_actions(self.max_train_actions, name)
 
     def fit(self, F, outcomes):
+        self._validate_params()
         F, outcomes, n_slots, base, rng = _start_fit(self, F, outcomes)
+        self.estimator_, self.cv_results_ = choose_base(self, base, F, outcomes,
+                                                        regressor_candidates)
+        base = self.estimator_
         n = F.shape[0]
         rows = np.arange(n)[:, None]
         lists = _empty_lists(n)
