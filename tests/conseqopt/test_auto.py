@@ -14,6 +14,7 @@ from toolbox.conseqopt import (
     ConSeqOptClassifier,
     ConSeqOptRegressor,
     CostSensitiveRegression,
+    InteractionProblem,
     SortFirstSlot,
     default_regressor,
     list_scorer,
@@ -276,3 +277,16 @@ def test_grid_search_over_slots_prefers_the_longest_list():
     ).fit(features, works)
     assert search.best_params_ == {"n_slots": 3}
     assert np.all(np.diff(search.cv_results_["mean_test_score"]) > 0)
+
+
+def test_interaction_problem_hides_which_action_works_in_a_product():
+    problem = InteractionProblem(n_actions=10, n_keys=3, n_features=11, threshold=0.3)
+    sample = problem.sample(200, random_state=0)
+    assert sample.X.shape == (200, 5) and sample.F.shape == (200, 10, 11)
+    np.testing.assert_array_equal(sample.F[:, :, 6:], np.broadcast_to(sample.X[:, None], (200, 10, 5)))
+    assert (sample.F[0, :, :6].sum(axis=1) == 1).all()  # one code column per action
+    pointing = problem.signs * sample.X[:, problem.keys] > 0.3
+    assert not (sample.success & ~pointing).any() and 0.5 < sample.success[pointing].mean() < 1
+    np.testing.assert_array_equal(sample.costs == 40.0, ~sample.success)
+    with pytest.raises(ValueError, match=re.escape("'n_features' must be >= 3 * n_keys = 9")):
+        InteractionProblem(n_keys=3, n_features=8)

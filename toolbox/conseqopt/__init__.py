@@ -38,7 +38,7 @@ from toolbox.conseqopt.metrics import (
 from toolbox.conseqopt.objectives import BestCost, Objective, ProbabilityOfSuccess, default_objective
 from toolbox.conseqopt.scoring import list_scorer
 from toolbox.conseqopt.scp import SCP
-from toolbox.conseqopt.synthetic import GroupedProblem, SyntheticSample
+from toolbox.conseqopt.synthetic import GroupedProblem, InteractionProblem, SyntheticSample
 
 __all__ = [
     "BestCost",
@@ -47,6 +47,7 @@ __all__ = [
     "CostSensitiveRegression",
     "FixedOrder",
     "GroupedProblem",
+    "InteractionProblem",
     "Objective",
     "OnlineSlackRescalingSVM",
     "Oracle",
