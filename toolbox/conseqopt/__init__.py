@@ -36,8 +36,9 @@ from toolbox.conseqopt.metrics import (
     summarize,
 )
 from toolbox.conseqopt.objectives import BestCost, Objective, ProbabilityOfSuccess, default_objective
+from toolbox.conseqopt.scoring import list_scorer
 from toolbox.conseqopt.scp import SCP
-from toolbox.conseqopt.synthetic import GroupedProblem, SyntheticSample
+from toolbox.conseqopt.synthetic import GroupedProblem, InteractionProblem, SyntheticSample
 
 __all__ = [
     "BestCost",
@@ -46,6 +47,7 @@ __all__ = [
     "CostSensitiveRegression",
     "FixedOrder",
     "GroupedProblem",
+    "InteractionProblem",
     "Objective",
     "OnlineSlackRescalingSVM",
     "Oracle",
@@ -61,6 +63,7 @@ __all__ = [
     "context_action_features",
     "default_objective",
     "default_regressor",
+    "list_scorer",
     "paired_difference_ci",
     "slot_curves",
     "summarize",
