@@ -5,7 +5,7 @@ kind, about 15 s), then builds every hostile case of that module from them (each
 folder) and prints, per case, the wall time of the refusal (best of ``--repeat``), the peak
 of Python allocations during it (tracemalloc, a separate run) and the first words of the
 message. The target: every refusal under 2 s, in memory bounded by the caps of
-``toolbox.bundle_read`` whatever the file claims. For comparison it also loads the largest
+``toolbox.bundle.read`` whatever the file claims. For comparison it also loads the largest
 committed model file the same way (checks and build, without the version check: the
 committed reports were written by another scikit-learn).
 
@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import toolbox  # noqa: E402
 from tests import bundle_cases as cases  # noqa: E402
-from toolbox.bundle_read import BundleError  # noqa: E402
+from toolbox.bundle.read import BundleError  # noqa: E402
 from toolbox.model import _estimator, _manifest  # noqa: E402
 
 

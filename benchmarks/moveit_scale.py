@@ -36,7 +36,7 @@ def main() -> int:
     import toolbox
     from tests.test_moveit_scale import write_scene
     from toolbox.datasets import read_problem
-    from toolbox.manipulation import robot
+    from toolbox.manipulation.robot import plant as robot
 
     planner = toolbox.load(args.model)
     domain = planner.domain

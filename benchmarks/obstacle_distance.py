@@ -18,7 +18,7 @@ import timeit
 import numpy as np
 
 from tests.manipulation import yaw_boxes_reference as legacy
-from toolbox.manipulation.obstacles import (
+from toolbox.manipulation.scene.obstacles import (
     Box,
     Cylinder,
     ObstacleSet,

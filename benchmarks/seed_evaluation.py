@@ -55,7 +55,7 @@ def _scalar(evaluation, name: str) -> float:
 
 def _independent(scene, evaluations, step_rad: float, robot) -> list[bool]:
     """For each successful evaluation: does a fresh checker at ``step_rad`` find a collision?"""
-    from toolbox.manipulation.collision import independent_check
+    from toolbox.manipulation.judge.collision import independent_check
 
     sdf = scene.to_sdf()
     return [independent_check(sdf, e.arrays["trajectory"], step_rad, robot) is not None
@@ -68,7 +68,7 @@ def _evaluate_scene(task: tuple[str, int, int, bool, float]) -> dict:
     t0 = time.perf_counter()
     scene = domain.environment("test", index, np.random.SeedSequence(entropy, spawn_key=(1, index)))
     t_scene = time.perf_counter() - t0
-    from toolbox.manipulation.seeds import STRAIGHT_LINE
+    from toolbox.manipulation.seeds.library import STRAIGHT_LINE
 
     ids = [STRAIGHT_LINE] + domain.action_ids()
     phases_before = dict(domain.phase_seconds)

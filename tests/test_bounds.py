@@ -21,7 +21,7 @@ import yaml
 from toolbox.parallel import WorkerPool, make_executor
 from toolbox.workload import MAX_WORKERS, worker_count
 from toolbox.scenario import ScenarioError, load_scenario
-from toolbox.scenario_reference import _constraints, models, reference_markdown
+from toolbox.scenario.reference import _constraints, models, reference_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 URDF = ROOT / "robots" / "toolbox_iiwa14" / "urdf" / "iiwa14_primitive.urdf"
@@ -355,7 +355,7 @@ def test_every_number_of_a_scenario_has_an_upper_bound_in_the_reference():
     reference = reference_markdown()
     unbounded = []
     for model in models():
-        if model.__module__ == "toolbox.paper_claims":  # the paper's figures, not run settings
+        if model.__module__ == "toolbox.scenario.claims":  # the paper's figures, not run settings
             continue
         for name, field in model.model_fields.items():
             if _numeric(field.annotation) and name not in EXEMPT:

@@ -12,8 +12,8 @@ import pytest
 
 import toolbox
 from tests import bundle_cases as cases
-from toolbox.bundle_read import BundleError
-from toolbox.bundle_types import ALLOWED
+from toolbox.bundle.read import BundleError
+from toolbox.bundle.types import ALLOWED
 from toolbox.model import _check_files
 
 

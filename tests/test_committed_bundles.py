@@ -14,7 +14,7 @@ import pytest
 
 from toolbox.datasets import DatasetNotFound
 from toolbox.evaluation import build_domain, evaluation_key
-from toolbox.bundle_types import ALLOWED, KIND_CLASSES
+from toolbox.bundle.types import ALLOWED, KIND_CLASSES
 from toolbox.model import STRICT_VERSIONS, Planner, _checked_file, _estimator, _manifest, versions
 
 REPORTS = Path(__file__).resolve().parents[1] / "reports"

@@ -19,7 +19,7 @@ from toolbox.domain import Evaluation, Features
 from toolbox.domain_check import check_domain
 from toolbox.evaluation import build_domain
 from toolbox.scenario import ScenarioError, load_scenario
-from toolbox.schema import StrictModel
+from toolbox.scenario.schema import StrictModel
 
 from tests.conftest import SCENARIOS
 

@@ -284,7 +284,7 @@ def test_the_run_refuses_it_with_exit_2_and_writes_nothing(tmp_path, case):
 
 # --- when the domain is built (models made in code skip the scenario's checks) ---------------
 def _robot(**fields):
-    from toolbox.manipulation.robot_config import RobotConfig
+    from toolbox.manipulation.robot.config import RobotConfig
 
     return RobotConfig.model_construct(**{**RobotConfig().model_dump(), **fields})
 
@@ -302,7 +302,7 @@ def _robot(**fields):
      "big.obj: mesh file is larger than 67108864 bytes (64 MiB)"),
 ], ids=["packages-dev-zero", "packages-fifo", "model-sparse", "mesh-dev-zero", "spheres-mesh-sparse"])
 def test_building_the_robot_checks_its_files_before_drake_reads_them(tmp_path, fields, loc, message):
-    from toolbox.manipulation.chain import read_kinematics
+    from toolbox.manipulation.robot.chain import read_kinematics
 
     with pytest.raises(ConfigError, match=re.escape(message)) as error:
         _finishes(read_kinematics, _robot(**fields(tmp_path)))
@@ -316,7 +316,7 @@ def test_building_the_robot_checks_its_files_before_drake_reads_them(tmp_path, f
      "package.xml: PackageMap"),
 ], ids=["urdf-not-xml", "package-xml-not-xml"])
 def test_drake_errors_become_one_line_at_their_key(tmp_path, fields, loc, drake):
-    from toolbox.manipulation.robot import build_robot_diagram
+    from toolbox.manipulation.robot.plant import build_robot_diagram
 
     with pytest.raises(ConfigError, match=re.escape(drake)) as error:
         build_robot_diagram(None, _robot(**fields(tmp_path)))
@@ -329,8 +329,8 @@ def _text(path: Path, text: str) -> Path:
 
 
 def test_a_problem_folder_that_is_a_device_is_one_line_when_the_scenes_are_split():
-    from toolbox.manipulation.problem_scenes import split_problems
-    from toolbox.manipulation.scene_config import MoveItProblems
+    from toolbox.manipulation.scene.moveit import split_problems
+    from toolbox.manipulation.scene.config import MoveItProblems
 
     with pytest.raises(ConfigError, match=re.escape("/dev/zero: problem folder is a character device, "
                                                     "not a folder")) as error:

@@ -16,17 +16,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.manipulation.test_problem_scenes import _request, _scenario, write_problems
+from tests.manipulation.scene.test_moveit import _request, _scenario, write_problems
 from toolbox.datasets import ProblemError, read_problem
 from toolbox.datasets.moveit_file import MAX_PRIMITIVES
 from toolbox.manipulation import domain as domain_module
-from toolbox.manipulation import robot
-from toolbox.manipulation.config import ChompConfig, ManipulationConfig, SeedLibraryConfig
+from toolbox.manipulation.robot import plant as robot
+from toolbox.manipulation.optimize.config import ChompConfig
+from toolbox.manipulation.config import ManipulationConfig
+from toolbox.manipulation.seeds.config import SeedLibraryConfig
 from toolbox.manipulation.domain import ManipulationDomain
-from toolbox.manipulation.problem_scenes import scene_of_problem
-from toolbox.manipulation.queries import check_model, configuration_problem
-from toolbox.manipulation.scene_config import MoveItProblems
-from toolbox.manipulation.shapes import obstacles_to_sdf
+from toolbox.manipulation.scene.moveit import scene_of_problem
+from toolbox.manipulation.scene.endpoints import check_model
+from toolbox.manipulation.robot.configuration import configuration_problem
+from toolbox.manipulation.scene.config import MoveItProblems
+from toolbox.manipulation.scene.shapes import obstacles_to_sdf
 
 KINDS = (("box", "[0.05, 0.03, 0.04]"), ("cylinder", "[0.06, 0.02]"), ("sphere", "[0.025]"))
 
@@ -238,7 +241,7 @@ def test_the_certifier_keeps_no_scene_model_alive(tmp_path, domain):
     import gc
     import weakref
 
-    from toolbox.manipulation.certify import Certifier
+    from toolbox.manipulation.judge.certify import Certifier
 
     scene = _problem_scene(domain, write_scene(tmp_path / "scene.yaml", 80), _request_file(tmp_path))
     model = robot.build_scene_model(obstacles_to_sdf(scene.boxes, visuals=False), domain.config.dense_check_step_rad)

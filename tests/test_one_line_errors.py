@@ -13,9 +13,10 @@ from typing import Literal
 
 import pytest
 
-from toolbox import pipeline, registry, run, scenario as scenario_command
+from toolbox import pipeline, registry, run
+from toolbox.scenario import __main__ as scenario_command
 from toolbox.scenario import ScenarioError, load_scenario
-from toolbox.schema import ExistingFile, StrictModel
+from toolbox.scenario.schema import ExistingFile, StrictModel
 from toolbox.store import Store
 
 SYNTHETIC = """\

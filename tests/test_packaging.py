@@ -69,7 +69,7 @@ def test_installed_wheel_finds_the_arm_outside_the_checkout(wheel, tmp_path):
     assert install.returncode == 0, install.stdout + install.stderr
     probe = (
         "import json, toolbox\n"
-        "from toolbox.manipulation.robot import ROBOTS_DIR, build_robot_diagram, resolve_arm_path\n"
+        "from toolbox.manipulation.robot.plant import ROBOTS_DIR, build_robot_diagram, resolve_arm_path\n"
         "diagram, arm = build_robot_diagram(None)\n"
         "print(json.dumps({'toolbox': toolbox.__file__, 'robots': str(ROBOTS_DIR),\n"
         "                  'arm': str(resolve_arm_path()),\n"

@@ -6,8 +6,13 @@ import sys
 from pathlib import Path
 
 from toolbox.scenario import EvaluationSettings
-from toolbox.scenario_reference import (README_MARKERS, class_description, models,
-                                        readme_with_reference, reference_markdown)
+from toolbox.scenario.reference import (
+    README_MARKERS,
+    class_description,
+    models,
+    readme_with_reference,
+    reference_markdown,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
@@ -16,7 +21,7 @@ SENTENCE_END = re.compile(r"[.!?][\"')\]`]*$")
 
 def test_field_reference_is_current():
     assert readme_with_reference(README) == README, (
-        "README's scenario reference is stale: run `python -m toolbox.scenario_reference --readme README.md`")
+        "README's scenario reference is stale: run `python -m toolbox.scenario.reference --readme README.md`")
 
 
 def test_reference_prints_every_default_as_its_value():
@@ -43,7 +48,7 @@ def test_class_descriptions_are_whole_sentences():
 def test_both_entry_points_regenerate_the_readme_block(tmp_path):
     start, end = README_MARKERS
     stale = f"# title\n\n{start}\nold\n{end}\n\ntail\n"
-    for module in ("toolbox.scenario", "toolbox.scenario_reference"):
+    for module in ("toolbox.scenario", "toolbox.scenario.reference"):
         readme = tmp_path / f"{module}.md"
         readme.write_text(stale, encoding="utf-8")
         subprocess.run([sys.executable, "-m", module, "--readme", str(readme)], check=True, cwd=ROOT)

@@ -91,12 +91,12 @@ def test_bad_scenarios_give_located_errors(tmp_path, text, message):
     assert message in str(info.value), str(info.value)
 
 
-@pytest.mark.parametrize("first", ["toolbox.scenario", "toolbox.scenario_loading", "toolbox.scenario_reference"])
+@pytest.mark.parametrize("first", ["toolbox.scenario", "toolbox.scenario.loading", "toolbox.scenario.reference"])
 def test_modules_import_in_any_order(first):
-    """``toolbox.scenario_loading`` imports ``toolbox.scenario``, which re-exports its loader."""
+    """``toolbox.scenario.loading`` imports ``toolbox.scenario``, which re-exports its loader."""
     code = (f"import {first}\n"
             "from toolbox.scenario import ScenarioError, load_scenario, scenario_error, OracleMethod\n"
-            "import toolbox.scenario_loading as loading, toolbox.method_specs as specs\n"
+            "import toolbox.scenario.loading as loading, toolbox.scenario.methods as specs\n"
             "assert load_scenario is loading.load_scenario and scenario_error is loading.scenario_error\n"
             "assert loading.ScenarioError is ScenarioError and OracleMethod is specs.OracleMethod\n")
     subprocess.run([sys.executable, "-c", code], check=True)
@@ -144,7 +144,7 @@ def test_missing_file():
 
 
 def test_referenced_file_must_exist(tmp_path):
-    from toolbox.schema import ExistingFile, StrictModel
+    from toolbox.scenario.schema import ExistingFile, StrictModel
 
     class WithFile(StrictModel):
         image: ExistingFile

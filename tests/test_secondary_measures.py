@@ -19,7 +19,7 @@ from toolbox.evaluation import build_domain
 from toolbox.report.html import render
 from toolbox.results import executed_measures
 from toolbox.scenario import load_scenario
-from toolbox.schema import StrictModel
+from toolbox.scenario.schema import StrictModel
 from toolbox.store import EnvironmentRecord, Store
 
 from tests.test_domains import CoinDomain

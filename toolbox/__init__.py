@@ -4,7 +4,9 @@ The generic learning lives in :mod:`toolbox.conseqopt` (numpy and scikit-learn o
 the two robot domains in :mod:`toolbox.manipulation` and :mod:`toolbox.navigation`.
 """
 
-__version__ = "0.1.0"
+from toolbox.version import __version__
+
+__all__ = ["__version__", "load"]
 
 
 def load(folder, method: str | None = None):
@@ -16,7 +18,7 @@ def load(folder, method: str | None = None):
 
 def __getattr__(name: str):
     if name == "BundleError":  # imported on first use, like load
-        from toolbox.bundle_read import BundleError
+        from toolbox.bundle.read import BundleError
 
         return BundleError
     raise AttributeError(f"module 'toolbox' has no attribute {name!r}")

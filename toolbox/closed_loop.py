@@ -19,7 +19,7 @@ from concurrent.futures import Executor
 import numpy as np
 
 from toolbox import conseqopt as co
-from toolbox import scenario as sc
+from toolbox.scenario import model as sc
 from toolbox.dataset import Dataset, dataset_from_records
 from toolbox.evaluation import domain_for, evaluated_record
 from toolbox.methods import FittedMethod, MethodPolicy

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolbox import registry
-from toolbox import scenario as sc
+from toolbox.scenario import model as sc
 from toolbox.dataset import Dataset, dataset_from_records
 from toolbox.domain import SPLITS, BatchedEvaluation, Domain, GroupedDomain, HasInfo, SecondaryMeasures
 from toolbox.parallel import completed, window

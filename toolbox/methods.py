@@ -1,7 +1,7 @@
 """The methods a scenario compares, fitted: one common shape for learners, baselines, the
 oracle and reference actions.
 
-Each method spec (:mod:`toolbox.method_specs`) builds its own estimator; here every built
+Each method spec (:mod:`toolbox.scenario.methods`) builds its own estimator; here every built
 estimator is wrapped as a :class:`FittedMethod` that reads the features it needs from a
 :class:`~toolbox.dataset.Dataset` and predicts ``(n_env, n_slots)`` lists of column indices.
 The oracle reads the test outcomes themselves (its "features"); a reference action is a
@@ -17,10 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolbox import conseqopt as co
-from toolbox import scenario as sc
+from toolbox.scenario import model as sc
 from toolbox.dataset import Dataset
 from toolbox.domain import SPLITS, Features
-from toolbox.method_specs import BuildContext, CrossValidatedMethod
+from toolbox.scenario.methods import BuildContext, CrossValidatedMethod
+from toolbox.scenario.loading import scenario_error
 
 
 def objective_of(scenario: sc.Scenario) -> co.Objective:
@@ -122,34 +123,6 @@ class MethodPolicy:
         return self.estimator.predict(np.asarray(F, dtype=float)[None], n_slots=n_slots)[0]
 
 
-class ConstantList:
-    """A reference action as a method: the same column in every slot of every list."""
-
-    def __init__(self, column: int, n_slots: int):
-        self.column, self.n_slots = column, n_slots
-
-    def fit(self, inputs, outcomes) -> "ConstantList":
-        return self
-
-    def predict(self, inputs, n_slots: int | None = None) -> np.ndarray:
-        return np.full((len(inputs), n_slots or self.n_slots), self.column, dtype=np.intp)
-
-
-class OutcomeOracle:
-    """:class:`toolbox.conseqopt.Oracle` reading the outcomes as its inputs: greedy on each
-    environment's true outcomes (the bound for every learner)."""
-
-    def __init__(self, oracle: co.Oracle):
-        self.oracle = oracle
-
-    def fit(self, outcomes, training_outcomes) -> "OutcomeOracle":
-        self.oracle.fit(outcomes, training_outcomes)  # prepares the objective on training data
-        return self
-
-    def predict(self, outcomes, n_slots: int | None = None) -> np.ndarray:
-        return self.oracle.predict(outcomes, outcomes, n_slots=n_slots)
-
-
 def method_random_state(random_seed: int, index: int) -> int:
     """The learner seed of method ``index``: its own stream of the scenario's seed."""
     return int(np.random.SeedSequence(entropy=random_seed,
@@ -167,7 +140,7 @@ def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> Fitt
     try:
         estimator, features = spec.build(context)
     except KeyError as exc:  # a reference action the domain does not have
-        raise sc.scenario_error(
+        raise scenario_error(
             scenario, ("methods", index, "action"),
             f"unknown reference action {exc.args[0]!r}; this domain has "
             f"{list(references) or 'none'}") from None

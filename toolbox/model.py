@@ -11,12 +11,12 @@ the objective and its normalizer, the domain's evaluation key (what the robot, s
 optimizer were), the toolbox / scikit-learn / Drake versions and a SHA-256 per file.
 Estimators are written with skops (``skops.io``), not pickle. A bundle may come from a
 stranger, so :func:`load` treats it as data: it checks the manifest's every field
-(:mod:`toolbox.bundle_manifest`), reads the method's file once without following links and
-checks its checksum and zip structure on those bytes (:mod:`toolbox.bundle_read`), checks
+(:mod:`toolbox.bundle.manifest`), reads the method's file once without following links and
+checks its checksum and zip structure on those bytes (:mod:`toolbox.bundle.read`), checks
 every node of its schema against an exact allow-list of types before skops builds anything
-(:mod:`toolbox.bundle_types`, :mod:`toolbox.bundle_schema`), builds it from the same bytes
-and checks its trees (:mod:`toolbox.bundle_trees`). Every refusal is one
-:class:`~toolbox.bundle_read.BundleError` (a ``ValueError``) naming the file and what is wrong.
+(:mod:`toolbox.bundle.types`, :mod:`toolbox.bundle.schema`), builds it from the same bytes
+and checks its trees (:mod:`toolbox.bundle.trees`). Every refusal is one
+:class:`~toolbox.bundle.read.BundleError` (a ``ValueError``) naming the file and what is wrong.
 
 :class:`Planner` is the query side: ``select(environment)`` lists actions for one
 environment (the rover's N paths for a state, the arm's seeds for a scene) in
@@ -37,12 +37,12 @@ from typing import Any
 
 import numpy as np
 
-import toolbox
-from toolbox.bundle_manifest import BUNDLE_SCHEMA, MANIFEST, STRICT_VERSIONS, check_files, read_manifest
-from toolbox.bundle_read import MAX_SKOPS_BYTES, BundleError, inspect_skops, read_bytes
-from toolbox.bundle_schema import check_schema
-from toolbox.bundle_trees import check_trees
-from toolbox.bundle_types import KIND_CLASSES
+from toolbox.version import __version__
+from toolbox.bundle.manifest import BUNDLE_SCHEMA, MANIFEST, STRICT_VERSIONS, check_files, read_manifest
+from toolbox.bundle.read import MAX_SKOPS_BYTES, BundleError, inspect_skops, read_bytes
+from toolbox.bundle.schema import check_schema
+from toolbox.bundle.trees import check_trees
+from toolbox.bundle.types import KIND_CLASSES
 from toolbox.domain import BundledFiles, Domain, Evaluation, Features
 from toolbox.files import atomic_write_bytes, atomic_write_text
 from toolbox.store import as_stored
@@ -56,7 +56,7 @@ def _version(package: str) -> str | None:
 
 def versions() -> dict[str, str | None]:
     """The versions a bundle records and must match when loaded."""
-    return {"toolbox": toolbox.__version__, "scikit-learn": _version("scikit-learn"),
+    return {"toolbox": __version__, "scikit-learn": _version("scikit-learn"),
             "numpy": _version("numpy"), "drake": _version("drake")}
 
 
@@ -153,7 +153,7 @@ class Planner:
     def scenario(self):
         """The scenario the bundle was trained by (validated again)."""
         if self._scenario is None:
-            from toolbox.scenario import Scenario
+            from toolbox.scenario.model import Scenario
 
             bundled = [name for name in self.manifest["files"] if name.startswith("data_")]
             _check_files(self.folder, self.manifest, bundled)
@@ -308,7 +308,7 @@ def _estimator(folder: Path, method: dict, digest: str):
 def load(folder, method: str | None = None) -> Planner:
     """The planner of one method of a bundle (default: its first learned method).
 
-    Raises :class:`~toolbox.bundle_read.BundleError` (a ``ValueError``) for a missing,
+    Raises :class:`~toolbox.bundle.read.BundleError` (a ``ValueError``) for a missing,
     corrupt or hostile bundle, a missing or changed file of the method, another toolbox or
     scikit-learn version, or an unknown method name. Only the method's own file is read and
     checked: a bundle may be shipped without the others.

@@ -26,19 +26,21 @@ from pathlib import Path
 import numpy as np
 
 from toolbox import registry
-from toolbox import scenario as sc
+from toolbox.scenario import model as sc
 from toolbox.closed_loop import ClosedLoop, run_dagger
 from toolbox.dataset import Dataset
 from toolbox.domain import (ClosedLoopDomain, Domain, FixedEnvironments, PolicyStatesDomain, ReportContext,
                             ReportWording, SecondaryMeasures)
 from toolbox.evaluation import (EvaluationError, build_domain, collect, environment_seed,
                                 evaluation_key)
-from toolbox.method_specs import OracleMethod, StaticGreedyMethod
+from toolbox.scenario.methods import OracleMethod, StaticGreedyMethod
 from toolbox.model import save_bundle
 from toolbox.methods import FittedMethod, build_method, objective_of, uses_success
 from toolbox.progress import bar
 from toolbox.results import offline_results, write_results
 from toolbox.store import RunLock, Store
+from toolbox.scenario.loading import scenario_error
+from toolbox.scenario.loading import scenario_errors
 
 __all__ = ["EvaluationError", "build_domain", "evaluate_methods", "prepare", "run"]
 
@@ -127,7 +129,7 @@ def prepare(scenario: sc.Scenario) -> Domain:
         problems.append((("evaluation", "dagger_rounds"), f"the {scenario.domain.kind} domain cannot "
                          "roll out a fitted method (it has no closed loop); use 0"))
     if problems:
-        raise sc.scenario_errors(scenario, problems)
+        raise scenario_errors(scenario, problems)
     with _domain_errors(scenario):
         evaluation_key(scenario, domain)
     return domain
@@ -142,7 +144,7 @@ def _domain_errors(scenario: sc.Scenario):
     except sc.ScenarioError:
         raise
     except Exception as exc:  # noqa: BLE001 - a domain fails on its input in many ways
-        raise sc.scenario_errors(scenario, [_domain_problem(scenario, exc)]) from None
+        raise scenario_errors(scenario, [_domain_problem(scenario, exc)]) from None
 
 
 def _domain_problem(scenario: sc.Scenario, exc: Exception) -> tuple[tuple, str]:
@@ -246,7 +248,7 @@ def _fit_all(scenario: sc.Scenario, specs: list, train: Dataset, fitted: list,
             try:
                 train.per_action()
             except ValueError as exc:
-                raise sc.scenario_error(scenario, ("methods", i, "kind"),
+                raise scenario_error(scenario, ("methods", i, "kind"),
                                         f"{spec.kind} needs per-action features: {exc}; use "
                                         "conseqopt_classifier (context features)") from None
         fitted.append(method.fit(train))

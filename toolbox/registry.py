@@ -128,8 +128,8 @@ def build_domain(config, random_seed: int):
 
 register("manipulation", config="toolbox.manipulation.config:ManipulationConfig",
          domain="toolbox.manipulation.domain:ManipulationDomain",
-         assets="toolbox.manipulation.report_assets:report_assets",
-         viewer="toolbox.manipulation.recording:serve_environment",
+         assets="toolbox.manipulation.report.assets:report_assets",
+         viewer="toolbox.manipulation.report.recording:serve_environment",
          description="a 7-DOF arm on a cluttered table (Drake)")
 register("navigation", config="toolbox.navigation.config:NavigationConfig",
          domain="toolbox.navigation.domain:NavigationDomain",

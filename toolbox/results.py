@@ -16,11 +16,12 @@ import numpy as np
 
 import toolbox
 from toolbox import conseqopt as co
-from toolbox import scenario as sc
+from toolbox.scenario import model as sc
 from toolbox.comparisons import context_headroom, versus_fixed_list
 from toolbox.dataset import Dataset
 from toolbox.files import atomic_write_text
 from toolbox.methods import FittedMethod
+from toolbox.scenario.loading import scenario_error
 
 RESULTS_SCHEMA = 1
 """Version of the layout of ``results.json``."""
@@ -151,7 +152,7 @@ def offline_results(scenario: sc.Scenario, train: Dataset, test: Dataset, object
     fallback = None
     if scenario.report.fallback_action is not None:
         if scenario.report.fallback_action not in test.action_ids[test.n_library:]:
-            raise sc.scenario_error(
+            raise scenario_error(
                 scenario, ("report", "fallback_action"),
                 f"unknown reference action {scenario.report.fallback_action!r}; this domain has "
                 f"{list(test.action_ids[test.n_library:]) or 'none'}")

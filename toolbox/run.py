@@ -26,7 +26,8 @@ import traceback
 from pathlib import Path
 
 from toolbox.safe_files import file_kind
-from toolbox.scenario import ScenarioError, load_scenario
+from toolbox.scenario.model import ScenarioError
+from toolbox.scenario.loading import load_scenario
 from toolbox.store import LOCK_NAME
 from toolbox.workload import MAX_WORKERS
 

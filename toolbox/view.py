@@ -15,7 +15,8 @@ import time
 
 from toolbox import registry
 from toolbox.domain import HasInfo
-from toolbox.scenario import ScenarioError, load_scenario
+from toolbox.scenario.model import ScenarioError
+from toolbox.scenario.loading import load_scenario
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -8,11 +8,14 @@ postures), so the straight line collides and a constrained solve has to go aroun
 import numpy as np
 import pytest
 
-from toolbox.manipulation.obstacles import Box, ObstacleSet
-from toolbox.manipulation.features import clearance
-from toolbox.manipulation.config import ChompConfig, ManipulationConfig, SeedLibraryConfig
-from toolbox.manipulation.robot import arm_kinematics, build_scene_model
-from toolbox.manipulation.scenes import Scene, solve_pregrasp_ik
+from toolbox.manipulation.scene.obstacles import Box, ObstacleSet
+from toolbox.manipulation.scene.clearance import clearance
+from toolbox.manipulation.optimize.config import ChompConfig
+from toolbox.manipulation.config import ManipulationConfig
+from toolbox.manipulation.seeds.config import SeedLibraryConfig
+from toolbox.manipulation.robot.chain import arm_kinematics
+from toolbox.manipulation.robot.plant import build_scene_model
+from toolbox.manipulation.scene.procedural import Scene, solve_pregrasp_ik
 
 
 @pytest.fixture(scope="session")

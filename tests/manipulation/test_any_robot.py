@@ -14,12 +14,13 @@ from pydrake.geometry import Capsule, Cylinder, Sphere
 
 from tests.manipulation.toy_robots import write_toy_robots
 from toolbox.domain import ConfigError
-from toolbox.manipulation.certify import arm_motion_bound
-from toolbox.manipulation.chain import Chain
-from toolbox.manipulation.chomp import obstacle_gradient
-from toolbox.manipulation.obstacles import Box, ObstacleSet
-from toolbox.manipulation.robot import arm_kinematics, build_robot_diagram
-from toolbox.manipulation.robot_config import RobotConfig
+from toolbox.manipulation.robot.motion_bound import arm_motion_bound
+from toolbox.manipulation.robot.chain import Chain
+from toolbox.manipulation.optimize.chomp import obstacle_gradient
+from toolbox.manipulation.scene.obstacles import Box, ObstacleSet
+from toolbox.manipulation.robot.chain import arm_kinematics
+from toolbox.manipulation.robot.plant import build_robot_diagram
+from toolbox.manipulation.robot.config import RobotConfig
 
 
 def _panda() -> RobotConfig | None:
@@ -90,7 +91,7 @@ def test_numpy_kinematics_match_the_plant(robots, name):
 
 
 def _tool(plant, arm, robot):
-    from toolbox.manipulation.robot import tool_frame
+    from toolbox.manipulation.robot.plant import tool_frame
 
     return tool_frame(plant, arm, robot)
 
@@ -120,7 +121,7 @@ def test_jacobians_and_chomp_gradient_match_finite_differences(robots, name):
 def test_tool_jacobian_and_pre_goal_for_every_robot(robots, name):
     """The tool's geometric Jacobian against finite differences of the tool pose, and the
     goal approach's pre-goal configuration: the goal's tool pose backed out along the axis."""
-    from toolbox.manipulation.approach import _rotation_error, pre_goal, tool_jacobian
+    from toolbox.manipulation.seeds.approach import _rotation_error, pre_goal, tool_jacobian
 
     kin = arm_kinematics(_robot(robots, name))
     mid = 0.5 * (kin.q_lower + kin.q_upper)
@@ -241,7 +242,7 @@ def test_bad_robot_input_names_the_key(robots, tmp_path):
 
 
 def test_disabled_collision_pairs_are_filtered_and_checked(robots):
-    from toolbox.manipulation.robot import build_scene_model
+    from toolbox.manipulation.robot.plant import build_scene_model
 
     base = robots["toy urdf"]
     model = build_scene_model(None, 0.02, base.model_copy(
@@ -269,10 +270,11 @@ def test_limit_overrides_reach_the_plant(robots):
 
 @pytest.mark.parametrize("name", ["iiwa14 joint 7 held", "panda"])
 def test_postures_are_computed_for_a_robot_that_names_none(robots, name):
-    from toolbox.manipulation.config import ManipulationConfig, SeedLibraryConfig
-    from toolbox.manipulation.postures import seed_postures
-    from toolbox.manipulation.features import elbow_offset_m
-    from toolbox.manipulation.postures import ELBOW_FRACTION
+    from toolbox.manipulation.config import ManipulationConfig
+    from toolbox.manipulation.seeds.config import SeedLibraryConfig
+    from toolbox.manipulation.seeds.postures import seed_postures
+    from toolbox.manipulation.robot.kinematics import elbow_offset_m
+    from toolbox.manipulation.seeds.postures import ELBOW_FRACTION
 
     robot = _robot(robots, name)
     kin = arm_kinematics(robot)
@@ -293,8 +295,9 @@ def test_postures_are_computed_for_a_robot_that_names_none(robots, name):
 
 
 def test_a_robot_without_an_elbow_is_told_to_name_its_postures(robots):
-    from toolbox.manipulation.config import ManipulationConfig, SeedLibraryConfig
-    from toolbox.manipulation.postures import seed_postures
+    from toolbox.manipulation.config import ManipulationConfig
+    from toolbox.manipulation.seeds.config import SeedLibraryConfig
+    from toolbox.manipulation.seeds.postures import seed_postures
 
     robot = robots["toy urdf"]
     kin = arm_kinematics(robot)
@@ -310,10 +313,11 @@ def test_a_robot_without_an_elbow_is_told_to_name_its_postures(robots):
 def test_computed_postures_survive_a_json_round_trip_and_turn_with_the_start(robots):
     """A worker re-validates the config from JSON: it must compute the same postures; and a
     posture found at the reference's yaw is the one the seeds get at that start yaw."""
-    from toolbox.manipulation.config import ManipulationConfig, SeedLibraryConfig
-    from toolbox.manipulation.postures import seed_postures
-    from toolbox.manipulation.postures import computed_postures
-    from toolbox.manipulation.seeds import postures_for_start
+    from toolbox.manipulation.config import ManipulationConfig
+    from toolbox.manipulation.seeds.config import SeedLibraryConfig
+    from toolbox.manipulation.seeds.postures import seed_postures
+    from toolbox.manipulation.seeds.postures import computed_postures
+    from toolbox.manipulation.seeds.library import postures_for_start
 
     robot = robots["iiwa14 joint 7 held"]
     kin = arm_kinematics(robot)

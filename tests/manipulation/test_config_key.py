@@ -6,12 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolbox.manipulation import chomp
-from toolbox.manipulation.config import ChompConfig, ManipulationConfig
+from toolbox.manipulation.optimize import chomp
+from toolbox.manipulation.optimize.config import ChompConfig
+from toolbox.manipulation.config import ManipulationConfig
 from toolbox.manipulation.config_key import INERT_WHILE, NEUTRAL_VALUES, config_for_key
-from toolbox.manipulation.seeds import straight_line
-from toolbox.manipulation.robot import DEFAULT_ROBOT
-from toolbox.manipulation.self_collision import self_collision_pairs
+from toolbox.manipulation.seeds.library import straight_line
+from toolbox.manipulation.robot.plant import DEFAULT_ROBOT
+from toolbox.manipulation.optimize.self_collision import self_collision_pairs
 
 #: per inert field: a value other than its neutral one, and its switch's value when on
 OTHER_VALUE = {

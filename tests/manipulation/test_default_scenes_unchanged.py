@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from toolbox.evaluation import environment_seed
-from toolbox.manipulation.scenes import sample_scene
-from toolbox.scenario_loading import load_scenario
+from toolbox.manipulation.scene.procedural import sample_scene
+from toolbox.scenario.loading import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCE = json.loads((Path(__file__).parent / "data" / "quickstart_scenes_reference.json").read_text())

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from toolbox.domain import Domain, Evaluation, Features
-from toolbox.manipulation.certify import certify
-from toolbox.manipulation.collision import execution_time_s, independent_check
+from toolbox.manipulation.judge.certify import certify
+from toolbox.manipulation.judge.collision import execution_time_s, independent_check
 from toolbox.manipulation.config import ManipulationConfig
 from toolbox.manipulation.domain import ManipulationDomain
 

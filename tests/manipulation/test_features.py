@@ -6,12 +6,12 @@ import pytest
 from toolbox.manipulation.features import (
     N_SEED_FEATURES,
     SEED_FEATURE_NAMES,
-    clearance,
     context_features,
     seed_features,
     whole_seed_features,
 )
-from toolbox.manipulation.seeds import build_library, straight_line
+from toolbox.manipulation.scene.clearance import clearance
+from toolbox.manipulation.seeds.library import build_library, straight_line
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import pytest
 
 from toolbox.navigation.config import LibraryConfig
 from toolbox.navigation.library import PathCoster, build_library
-from toolbox.navigation.terrain import TerrainMap
+from toolbox.navigation.map_files import TerrainMap
 
 CELL = 0.5
 

@@ -10,7 +10,7 @@ from toolbox.navigation.cost_to_go import CostToGoGraph
 from toolbox.navigation.domain import NavigationDomain
 from toolbox.navigation.library import PathCoster, build_library
 from toolbox.navigation.rover import run_rover
-from toolbox.navigation.terrain import TerrainMap
+from toolbox.navigation.map_files import TerrainMap
 
 from .helpers import small_config
 

@@ -11,12 +11,8 @@ from pydantic import ValidationError
 
 from .helpers import small_config, write_png
 from toolbox.navigation.config import ClassMapFiles, CostMapFiles, NavigationConfig
-from toolbox.navigation.terrain import (
-    MapFileError,
-    generate_map,
-    load_class_map_files,
-    load_cost_map_files,
-)
+from toolbox.navigation.map_files import MapFileError, load_class_map_files, load_cost_map_files
+from toolbox.navigation.terrain import generate_map
 
 
 def _map(config, entropy):

@@ -8,7 +8,7 @@ import pytest
 
 from tests.conftest import ROOT
 from toolbox import pipeline
-from toolbox.paper_claims import PaperComparison
+from toolbox.scenario.claims import PaperComparison
 from toolbox.report.__main__ import main
 from toolbox.report.paper import check_outcome, paper_rows, paper_section, with_claims
 from toolbox.scenario import ScenarioError, load_scenario

@@ -23,6 +23,35 @@ from toolbox.conseqopt._validation import (
 from toolbox.conseqopt.learners import ConSeqOptClassifier, ConSeqOptRegressor, _pick
 from toolbox.conseqopt.objectives import default_objective
 
+
+class ConstantList:
+    """A reference action as a method: the same column in every slot of every list."""
+
+    def __init__(self, column: int, n_slots: int):
+        self.column, self.n_slots = column, n_slots
+
+    def fit(self, inputs, outcomes) -> "ConstantList":
+        return self
+
+    def predict(self, inputs, n_slots: int | None = None) -> np.ndarray:
+        return np.full((len(inputs), n_slots or self.n_slots), self.column, dtype=np.intp)
+
+
+class OutcomeOracle:
+    """:class:`toolbox.conseqopt.Oracle` reading the outcomes as its inputs: greedy on each
+    environment's true outcomes (the bound for every learner)."""
+
+    def __init__(self, oracle):
+        self.oracle = oracle
+
+    def fit(self, outcomes, training_outcomes) -> "OutcomeOracle":
+        self.oracle.fit(outcomes, training_outcomes)  # prepares the objective on training data
+        return self
+
+    def predict(self, outcomes, n_slots: int | None = None) -> np.ndarray:
+        return self.oracle.predict(outcomes, outcomes, n_slots=n_slots)
+
+
 __all__ = ["StaticGreedy", "RandomOrder", "SuccessRateOrder", "SortFirstSlot", "Oracle", "FixedOrder"]
 
 

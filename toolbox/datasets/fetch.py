@@ -35,7 +35,7 @@ from typing import BinaryIO, Callable, TextIO
 from toolbox.datasets.cache import MANIFEST, MAX_FILE_BYTES, DatasetError, cache_root, verify, write_manifest
 from toolbox.datasets.catalog import Dataset, dataset
 from toolbox.safe_files import FileProblem, copy_at_most, open_regular, size_text
-from toolbox.scenario_yaml import MAX_FILE_BYTES as MAX_PROBLEM_YAML_BYTES
+from toolbox.scenario.reading import MAX_FILE_BYTES as MAX_PROBLEM_YAML_BYTES
 
 MAX_ARCHIVE_BYTES = 256 << 20
 """Largest archive read (the pinned vamp-planner source distribution is 65 MB)."""

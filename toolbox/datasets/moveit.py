@@ -19,7 +19,7 @@ Conventions, as MoveIt writes them and as this reader returns them:
 
 Bad input raises :class:`ProblemError` (a :class:`~toolbox.scenario.ScenarioError`, so a
 ``ValueError``) with one line ``FILE:LINE:COL: dotted.key: problem``; files are read by the
-project's bounded YAML reader (:func:`toolbox.scenario_yaml.read_yaml`), and every value is
+project's bounded YAML reader (:func:`toolbox.scenario.reading.read_yaml`), and every value is
 checked against the limits of :mod:`toolbox.datasets.moveit_file` (finite, of a sane size, at
 most :data:`~toolbox.datasets.moveit_file.MAX_PRIMITIVES` primitives) as it is taken.
 """
@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from toolbox.datasets.moveit_file import MAX_JOINT_VALUE, MAX_PRIMITIVES, ProblemError, ProblemFile
-from toolbox.scenario_yaml import line, shown
+from toolbox.scenario.reading import line, shown
 from toolbox.safe_files import FileProblem, list_folder
 
 KINDS = {"box": 3, "cylinder": 2, "sphere": 1}

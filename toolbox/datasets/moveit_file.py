@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from toolbox.scenario import ScenarioError
-from toolbox.scenario_yaml import dotted, line, read_yaml, shown
+from toolbox.scenario.model import ScenarioError
+from toolbox.scenario.reading import dotted, line, read_yaml, shown
 
 MAX_PRIMITIVES = 2000
 """The most primitives (obstacles) one planning scene may hold."""

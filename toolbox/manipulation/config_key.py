@@ -67,7 +67,7 @@ def _scene_files_by_content(scenes: dict) -> None:
     folder of one's own by its files' bytes (a dataset:// folder is pinned by its checksum).
     A file that does not parse keeps its path (the run stops on it anyway)."""
     if scenes["kind"] == "scene_files":
-        from toolbox.manipulation.geometry_obstacles import scene_file_obstacles
+        from toolbox.manipulation.scene.geometry import scene_file_obstacles
 
         packages = tuple(sorted(scenes.pop("packages").items()))
         for split in ("train", "test"):
@@ -82,7 +82,7 @@ def _scene_files_by_content(scenes: dict) -> None:
     elif scenes["kind"] == "moveit_problems" and not scenes["problems"].startswith("dataset://"):
         from toolbox.datasets import family_files
         from toolbox.safe_files import read_bytes
-        from toolbox.scenario_yaml import MAX_FILE_BYTES
+        from toolbox.scenario.reading import MAX_FILE_BYTES
 
         folder = Path(scenes["problems"])
         chunks = []
@@ -109,7 +109,7 @@ def config_for_key(manipulation) -> dict:
         _scene_files_by_content(config["scenes"])
     for entry in config["obstacles"]["fixed"]:  # a mesh by its bytes, not its place
         if entry.get("shape") == "mesh":
-            from toolbox.manipulation.model_files import MAX_MESH_BYTES
+            from toolbox.manipulation.robot.model_files import MAX_MESH_BYTES
             from toolbox.safe_files import read_bytes
 
             entry["file"] = _digest([read_bytes(entry["file"], MAX_MESH_BYTES, "mesh file")])

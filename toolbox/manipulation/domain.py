@@ -1,6 +1,6 @@
 """The manipulation domain as the pipeline sees it (:class:`toolbox.domain.Domain`).
 
-An environment is a :class:`~toolbox.manipulation.scenes.Scene` (plain data, it pickles).
+An environment is a :class:`~toolbox.manipulation.scene.procedural.Scene` (plain data, it pickles).
 Evaluating an action optimizes its seed with the configured local optimizer (numpy CHOMP or
 Drake's KinematicTrajectoryOptimization), or plans with the RRTConnect fallback, and judges
 the result in one way for all (:meth:`ManipulationDomain.judge`): certified, post-processed
@@ -23,24 +23,25 @@ from typing import Any
 import numpy as np
 
 from toolbox.domain import ConfigError, Evaluation, Features
-from toolbox.manipulation import chomp, trajopt
-from toolbox.manipulation.approach import pre_goal
-from toolbox.manipulation.certify import Certifier, certify
-from toolbox.manipulation.collision import execution_time_s
-from toolbox.manipulation.config import ChompConfig, ManipulationConfig
+from toolbox.manipulation.optimize import chomp, trajopt
+from toolbox.manipulation.seeds.approach import pre_goal
+from toolbox.manipulation.judge.certify import Certifier, certify
+from toolbox.manipulation.judge.collision import execution_time_s
+from toolbox.manipulation.optimize.config import ChompConfig
+from toolbox.manipulation.config import ManipulationConfig
 from toolbox.manipulation.config_key import config_for_key
-from toolbox.manipulation.features import (clearance, context_features, seed_features,
-                                           whole_seed_features)
-from toolbox.manipulation.postprocess import postprocess as run_postprocess
-from toolbox.manipulation.postprocess import stream_seed
-from toolbox.manipulation.postures import seed_postures
-from toolbox.manipulation.robot import (ADDED_SHAPES_MAX, SceneModel, arm_kinematics, build_scene_model,
-                                       load_scene)
-from toolbox.manipulation.scene_config import SceneFiles
-from toolbox.manipulation.shapes import obstacles_to_sdf
-from toolbox.manipulation.scenes import Scene, sample_scene
-from toolbox.manipulation.self_collision import self_collision_pairs
-from toolbox.manipulation.seeds import (
+from toolbox.manipulation.scene.clearance import clearance
+from toolbox.manipulation.features import context_features, seed_features, whole_seed_features
+from toolbox.manipulation.judge.postprocess import postprocess as run_postprocess
+from toolbox.manipulation.judge.postprocess import stream_seed
+from toolbox.manipulation.seeds.postures import seed_postures
+from toolbox.manipulation.robot.plant import ADDED_SHAPES_MAX, SceneModel, build_scene_model, load_scene
+from toolbox.manipulation.robot.chain import arm_kinematics
+from toolbox.manipulation.scene.config import SceneFiles
+from toolbox.manipulation.scene.shapes import obstacles_to_sdf
+from toolbox.manipulation.scene.procedural import Scene, sample_scene
+from toolbox.manipulation.optimize.self_collision import self_collision_pairs
+from toolbox.manipulation.seeds.library import (
     STRAIGHT_LINE,
     Seed,
     Seeds,
@@ -48,9 +49,8 @@ from toolbox.manipulation.seeds import (
     seed_ids,
     straight_line,
 )
+from toolbox.manipulation.seeds.library import FALLBACK
 
-#: reference action id of the complete planner (OMPL RRTConnect), see fallback.py
-FALLBACK = "rrt_connect"
 #: bump when a change in this folder changes evaluations or features
 DOMAIN_VERSION = 2
 _MODEL_CACHE_SIZE = 4
@@ -87,7 +87,7 @@ class ManipulationDomain:
                               f"{self._kin.n_joints})")
         self._data, self._data_sha = None, None
         if config.seeds.library_file is not None:
-            from toolbox.manipulation.data_library import load
+            from toolbox.manipulation.seeds.data import load
 
             try:
                 fractions, residuals, self._data_sha = load(config.seeds.library_file,
@@ -137,11 +137,11 @@ class ManipulationDomain:
 
     def environment(self, split: str, index: int, seed: np.random.SeedSequence) -> Scene:
         if isinstance(self.config.scenes, SceneFiles):  # from files: the seed is not needed
-            from toolbox.manipulation.scene_files import checked_scene
+            from toolbox.manipulation.scene.files import checked_scene
 
             return checked_scene(self, self.config.scenes, split, index)
         if self.config.scenes is not None:
-            from toolbox.manipulation.problem_scenes import problem_scene
+            from toolbox.manipulation.scene.moveit import problem_scene
 
             return problem_scene(self.config.scenes, split, index, self._kin, self.config.robot)
         scene, model = sample_scene(self.config, split, index, seed)
@@ -153,7 +153,7 @@ class ManipulationDomain:
         """One query's scene from a MoveIt scene + request, or from a Drake ``RobotDiagram``
         holding the robot and the obstacles (then ``start`` and ``goal`` are needed); the start
         and goal are checked against the limits and for collision."""
-        from toolbox.manipulation.queries import diagram_scene, query_scene
+        from toolbox.manipulation.scene.queries import diagram_scene, query_scene
 
         if diagram is not None:
             return diagram_scene(self, diagram, start, goal)
@@ -161,7 +161,7 @@ class ManipulationDomain:
 
     def record_query(self, environment: Scene, result, path: str):
         """A meshcat recording of what one query listed, tried and executed."""
-        from toolbox.manipulation.queries import record_query
+        from toolbox.manipulation.report.query import record_query
 
         return record_query(self, environment, result, path)
 
@@ -170,13 +170,13 @@ class ManipulationDomain:
         if self.config.scenes is None:
             return None
         if isinstance(self.config.scenes, SceneFiles):  # every file parsed, start/goal checked
-            from toolbox.manipulation.scene_files import check_all
+            from toolbox.manipulation.scene.files import check_all
 
             if not self._files_checked:
                 check_all(self, self.config.scenes)
                 self._files_checked = True
             return len(getattr(self.config.scenes, split))
-        from toolbox.manipulation.problem_scenes import split_problems
+        from toolbox.manipulation.scene.moveit import split_problems
 
         return len(split_problems(self.config.scenes)[split])
 
@@ -230,9 +230,9 @@ class ManipulationDomain:
     def scene_model(self, environment: Scene) -> SceneModel:
         """The scene's Drake objects: the model its sampling built (scenes drawn here keep
         theirs, cached), else one robot-only model per process with the scene's obstacles
-        loaded into it (:func:`~toolbox.manipulation.robot.load_scene`: the robot is parsed
+        loaded into it (:func:`~toolbox.manipulation.robot.plant.load_scene`: the robot is parsed
         once, not per scene). A loaded model holds the last scene asked for. A scene of more
-        than :data:`~toolbox.manipulation.robot.ADDED_SHAPES_MAX` obstacles is parsed with the
+        than :data:`~toolbox.manipulation.robot.plant.ADDED_SHAPES_MAX` obstacles is parsed with the
         robot into a model of its own instead (the last such scene's is kept)."""
         key = self._model_key(environment)
         model = self._models.get(key)
@@ -305,7 +305,7 @@ class ManipulationDomain:
         ``time_s`` the planning and post-processing time: their sum is the measured cost of
         falling back. The keywords are :meth:`judge`'s.
         """
-        from toolbox.manipulation import fallback  # the one file that imports ompl
+        from toolbox.manipulation.optimize import fallback  # the one file that imports ompl
 
         t0 = time.perf_counter()
         certifier = self.certifier(environment)

@@ -30,10 +30,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from toolbox.manipulation.obstacles import ObstacleSet, signed_distance
-from toolbox.manipulation.broad_phase import near_obstacles
-from toolbox.manipulation.kinematics import ArmKinematics
-from toolbox.manipulation.seeds import Seed
+from toolbox.manipulation.scene.obstacles import ObstacleSet, signed_distance
+from toolbox.manipulation.robot.kinematics import ArmKinematics
+from toolbox.manipulation.seeds.library import Seed
+from toolbox.manipulation.scene.clearance import clearance
+from toolbox.manipulation.robot.kinematics import elbow_offset_m
 
 N_SEED_FEATURES = 17
 SEED_FEATURE_NAMES = (
@@ -48,29 +49,6 @@ NEUTRAL_ELBOW_M = 0.03
 PROBE_U_M = (-0.3, -0.15, 0.0)
 PROBE_V_M = (-0.25, 0.0, 0.25)
 PROBE_Z_M = (0.3, 0.6)
-
-
-def elbow_offset_m(kin: ArmKinematics, q: np.ndarray) -> float:
-    """Signed distance of the elbow from the vertical shoulder–wrist plane (+ = left): the
-    origins of links 2, 4 and 6 (a 7-DOF arm's shoulder, elbow and wrist); 0 for shorter arms."""
-    if kin.n_joints < 6:
-        return 0.0
-    poses = kin.link_poses(np.atleast_2d(q))[0]
-    shoulder, elbow, wrist = poses[2, :3, 3], poses[4, :3, 3], poses[6, :3, 3]
-    normal = np.cross([0.0, 0.0, 1.0], wrist - shoulder)
-    norm = np.linalg.norm(normal)
-    return float(normal @ (elbow - shoulder) / norm) if norm > 1e-9 else 0.0
-
-
-def clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet,
-              link_poses: np.ndarray | None = None,
-              centers: np.ndarray | None = None) -> np.ndarray:
-    """Smallest sphere-to-box clearance at each configuration, (B,) (``link_poses`` and
-    ``centers``: the arm's at ``q`` when the caller has them). Only the sphere–box pairs the
-    broad phase cannot rule out are measured; the answer is the dense one, bit for bit."""
-    poses = kin.link_poses(np.atleast_2d(q)) if link_poses is None else link_poses
-    centers = kin.sphere_centers(None, poses) if centers is None else centers
-    return near_obstacles(kin, poses, centers, boxes, -np.inf)[4]
 
 
 def _first4(q: np.ndarray) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Scenario section of the navigation domain: terrain, map source, rover, library, features.
 
-Every model derives from :class:`toolbox.schema.StrictModel` (closed, strict, frozen). Units
+Every model derives from :class:`toolbox.scenario.schema.StrictModel` (closed, strict, frozen). Units
 are in the field names; variants are chosen by a ``kind:`` field. The defaults are the
 cluttered paper-size terrain tuned with ``benchmarks/rover.py``: vegetation drawn 40/25/35%
 grass/brush/woods, then 10% water, five 2 m roads and 25 buildings painted over it (test map 0
@@ -24,7 +24,7 @@ from toolbox.navigation.map_config import (MAP_SIDE_PIXELS, RGB, BlobObstacles, 
                                            CostMapFiles, LegendEntry, MapSource, ProceduralMap,
                                            RectangleObstacles, RoadConfig, VegetationConfig, rgb_field)
 from toolbox.navigation.regimes import regime_terrains
-from toolbox.schema import StrictModel, check_files
+from toolbox.scenario.schema import StrictModel, check_files
 from toolbox.workload import Workload
 
 class TerrainClass(StrictModel):
@@ -223,15 +223,15 @@ class NavigationConfig(StrictModel):
         source = self.map
         if isinstance(source, ProceduralMap) or not check_files(info):
             return self
-        from toolbox.navigation import terrain  # it imports this module
+        from toolbox.navigation import map_files
 
         second = source.map_key
         try:
             if isinstance(source, ClassMapFiles):
-                terrain.load_class_map_files(source, self.terrain_classes)
+                map_files.load_class_map_files(source, self.terrain_classes)
             else:
-                terrain.load_cost_map_files(source)
-        except terrain.MapFileError as error:  # its message starts with the file's path
+                map_files.load_cost_map_files(source)
+        except map_files.MapFileError as error:  # its message starts with the file's path
             text = str(error)
             for key in (second, "overhead_png"):
                 if text.startswith(prefix := f"{getattr(source, key)}: "):

@@ -45,7 +45,7 @@ from toolbox.navigation.maps import (
     seed_sequence,
 )
 from toolbox.navigation.rover import Chooser, run_rover
-from toolbox.navigation.terrain import TerrainMap
+from toolbox.navigation.map_files import TerrainMap
 from toolbox.navigation.textons import (
     PaddedLabels,
     PathHistograms,
@@ -54,7 +54,7 @@ from toolbox.navigation.textons import (
     WorldPatchHistogram,
 )
 from toolbox.safe_files import MAX_REFERENCED_FILE_BYTES, read_bytes
-from toolbox.schema import png_size
+from toolbox.scenario.schema import png_size
 
 __all__ = ["BUILTIN_POLICIES", "NavigationDomain", "RoverState"]
 

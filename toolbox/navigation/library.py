@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolbox.navigation.config import LibraryConfig
-from toolbox.navigation.terrain import TerrainMap
+from toolbox.navigation.map_files import TerrainMap
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from pydantic import Field, ValidationInfo, model_validator
 
 from toolbox.navigation.bounds import (MAX_MAP_CELLS, MAX_SIGMA_CELLS, CellSize, Metres)
 from toolbox.navigation.regimes import RegimesConfig, regime_problem
-from toolbox.schema import ExistingFile, StrictModel, check_files, png_size
+from toolbox.scenario.schema import ExistingFile, StrictModel, check_files, png_size
 
 Channel = Annotated[int, Field(ge=0, le=255)]
 RGB = tuple[Channel, Channel, Channel]

@@ -19,12 +19,8 @@ from toolbox.domain import SPLITS
 from toolbox.navigation.config import ClassMapFiles, CostMapFiles, NavigationConfig, ProceduralMap
 from toolbox.navigation.cost_to_go import CostToGoGraph
 from toolbox.navigation.library import GoalField, PathCoster, PathLibrary
-from toolbox.navigation.terrain import (
-    TerrainMap,
-    generate_map,
-    load_class_map_files,
-    load_cost_map_files,
-)
+from toolbox.navigation.map_files import TerrainMap, load_class_map_files, load_cost_map_files
+from toolbox.navigation.terrain import generate_map
 from toolbox.navigation.textons import PaddedLabels, TextonModel
 
 SPLIT_CODE = {"train": 0, "test": 1}

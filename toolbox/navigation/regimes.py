@@ -25,7 +25,7 @@ from pydantic import Field
 from scipy import ndimage
 
 from toolbox.navigation.bounds import MAX_REGION_SITES_CELLS, Metres
-from toolbox.schema import StrictModel
+from toolbox.scenario.schema import StrictModel
 
 
 class OpenRegime(StrictModel):

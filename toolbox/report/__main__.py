@@ -1,7 +1,7 @@
 """``python -m toolbox.report DIR [--scenario FILE]``: regenerate DIR/index.html from
 DIR/results.json.
 
-``--scenario FILE`` takes the paper's claims (``report.paper``, :mod:`toolbox.paper_claims`)
+``--scenario FILE`` takes the paper's claims (``report.paper``, :mod:`toolbox.scenario.claims`)
 from FILE instead of the scenario recorded in results.json, for results that predate them:
 FILE must be the run's own scenario: its hash (which leaves ``report.paper`` out) equal to
 results.json's, or, when the models gained fields since the run, no value of FILE other than
@@ -57,7 +57,7 @@ def _results(path: Path) -> dict:
 
 def _claims_from(scenario_file: Path, results: dict, path: Path) -> tuple[dict, object]:
     """``results`` with the paper's claims of ``scenario_file``, if it is the run's scenario."""
-    from toolbox.scenario_loading import load_scenario  # the registry's config models, on demand
+    from toolbox.scenario.loading import load_scenario  # the registry's config models, on demand
 
     scenario = load_scenario(scenario_file)
     if scenario.digest() != results["scenario"].get("hash"):
@@ -87,7 +87,7 @@ def _conflict(here, ran, keys: list) -> str | None:
 
 def _located(scenario, warning: str) -> str:
     """``FILE:LINE:COL: key: message`` for a warning ``key: message`` of ``scenario``'s claims."""
-    from toolbox.scenario_loading import scenario_error
+    from toolbox.scenario.loading import scenario_error
 
     key, message = warning.split(": ", 1)
     loc = tuple(int(p) if p.isdigit() else p for p in key.split("."))

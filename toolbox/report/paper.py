@@ -1,7 +1,7 @@
 """The paper beside us: a table of the paper's published figures next to ours, one plain
 sentence per claim (reproduced, not reproduced, or not comparable, and why).
 
-The claims are the scenario's ``report.paper`` block (:mod:`toolbox.paper_claims`), as the
+The claims are the scenario's ``report.paper`` block (:mod:`toolbox.scenario.claims`), as the
 run recorded it in ``results["scenario"]["settings"]``; ``python -m toolbox.report DIR
 --scenario FILE`` renders results that predate the block with FILE's (:func:`with_claims`).
 Our side of every row is read from ``results.json`` here, never typed in. A claim's ``check``
@@ -20,7 +20,7 @@ from collections.abc import Mapping
 
 from pydantic import ValidationError
 
-from toolbox.paper_claims import CLOSED_LOOP_METRICS, PAIRED_METRICS, OurQuantity, PaperComparison
+from toolbox.scenario.claims import CLOSED_LOOP_METRICS, PAIRED_METRICS, OurQuantity, PaperComparison
 from toolbox.report.summary import closed_loop_headline, number, paired_versus_fixed
 from toolbox.report.tables import esc
 from toolbox.report.wording import closed_loop_info, cost_wording, display_name

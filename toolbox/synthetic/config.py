@@ -6,7 +6,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from toolbox.schema import StrictModel
+from toolbox.scenario.schema import StrictModel
 from toolbox.workload import Workload
 
 
