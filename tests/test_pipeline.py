@@ -8,7 +8,6 @@ import sqlite3
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -248,10 +247,10 @@ def test_a_second_run_on_the_same_folder_stops_at_once(tmp_path):
     lock, deadline = out / "store.sqlite.lock", time.time() + 60
     while not (lock.exists() and lock.read_text().strip() == str(first.pid)) and time.time() < deadline:
         time.sleep(0.05)
-    started = time.time()
     second = _cli([scenario, "--out", out, "--workers", "1"], tmp_path)
+    still_running = first.poll() is None  # the second run did not wait for the first to end
     first.kill()
     first.wait()
-    assert second.returncode == 2 and time.time() - started < 10
+    assert second.returncode == 2 and still_running
     assert second.stderr == (f"{out}: another run (pid {first.pid}) is writing this folder; "
                              "wait for it to end or use another output folder\n")

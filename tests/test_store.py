@@ -6,7 +6,6 @@ import sqlite3
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import numpy as np
@@ -148,9 +147,7 @@ def test_wal_lets_a_reader_keep_its_snapshot_while_the_store_commits(tmp_path):
             reader.execute("BEGIN")
             assert reader.execute("SELECT COUNT(*) FROM environments").fetchone() == (1,)
             # with a rollback journal this commit would wait for the reader (60 s, then fail)
-            started = time.perf_counter()
-            store.put("k", _record(1))
-            assert time.perf_counter() - started < 5.0
+            store.put("k", _record(1))  # with a rollback journal: "database is locked"
             assert store.have("k", "train", IDS) == {0, 1}
             assert reader.execute("SELECT COUNT(*) FROM environments").fetchone() == (1,)
             reader.execute("COMMIT")

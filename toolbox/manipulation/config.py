@@ -56,7 +56,7 @@ class FeatureConfig(StrictModel):
 
 
 class ManipulationConfig(RangeModel):
-    """The manipulation domain: 7-DOF arm reaching a pre-grasp pose over a target on a table."""
+    """The manipulation domain: an arm planning among obstacles, in procedural table scenes or scenes from files."""
 
     kind: Literal["manipulation"] = "manipulation"
     robot: RobotConfig = Field(default=RobotConfig(), description="The arm: model file, base, planned joints, tool frame (default: the shipped 7-DOF iiwa14).")

@@ -195,7 +195,6 @@ def test_the_command_line_exits_2_and_writes_nothing(files):
 def test_a_mesh_in_a_scene_file_is_its_convex_hull_for_chomp_and_the_checker(files):
     """The mesh's hull (Drake's) is the obstacle: inside points have Drake's signed distance,
     outside ones at most it; the exported scene gives the checker the same polytope."""
-    from pydrake.geometry import Role
 
     from toolbox.manipulation.scene.geometry import scene_file_obstacles
     from toolbox.manipulation.scene.obstacles import Convex, ObstacleSet, obstacles_to_sdf, signed_distance
