@@ -13,7 +13,7 @@ import pytest
 import toolbox
 from tests import bundle_cases as cases
 from toolbox.bundle.read import BundleError
-from toolbox.bundle.types import ALLOWED
+from toolbox.bundle.types import ALLOWED, LEGACY
 from toolbox.model import _check_files
 
 
@@ -32,7 +32,7 @@ def test_the_allow_list_is_exactly_what_the_bundles_of_every_method_kind_hold(ru
     for _, folder in runs:
         for path in folder.glob("*.skops"):
             seen |= cases.skops_pairs(path.read_bytes())
-    assert seen == ALLOWED
+    assert seen == ALLOWED - LEGACY  # the legacy pairs: committed bundles, tested there
 
 
 def test_every_method_kind_loads_and_lists_what_the_run_listed(runs):

@@ -58,6 +58,18 @@ ALLOWED = frozenset({
     ("MethodNode", _HGB + "gradient_boosting.HistGradientBoostingRegressor.predict"),
 })
 """Every (skops loader, qualified name) pair a bundle may hold; nothing else is built."""
+LEGACY = frozenset({
+    ("ObjectNode", _T + "linear.LinearPredictor"),
+    ("MethodNode", _T + "cost_sensitive.CostSensitiveRegression.decision_function"),
+    ("MethodNode", _T + "cost_sensitive.ConstantScores.predict"),
+    ("MethodNode", _T + "cost_sensitive.ConstantScores.decision_function"),
+    ("MethodNode", "sklearn.ensemble._forest.ExtraTreesRegressor.predict"),
+    ("MethodNode", _HGB + "gradient_boosting.HistGradientBoostingRegressor.predict"),
+})
+"""Pairs of :data:`ALLOWED` that only bundles written before the learners' fast predict
+callables were left out of their saved state hold (the callables are now rebuilt from the
+fitted estimators on load: :class:`toolbox.conseqopt.learners.DerivedOnLoad`); such bundles
+load as before."""
 
 KIND_CLASSES = {
     "conseqopt_classifier": (_T + "learners.ConSeqOptClassifier",),

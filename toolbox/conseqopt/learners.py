@@ -121,7 +121,29 @@ def _training_rows(benefit: np.ndarray, max_actions: int | None, rng: np.random.
     return np.sort(chosen, axis=1)  # the drawn set, in library order
 
 
-class ConSeqOptClassifier(BaseEstimator):
+class DerivedOnLoad:
+    """A fitted estimator whose fast predict callables are derived from its fitted
+    sub-estimators: they are left out of its saved state (pickle, skops) and rebuilt when it is
+    loaded, so that a saved model holds scikit-learn estimators and arrays only, which a model
+    bundle's allow-list admits and checks. ``_DERIVED`` maps each such attribute to the fitted
+    attribute it is built from and the function that builds it (applied per element of a list).
+    """
+
+    _DERIVED: dict = {}
+
+    def __getstate__(self):
+        state = super().__getstate__()
+        return {k: v for k, v in state.items() if k not in self._DERIVED}
+
+    def __setstate__(self, state):
+        super().__setstate__(state)
+        for name, (source, build) in self._DERIVED.items():
+            if name not in self.__dict__ and source in self.__dict__:
+                fitted = self.__dict__[source]
+                setattr(self, name, [build(e) for e in fitted] if isinstance(fitted, list) else build(fitted))
+
+
+class ConSeqOptClassifier(DerivedOnLoad, BaseEstimator):
     """Algorithm 1: one cost-sensitive multi-class classifier per slot.
 
     Slot ``i`` is trained on the marginal loss matrix ``M_L`` given the actions that the
@@ -173,6 +195,7 @@ class ConSeqOptClassifier(BaseEstimator):
         The lists the trained slots build on the training environments.
     """
 
+    _DERIVED = {"scorers_": ("estimators_", compiled_scores)}
     _parameter_constraints = {
         "estimator": [StrOptions({"auto"}), HasMethods(["fit", "decision_function"]), None],
     }
@@ -227,7 +250,7 @@ class ConSeqOptClassifier(BaseEstimator):
         return lists
 
 
-class ConSeqOptRegressor(BaseEstimator):
+class ConSeqOptRegressor(DerivedOnLoad, BaseEstimator):
     """Algorithm 2: one squared-loss regressor per slot predicts each action's marginal benefit.
 
     Features are per action: ``F[e, a]`` of shape ``(n_environments, n_actions, n_features)``.
@@ -293,6 +316,7 @@ class ConSeqOptRegressor(BaseEstimator):
         The lists the trained slots build on the training environments.
     """
 
+    _DERIVED = {"predictors_": ("estimators_", compiled_predict)}
     _parameter_constraints = {
         "estimator": [StrOptions({"auto"}), HasMethods(["fit", "predict"]), None],
     }

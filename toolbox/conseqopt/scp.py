@@ -13,12 +13,13 @@ from sklearn.utils.validation import check_is_fitted
 from toolbox.conseqopt._validation import check_max_train_actions, check_predict_features, check_predict_slots
 from toolbox.conseqopt.cost_sensitive import ConstantScores
 from toolbox.conseqopt.learners import _chosen, _pick, _seeded_clone, _start_fit, _training_rows
+from toolbox.conseqopt.learners import DerivedOnLoad
 from toolbox.conseqopt.linear import CHUNK, SlotFeatures, compiled_predict, first_block_scores, is_linear
 
 __all__ = ["SCP"]
 
 
-class SCP(BaseEstimator):
+class SCP(DerivedOnLoad, BaseEstimator):
     """SCP: one regressor shared by every slot (after Ross et al., ICML 2013).
 
     Ross, Zhou, Yue, Dey and Bagnell, "Learning Policies for Contextual Submodular
@@ -65,6 +66,8 @@ class SCP(BaseEstimator):
     n_features_in_ : int
         Number of features per action seen in ``fit``.
     """
+
+    _DERIVED = {"predictor_": ("estimator_", compiled_predict)}
 
     def __init__(self, estimator=None, *, n_slots: int = 3, objective=None, n_rounds: int = 3,
                  max_train_actions=None, random_state=None):
