@@ -52,8 +52,10 @@ def read_yaml(path: Path, what: str = "scenario file") -> tuple[yaml.Node | None
     text = _read_text(path, what)
     loader = None
     try:
-        loader = _Loader(text)  # the reader rejects control characters here
-        root = loader.get_single_node()
+        root, loader = _fast_root(text)
+        if loader is None:  # the pure-Python composer, which locates every problem
+            loader = _Loader(text)  # the reader rejects control characters here
+            root = loader.get_single_node()
         return root, (None if root is None else _Builder(loader).data(root, []))
     except _Problem as exc:
         key = f"{dotted(exc.keys)}: " if exc.keys else ""
@@ -150,8 +152,54 @@ class _Loader(yaml.SafeLoader):
             self.keys.pop()
 
 
-_Loader.add_implicit_resolver("tag:yaml.org,2002:float", re.compile(
-    r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"), list("-+0123456789."))
+_FLOAT_EXPONENT = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
+"""Floats written ``1e-3`` (YAML 1.2), which YAML 1.1's resolver reads as strings."""
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_EXPONENT, list("-+0123456789."))
+
+
+class _CLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """libyaml's parser and composer (C; it refuses nesting deeper than 1000 levels itself),
+    with the plain data's resolvers."""
+
+
+_CLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_EXPONENT, list("-+0123456789."))
+
+
+def _fast_root(text: str):
+    """``(root, loader)`` composed by libyaml when it composes ``text`` without a problem and
+    the result is within :data:`MAX_DEPTH` and :data:`MAX_NODES` (counted as the Python
+    composer counts them: every node once, an alias as one node); ``(None, None)`` otherwise,
+    and the Python composer then reads the file and says where its problem is. About ten times
+    faster than the Python composer on large files (a planning scene of 1000 primitives)."""
+    if not getattr(yaml, "__with_libyaml__", False):
+        return None, None
+    loader = _CLoader(text)
+    try:
+        root = loader.get_single_node()
+    except yaml.YAMLError:
+        loader.dispose()
+        return None, None
+    if root is not None and not _within_limits(root):
+        loader.dispose()
+        return None, None
+    return root, loader
+
+
+def _within_limits(root: yaml.Node) -> bool:
+    seen, count, stack = set(), 0, [(root, 0)]
+    while stack:
+        node, depth = stack.pop()
+        count += 1
+        if depth > MAX_DEPTH or count > MAX_NODES:
+            return False
+        if id(node) in seen or isinstance(node, yaml.ScalarNode):
+            continue  # an alias: the Python composer counts it once
+        seen.add(id(node))
+        if isinstance(node, yaml.SequenceNode):
+            stack.extend((item, depth + 1) for item in node.value)
+        else:
+            stack.extend((part, depth + 1) for pair in node.value for part in pair)
+    return True
 
 
 class _Builder:
