@@ -56,3 +56,25 @@ def test_every_run_has_the_fixed_list_and_both_oracles(tmp_path):
     assert {"best fixed list", "per-environment oracle"} <= set(headroom)
     fixed = headroom["best fixed list"]["value"]["mean"]
     assert fixed == results["methods"]["static greedy"]["slots"]["value"]["mean"]
+
+
+def test_an_auto_estimator_chooses_itself_in_a_run_and_scp_refuses_it(tmp_path):
+    import pytest
+
+    from toolbox.scenario import ScenarioError
+
+    path = write(tmp_path, train=60, test=20)
+    auto = ("  - {kind: conseqopt_regressor, name: auto-r, estimator: {kind: auto}}\n"
+            "  - {kind: conseqopt_classifier, name: auto-c, estimator: {kind: auto}}\n")
+    path.write_text(path.read_text().replace("methods:\n", "methods:\n" + auto))
+    scenario = load_scenario(path)
+    results = pipeline.run(scenario, tmp_path / "out", workers=1)
+    for name in ("auto-r", "auto-c"):
+        lists = np.asarray(results["methods"][name]["test_lists"])
+        assert lists.shape == (20, scenario.slots)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(path.read_text().replace(
+        "  - {kind: conseqopt_classifier, name: auto-c, estimator: {kind: auto}}\n",
+        "  - {kind: scp, name: auto-s, estimator: {kind: auto}}\n"))
+    with pytest.raises(ScenarioError, match=r"estimator"):
+        load_scenario(bad)

@@ -85,6 +85,22 @@ RegressorSpec = Annotated[Union[RidgeSpec, ExtraTreesSpec, GradientBoostingSpec]
                           Field(discriminator="kind")]
 
 
+class AutoSpec(StrictModel):
+    """The learner chooses its own base estimator inside ``fit``: ridge (or the linear
+    cost-sensitive reduction) or 20 extra trees at most 8 deep, by 3-fold cross-validation over
+    the training environments on the list objective at N (trees only when they beat the linear
+    one by more than a standard error); see ``toolbox.conseqopt.auto``."""
+
+    kind: Literal["auto"] = "auto"
+
+    def build(self) -> str:
+        return "auto"
+
+
+AutoRegressorSpec = Annotated[Union[RidgeSpec, ExtraTreesSpec, GradientBoostingSpec, AutoSpec],
+                              Field(discriminator="kind")]
+
+
 class RegressionReductionSpec(StrictModel):
     """Cost-sensitive classification by one regressor per class (predict the loss)."""
 
@@ -117,6 +133,8 @@ class SlackSVMSpec(StrictModel):
 
 CostSensitiveSpec = Annotated[Union[RegressionReductionSpec, SlackSVMSpec],
                               Field(discriminator="kind")]
+AutoCostSensitiveSpec = Annotated[Union[RegressionReductionSpec, SlackSVMSpec, AutoSpec],
+                                  Field(discriminator="kind")]
 
 
 # --- methods --------------------------------------------------------------------------------
@@ -150,8 +168,8 @@ class ConSeqOptClassifierMethod(_Method):
     """Algorithm 1: a cost-sensitive classifier per slot on context features X."""
 
     kind: Literal["conseqopt_classifier"]
-    estimator: CostSensitiveSpec = RegressionReductionSpec()
-    """Cost-sensitive classifier fitted for each slot on the context features X."""
+    estimator: AutoCostSensitiveSpec = RegressionReductionSpec()
+    """Cost-sensitive classifier fitted for each slot on the context features X (``{kind: auto}``: chosen by cross-validation in fit)."""
     role: ClassVar[str] = "learned"
 
     def build(self, context: BuildContext) -> tuple[Any, str]:
@@ -179,6 +197,8 @@ class ConSeqOptRegressorMethod(_RegressionMethod):
     """Algorithm 2: a regressor per slot on per-action features F."""
 
     kind: Literal["conseqopt_regressor"]
+    estimator: AutoRegressorSpec = RidgeSpec()
+    """Regressor that scores each action from its per-action features F (``{kind: auto}``: chosen by cross-validation in fit)."""
     difference: Literal["abs", "signed"] = "abs"
     """How later slots compare an action's features with earlier picks: element-wise absolute (abs) or signed difference."""
     aggregate: Literal["concat", "min"] = Field(
