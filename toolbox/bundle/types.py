@@ -68,7 +68,7 @@ LEGACY = frozenset({
 })
 """Pairs of :data:`ALLOWED` that only bundles written before the learners' fast predict
 callables were left out of their saved state hold (the callables are now rebuilt from the
-fitted estimators on load: :class:`toolbox.conseqopt.learners.DerivedOnLoad`); such bundles
+fitted estimators on load: :class:`toolbox.conseqopt.derived.DerivedOnLoad`); such bundles
 load as before."""
 
 KIND_CLASSES = {

@@ -32,6 +32,7 @@ from toolbox.conseqopt.auto import (
     regressor_candidates,
 )
 from toolbox.conseqopt.cost_sensitive import ConstantScores, CostSensitiveRegression
+from toolbox.conseqopt.derived import DerivedOnLoad
 from toolbox.conseqopt.linear import SlotFeatures, compiled_predict, compiled_scores, first_block_scores
 from toolbox.conseqopt.objectives import default_objective
 
@@ -119,28 +120,6 @@ def _training_rows(benefit: np.ndarray, max_actions: int | None, rng: np.random.
     keys[np.arange(n), benefit.argmax(axis=1)] = -1.0
     chosen = np.argpartition(keys, max_actions - 1, axis=1)[:, :max_actions]
     return np.sort(chosen, axis=1)  # the drawn set, in library order
-
-
-class DerivedOnLoad:
-    """A fitted estimator whose fast predict callables are derived from its fitted
-    sub-estimators: they are left out of its saved state (pickle, skops) and rebuilt when it is
-    loaded, so that a saved model holds scikit-learn estimators and arrays only, which a model
-    bundle's allow-list admits and checks. ``_DERIVED`` maps each such attribute to the fitted
-    attribute it is built from and the function that builds it (applied per element of a list).
-    """
-
-    _DERIVED: dict = {}
-
-    def __getstate__(self):
-        state = super().__getstate__()
-        return {k: v for k, v in state.items() if k not in self._DERIVED}
-
-    def __setstate__(self, state):
-        super().__setstate__(state)
-        for name, (source, build) in self._DERIVED.items():
-            if name not in self.__dict__ and source in self.__dict__:
-                fitted = self.__dict__[source]
-                setattr(self, name, [build(e) for e in fitted] if isinstance(fitted, list) else build(fitted))
 
 
 class ConSeqOptClassifier(DerivedOnLoad, BaseEstimator):

@@ -13,7 +13,7 @@ from sklearn.utils.validation import check_is_fitted
 from toolbox.conseqopt._validation import check_max_train_actions, check_predict_features, check_predict_slots
 from toolbox.conseqopt.cost_sensitive import ConstantScores
 from toolbox.conseqopt.learners import _chosen, _pick, _seeded_clone, _start_fit, _training_rows
-from toolbox.conseqopt.learners import DerivedOnLoad
+from toolbox.conseqopt.derived import DerivedOnLoad
 from toolbox.conseqopt.linear import CHUNK, SlotFeatures, compiled_predict, first_block_scores, is_linear
 
 __all__ = ["SCP"]
