@@ -34,11 +34,12 @@ from pydrake.systems.framework import Context
 
 from toolbox.domain import ConfigError
 from toolbox.manipulation.robot.model_files import MAX_PACKAGE_XML_BYTES, check_robot_files
+from toolbox.manipulation.robot import drake_log
 from toolbox.manipulation.robot.config import RobotConfig
 from toolbox.safe_files import FileProblem, check_folder, check_regular_file
 
-# Drake logs an INFO line per collision checker; keep its warnings and errors only.
-logging.getLogger("drake").setLevel(logging.WARNING)
+logging.getLogger("drake").setLevel(logging.WARNING)  # not an INFO line per checker
+drake_log.install()  # the parser's benign warnings: said once in run.log
 
 PACKAGE_NAME = "toolbox_robots"
 ROBOTS_DIR = Path(str(importlib.resources.files(PACKAGE_NAME)))
