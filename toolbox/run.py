@@ -25,6 +25,7 @@ import tempfile
 import traceback
 from pathlib import Path
 
+from toolbox import cli
 from toolbox.safe_files import file_kind
 from toolbox.scenario.model import ScenarioError
 from toolbox.scenario.loading import load_scenario
@@ -33,7 +34,12 @@ from toolbox.workload import MAX_WORKERS
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m toolbox.run", description=__doc__.split("\n\n")[0])
+    parser = cli.parser("python -m toolbox.run", __doc__, [
+        "python -m toolbox.run scenarios/quickstart_manipulation.yaml",
+        "python -m toolbox.run scenarios/mbm_panda.yaml --out /tmp/mbm --workers 2",
+        "python -m toolbox.run scenarios/navigation_paper.yaml --scheduler tcp://host:8786"],
+        {0: "the run finished; its report is written", 1: "internal error: one line, the traceback in DIR/run.log",
+         2: cli.BAD_INPUT, 130: "interrupted (finished evaluations stay in the store)"})
     parser.add_argument("scenario", type=Path, help="scenario YAML file")
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default: reports/<scenario name>/)")

@@ -9,10 +9,10 @@ change the YAML, run again, look. Exit status 2 on bad input.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
+from toolbox import cli
 from toolbox import registry
 from toolbox.domain import HasInfo
 from toolbox.scenario.model import ScenarioError
@@ -20,7 +20,8 @@ from toolbox.scenario.loading import load_scenario
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m toolbox.view", description=__doc__.split("\n\n")[0])
+    parser = cli.parser("python -m toolbox.view", __doc__, ["python -m toolbox.view scenarios/quickstart_manipulation.yaml --scene 3"],
+                        {0: "shown", 2: cli.BAD_INPUT})
     parser.add_argument("scenario")
     parser.add_argument("--scene", type=int, default=0, help="environment index (default 0)")
     parser.add_argument("--split", choices=("train", "test"), default="test")

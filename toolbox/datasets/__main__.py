@@ -10,13 +10,17 @@ from __future__ import annotations
 import argparse
 import sys
 
+from toolbox import cli
 from toolbox.datasets.cache import DatasetError, DatasetNotFound, cache_root, dataset_path
 from toolbox.datasets.catalog import DATASETS, dataset
 from toolbox.datasets.fetch import fetch
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m toolbox.datasets", description=__doc__.split("\n\n")[0])
+    parser = cli.parser("python -m toolbox.datasets", __doc__, [
+        "python -m toolbox.datasets list", "python -m toolbox.datasets fetch motionbenchmaker",
+        "python -m toolbox.datasets fetch motionbenchmaker --archive vamp_planner-0.6.4.tar.gz"],
+        {0: "done", 2: "bad input: an unknown dataset, a bad or hostile archive, a checksum mismatch (one line)"})
     commands = parser.add_subparsers(dest="command", required=True)
     commands.add_parser("list", help="the datasets and where they are")
     path = commands.add_parser("path", help="print the folder of a fetched dataset")

@@ -8,10 +8,10 @@ for what the library holds. Exit status 0 when the file was written, 2 on bad in
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
+from toolbox import cli
 from toolbox.manipulation.seeds.data import learn, save
 
 
@@ -39,8 +39,9 @@ def training_solutions(scenario_path: str, run_dir: str):
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m toolbox.manipulation.library",
-                                     description=__doc__.split("\n\n")[0])
+    parser = cli.parser("python -m toolbox.manipulation.library", __doc__, [
+        "python -m toolbox.manipulation.library scenarios/mbm_panda.yaml --run reports/mbm_panda "
+        "--out scenarios/libraries/mbm_panda_rrt30.json"], {0: "the library file is written", 2: cli.BAD_INPUT})
     parser.add_argument("scenario", help="the scenario of the finished run")
     parser.add_argument("--run", required=True, help="the run's output folder (its store.sqlite)")
     parser.add_argument("--out", required=True, type=Path, help="the library file to write (.json)")

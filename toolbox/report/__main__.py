@@ -16,11 +16,11 @@ or the located problems of a bad or foreign FILE.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 
+from toolbox import cli
 from toolbox.report.html import write_report
 from toolbox.report.paper import paper_rows, with_claims
 from toolbox.safe_files import MAX_JSON_DEPTH, FileProblem, json_depth, read_bytes
@@ -95,7 +95,8 @@ def _located(scenario, warning: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m toolbox.report", description=__doc__.split("\n\n")[0])
+    parser = cli.parser("python -m toolbox.report", __doc__, ["python -m toolbox.report reports/mbm_panda"],
+                        {0: "DIR/index.html written", 2: "bad input: a missing, hostile or corrupt results.json (one line)"})
     parser.add_argument("directory", type=Path, help="output folder of a run (holds results.json)")
     parser.add_argument("--scenario", type=Path, metavar="FILE",
                         help="take the paper's claims (report.paper) from this scenario file, the run's own")

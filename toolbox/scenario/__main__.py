@@ -9,7 +9,16 @@ usage: python -m toolbox.scenario check FILE... | reference [--readme README.md]
   check FILE...   run every check `python -m toolbox.run` makes before it evaluates; print
                   each resolved scenario and its digest (exit 0), or every problem, one
                   located line each, sorted by position (exit 2)
-  reference       print the field reference; --readme README.md rewrites the README's copy"""
+  reference       print the field reference; --readme README.md rewrites the README's copy
+
+examples:
+  python -m toolbox.scenario check scenarios/quickstart_manipulation.yaml
+  python -m toolbox.scenario check scenarios/*.yaml
+  python -m toolbox.scenario reference --readme README.md
+
+exit status:
+  0    every file is a scenario a run accepts (or the reference was printed)
+  2    a problem: one line each, naming the file, line, column and key"""
 
 
 def main(argv: list[str] | None = None) -> int:
