@@ -300,7 +300,8 @@ def test_an_internal_error_is_one_line_and_its_traceback_is_in_run_log(tmp_path,
                           capture_output=True, text=True, timeout=600)
     where = (f"see {out / 'run.log'} for the traceback" if disk == "store-full"
              else f"its traceback could not be written to {out / 'run.log'}")
-    assert (done.returncode, done.stdout) == (1, "")
+    assert done.returncode == 1  # stdout holds only the progress lines a pipe is shown
+    assert all(": started (" in line or " env in " in line for line in done.stdout.splitlines()), done.stdout
     assert done.stderr == (f"internal error: OperationalError: database or disk is full ({where}; "
                            f"finished evaluations are kept in {out / 'store.sqlite'})\n")
     log = (out / "run.log").read_text()

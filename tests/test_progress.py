@@ -32,3 +32,20 @@ def test_bar_off_a_terminal_iterates_and_logs(caplog):
         items = list(bar(range(3), desc="fitting methods", unit="method", progress=False))
     assert items == [0, 1, 2]
     assert caplog.records[-1].getMessage().startswith("fitting methods: 3/3 method in")
+
+
+def test_a_piped_run_shows_its_progress_on_stderr(tmp_path):
+    import subprocess
+    import sys
+
+    from tests.test_pipeline import write
+
+    scenario = write(tmp_path, train=12, test=8)
+    done = subprocess.run([sys.executable, "-m", "toolbox.run", str(scenario), "--out", str(tmp_path / "out"),
+                           "--workers", "1"], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    progress = [line for line in done.stdout.splitlines() if ": started (" in line or "(done)" in line]
+    assert progress, done.stdout  # a pipe is no terminal: the progress lines come as lines
+    assert done.stderr == ""
+    log = (tmp_path / "out" / "run.log").read_text()
+    assert all(line.split(": ", 1)[-1] in log for line in progress)

@@ -2,8 +2,8 @@
 
 On a terminal a tqdm bar with the time left; off a terminal (a log file, CI, a pipe) a line
 in the ``toolbox`` log at the start, at least every ``LOG_EVERY_S`` seconds, and at the end,
-each with the count done, the rate and the time left, so ``run.log`` shows that a long run
-is alive and when it will finish.
+each with the count done, the rate and the time left, so ``run.log`` and a piped run's stdout
+show that a long run is alive and when it will finish.
 """
 
 from __future__ import annotations
@@ -19,6 +19,9 @@ LOG_EVERY_S = 30.0
 """Largest gap between two progress lines in the log off a terminal."""
 
 log = logging.getLogger("toolbox")
+ON_CONSOLE = {"progress": True}
+"""Marks a progress line: ``python -m toolbox.run`` prints it on stdout too (off a terminal, a
+piped run's output then says it is alive), where other INFO lines go only to ``run.log``."""
 
 
 def hidden(progress: bool | None) -> bool:
@@ -37,7 +40,7 @@ class LoggedProgress:
         self.total, self.n = total, 0
         self._start = self._last = clock()
         self._closed = False
-        log.info("%s: started (%s %s)", desc, "?" if total is None else total, unit)
+        log.info("%s: started (%s %s)", desc, "?" if total is None else total, unit, extra=ON_CONSOLE)
 
     def _line(self) -> str:
         elapsed = self.clock() - self._start
@@ -53,12 +56,12 @@ class LoggedProgress:
         now = self.clock()
         if now - self._last >= self.every_s:
             self._last = now
-            log.info("%s", self._line())
+            log.info("%s", self._line(), extra=ON_CONSOLE)
 
     def close(self) -> None:
         if not self._closed:
             self._closed = True
-            log.info("%s (done)", self._line())
+            log.info("%s (done)", self._line(), extra=ON_CONSOLE)
 
     def __iter__(self) -> Iterator:
         for item in self.iterable:

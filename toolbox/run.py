@@ -88,6 +88,11 @@ def _setup_logging(out_dir: Path, verbose: bool) -> _LogFile:
     console.setFormatter(_ConsoleLine())
     console.addFilter(lambda record: not getattr(record, "file_only", False))
     logger.addHandler(console)
+    if not verbose:  # progress lines (off a terminal) on stdout: a piped run shows it is alive
+        progress = logging.StreamHandler(sys.stdout)
+        progress.addFilter(lambda record: getattr(record, "progress", False))
+        progress.setFormatter(logging.Formatter("%(message)s"))
+        logger.addHandler(progress)
     return handler
 
 
