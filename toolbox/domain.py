@@ -121,16 +121,39 @@ class QueriesFromFiles(Protocol):
         """Write a recording of ``result`` (a :class:`~toolbox.model.PlanResult`) to ``path``."""
 
 
+@dataclass(frozen=True)
+class TimedPath:
+    """A time parameterization of a query's certified path, sampled: ``times_s`` (n,),
+    ``positions`` and ``velocities`` (n, joints), from rest at the path's first vertex to rest
+    at its last."""
+
+    times_s: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.times_s[-1])
+
+
 @runtime_checkable
 class QueryEvaluation(Protocol):
     """A domain that evaluates an action for a query (:meth:`toolbox.model.Planner.plan`)
     with the same judgement as in a run, leaving out what only a report reads, and can leave
-    out its post-processing when the caller does its own."""
+    out its post-processing when the caller does its own. A query's random streams follow
+    the environment's content, not how it was built (files, a diagram, an index); its
+    evaluation's ``arrays["path"]`` is the path the final certificate proved (float64)."""
 
     def evaluate_for_query(self, environment: Any, action_id: str, postprocess: bool = True) -> Evaluation:
-        """One action's evaluation: the same success and (with ``postprocess``) the same result
-        as :meth:`Domain.evaluate`; without it, the result the judgement certified before
-        post-processing."""
+        """One action's evaluation: the same judgement as :meth:`Domain.evaluate` (with
+        ``postprocess``; without it, the result certified before post-processing), its random
+        streams keyed by the environment's content."""
+
+    def time_path(self, environment: Any, path: np.ndarray) -> TimedPath:
+        """A time parameterization of ``path`` whose every position lies on it."""
+
+    def fallback_action(self) -> str | None:
+        """The complete planner to run when every listed action fails (None: none offered)."""
 
 
 @runtime_checkable

@@ -20,8 +20,9 @@ and checks its trees (:mod:`toolbox.bundle.trees`). Every refusal is one
 
 :class:`Planner` is the query side: ``select(environment)`` lists actions for one
 environment (the rover's N paths for a state, the arm's seeds for a scene) in
-milliseconds; ``plan(environment, budget)`` also evaluates them in order until one succeeds
-and returns what it did, with timings.
+milliseconds; ``plan(environment, budget)`` also evaluates them (until the first success, or
+all of them for the cheapest) and returns what it did, with timings, and for the arm the
+certified path timed.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from toolbox.bundle.read import MAX_SKOPS_BYTES, BundleError, inspect_skops, rea
 from toolbox.bundle.schema import check_schema
 from toolbox.bundle.trees import check_trees
 from toolbox.bundle.types import KIND_CLASSES
-from toolbox.domain import BundledFiles, Domain, Evaluation, Features
+from toolbox.domain import BundledFiles, Domain, Evaluation, Features, TimedPath
 from toolbox.files import atomic_write_bytes, atomic_write_text
 from toolbox.store import as_stored
 
@@ -117,10 +118,17 @@ def save_bundle(folder: Path, scenario, domain: Domain, fitted: list, normalizer
 class PlanResult:
     """What :meth:`Planner.plan` did for one query.
 
-    ``actions``: the listed actions in order; ``tried``: those evaluated (up to the first
-    success); ``success`` and ``action``: whether and which one succeeded; ``evaluation``: its
-    :class:`~toolbox.domain.Evaluation` (``arrays["trajectory"]`` for the arm), or the last
-    failure's; ``timings``: ``features_s``, ``predict_s``, ``evaluate_s``, ``total_s``.
+    ``actions``: the listed actions in order; ``tried``: those evaluated, in order (the
+    fallback last when it ran), with their ``costs`` (a failure's is the domain's penalty)
+    and whether each ``succeeded``;
+    ``mode``: ``"first"`` (stopped at the first success) or ``"best"`` (every listed action
+    tried, the cheapest success kept); ``success`` and ``action``: whether and which one
+    answered; ``fallback``: whether the domain's complete planner answered; ``evaluation``:
+    the answer's :class:`~toolbox.domain.Evaluation`, or the last failure's. For a domain with
+    :class:`~toolbox.domain.QueryEvaluation`: ``path``, the path the final certificate proved
+    (float64), and ``times_s``, ``positions``, ``velocities``, ``duration_s``, a time
+    parameterization of that path (every position lies on it). ``timings``: ``features_s``,
+    ``predict_s``, ``evaluate_s``, ``total_s``.
     """
 
     actions: list[str]
@@ -129,11 +137,39 @@ class PlanResult:
     action: str | None
     evaluation: Evaluation | None
     timings: dict[str, float] = field(default_factory=dict)
+    mode: str = "first"
+    costs: list[float] = field(default_factory=list)
+    succeeded: list[bool] = field(default_factory=list)
+    fallback: bool = False
+    path: np.ndarray | None = None
+    timed: TimedPath | None = None
 
     @property
     def trajectory(self) -> np.ndarray | None:
+        """The certified path when there is one, else the evaluation's stored waypoints."""
+        if self.path is not None:
+            return self.path
         arrays = {} if self.evaluation is None else self.evaluation.arrays
         return arrays.get("trajectory")
+
+    @property
+    def times_s(self) -> np.ndarray | None:
+        return None if self.timed is None else self.timed.times_s
+
+    @property
+    def positions(self) -> np.ndarray | None:
+        return None if self.timed is None else self.timed.positions
+
+    @property
+    def velocities(self) -> np.ndarray | None:
+        return None if self.timed is None else self.timed.velocities
+
+    @property
+    def duration_s(self) -> float | None:
+        return None if self.timed is None else self.timed.duration_s
+
+
+PLAN_MODES = ("first", "best")
 
 
 class Planner:
@@ -218,41 +254,66 @@ class Planner:
         """The first ``budget`` actions of the method's list for one environment."""
         return self.select_from_features(self.domain.features(environment), budget)
 
-    def plan(self, environment: Any, budget: int | None = None, *,
-             postprocess: bool = True) -> PlanResult:
-        """List ``budget`` actions, then evaluate them in order until one succeeds.
+    def plan(self, environment: Any, budget: int | None = None, *, mode: str = "first",
+             fallback: bool = True, postprocess: bool = True) -> PlanResult:
+        """List ``budget`` actions and evaluate them: until the first success (``mode="first"``,
+        anytime) or all of them, keeping the cheapest success (``mode="best"``, the objective
+        the list was learned for). When none succeeds and ``fallback`` is set, the domain's
+        complete planner answers if its scenario offers one.
 
         A domain with :class:`~toolbox.domain.QueryEvaluation` judges each action as in a run
-        but skips what only a report reads; ``postprocess=False`` then returns the certified
-        optimizer output without the post-processing stage (for callers that shortcut and
-        time paths themselves). For a domain without that capability every action is judged
+        but skips what only a report reads, keys its random streams by the environment's
+        content, and returns the certified path with a time parameterization of it;
+        ``postprocess=False`` then returns the certified optimizer output without the
+        post-processing stage. For a domain without that capability every action is judged
         by its ``evaluate``, and ``postprocess=False`` is refused."""
         from toolbox.domain import QueryEvaluation
 
         queryable = isinstance(self.domain, QueryEvaluation)
-        if not isinstance(postprocess, bool):
-            raise ValueError(f"The 'postprocess' parameter must be a bool. Got {postprocess!r} instead.")
+        if mode not in PLAN_MODES:
+            raise ValueError(f"The 'mode' parameter must be one of {list(PLAN_MODES)}. Got {mode!r} instead.")
+        for name, value in (("fallback", fallback), ("postprocess", postprocess)):
+            if not isinstance(value, bool):
+                raise ValueError(f"The '{name}' parameter must be a bool. Got {value!r} instead.")
         if not postprocess and not queryable:
             raise ValueError("The 'postprocess' parameter can be False only for a domain that "
                              f"implements toolbox.domain.QueryEvaluation; {type(self.domain).__name__} "
                              "does not (it has no post-processing to leave out).")
+
+        def evaluate(action: str) -> Evaluation:
+            return (self.domain.evaluate_for_query(environment, action, postprocess) if queryable
+                    else self.domain.evaluate(environment, [action])[0])
+
         t0 = time.perf_counter()
         features = self.domain.features(environment)
         t1 = time.perf_counter()
         actions = self.select_from_features(features, budget)
         t2 = time.perf_counter()
-        tried, last = [], None
+        tried, evaluations = [], []
         for action in actions:
             tried.append(action)
-            last = (self.domain.evaluate_for_query(environment, action, postprocess) if queryable
-                    else self.domain.evaluate(environment, [action])[0])
-            if last.success:
+            evaluations.append(evaluate(action))
+            if evaluations[-1].success and mode == "first":
                 break
+        wins = [i for i, e in enumerate(evaluations) if e.success]
+        backup = self.domain.fallback_action() if queryable and fallback else None
+        if not wins and backup is not None:
+            tried.append(backup)
+            evaluations.append(evaluate(backup))
+            wins = [len(tried) - 1] if evaluations[-1].success else []
+        pick = min(wins, key=lambda i: (evaluations[i].cost, i)) if wins else len(tried) - 1
+        evaluation = evaluations[pick] if evaluations else None
+        ok = bool(wins)
+        path = timed = None
+        if ok and queryable:
+            path = evaluation.arrays["path"]
+            timed = self.domain.time_path(environment, path)
         t3 = time.perf_counter()
-        ok = last is not None and last.success
-        return PlanResult(actions, tried, ok, tried[-1] if ok else None, last,
+        return PlanResult(actions, tried, ok, tried[pick] if ok else None, evaluation,
                           {"features_s": t1 - t0, "predict_s": t2 - t1, "evaluate_s": t3 - t2,
-                           "total_s": t3 - t0})
+                           "total_s": t3 - t0}, mode, [float(e.cost) for e in evaluations],
+                          [bool(e.success) for e in evaluations],
+                          ok and backup is not None and pick == len(actions), path, timed)
 
 
 def _manifest(folder: Path) -> dict:

@@ -7,7 +7,7 @@ the result in one way for all (:meth:`ManipulationDomain.judge`): certified, pos
 (certified shortcuts, TOPPRA timing) and certified again. An evaluation's ``arrays`` hold the
 final trajectory and, as one-element arrays, ``toppra_s`` / ``toppra_raw_s`` (TOPPRA durations
 of the final and the raw path) and ``proxy_raw_s`` (the raw path's proxy; NaN on failure). A
-query (:meth:`ManipulationDomain.evaluate_for_query`) leaves ``toppra_raw_s`` NaN, and without
+query (:mod:`toolbox.manipulation.query`) leaves ``toppra_raw_s`` NaN, and without
 post-processing also ``toppra_s``; its cost is then the raw path's proxy.
 The Drake objects of a scene (plant, checker) are built inside the process that needs them
 and cached there for the few scenes it is working on.
@@ -32,6 +32,7 @@ from toolbox.manipulation.config import ManipulationConfig
 from toolbox.manipulation.config_key import config_for_key
 from toolbox.manipulation.scene.clearance import clearance
 from toolbox.manipulation.features import context_features, seed_features, whole_seed_features
+from toolbox.manipulation.query import QueryAnswers
 from toolbox.manipulation.judge.postprocess import postprocess as run_postprocess
 from toolbox.manipulation.judge.postprocess import stream_seed
 from toolbox.manipulation.seeds.postures import seed_postures
@@ -58,7 +59,7 @@ _MODEL_CACHE_SIZE = 4
 PHASES = ("optimize", "plan", "certify", "postprocess")
 
 
-class ManipulationDomain:
+class ManipulationDomain(QueryAnswers):
     """An arm (any serial chain, ``domain.robot``) reaching a goal among obstacles."""
 
     report_wording = {"cost_label": "execution time", "cost_unit": "s"}
@@ -260,7 +261,7 @@ class ManipulationDomain:
         return Certifier(self.scene_model(environment), self.config.certification)
 
     def evaluate_seed(self, environment: Scene, seed: Seed, *, postprocess: bool = True,
-                      report_measures: bool = True) -> Evaluation:
+                      report_measures: bool = True, query_key: str | None = None) -> Evaluation:
         """Optimize one seed; certify, post-process and certify the result again (see
         :meth:`judge` for the two keywords)."""
         t0 = time.perf_counter()
@@ -281,24 +282,11 @@ class ManipulationDomain:
             return self._failure(seed.waypoints, f"optimizer error: {error}", t0)
         self._phase("optimize", t_opt)
         return self.judge(environment, seed.action_id, certifier, trajectory, opt_status, t0,
-                          postprocess=postprocess, report_measures=report_measures)
-
-    def evaluate_for_query(self, environment: Scene, action_id: str,
-                           postprocess: bool = True) -> Evaluation:
-        """One action for a query: the run's judgement without the raw path's TOPPRA timing
-        (a report measure); ``postprocess=False`` returns the certified optimizer output."""
-        seeds = self.seeds(environment)
-        known = set(seeds.ids()) | set(self.reference_ids())
-        if action_id not in known:
-            raise ValueError(f"unknown action id {action_id!r}; choose from {sorted(known)}")
-        if action_id == FALLBACK:
-            return self.evaluate_fallback(environment, postprocess=postprocess,
-                                          report_measures=False)
-        return self.evaluate_seed(environment, seeds.by_id(action_id), postprocess=postprocess,
-                                  report_measures=False)
+                          postprocess=postprocess, report_measures=report_measures,
+                          query_key=query_key)
 
     def evaluate_fallback(self, environment: Scene, *, postprocess: bool = True,
-                          report_measures: bool = True) -> Evaluation:
+                          report_measures: bool = True, query_key: str | None = None) -> Evaluation:
         """OMPL RRTConnect from start to goal, then the same judgement as every seed.
 
         ``cost`` is the execution time of its post-processed path (the penalty if it fails);
@@ -309,7 +297,8 @@ class ManipulationDomain:
 
         t0 = time.perf_counter()
         certifier = self.certifier(environment)
-        seed = stream_seed(self.random_seed, environment.key, FALLBACK).generate_state(1)[0]
+        seed = stream_seed(self.random_seed, query_key or environment.key,
+                           FALLBACK).generate_state(1)[0]
         t_plan = time.perf_counter()
         result = fallback.plan(certifier, environment.q_start, environment.q_goal,
                                self._kin.q_lower, self._kin.q_upper, self.config.fallback,
@@ -318,17 +307,20 @@ class ManipulationDomain:
         if not result.success:
             return self._failure(result.trajectory, result.status, t0)
         return self.judge(environment, FALLBACK, certifier, result.trajectory, result.status, t0,
-                          postprocess=postprocess, report_measures=report_measures)
+                          postprocess=postprocess, report_measures=report_measures,
+                          query_key=query_key)
 
     def judge(self, environment: Scene, action_id: str, certifier: Certifier,
               trajectory: np.ndarray, status: str, t0: float, *, postprocess: bool = True,
-              report_measures: bool = True) -> Evaluation:
+              report_measures: bool = True, query_key: str | None = None) -> Evaluation:
         """The one judgement of every planner's result: certify it, post-process it (certified
         shortcuts, TOPPRA timing), certify the final trajectory; cost = its proxy time.
 
         ``postprocess=False`` stops after the first certificate (the cost is then the raw
         path's proxy time); ``report_measures=False`` leaves out the raw path's TOPPRA timing,
-        which only a report reads. Neither changes success or the post-processed path."""
+        which only a report reads. Neither changes success or the post-processed path.
+        ``query_key`` (a query's content key) keys the random streams instead of the scene's
+        split and index, and adds the certified path, float64, as ``arrays["path"]``."""
         trajectory = np.asarray(trajectory, dtype=float)
         # least clear edges first: a colliding result is then rejected after a query or two
         mids = 0.5 * (trajectory[1:] + trajectory[:-1])
@@ -344,9 +336,10 @@ class ManipulationDomain:
             return Evaluation(cost, True, time.perf_counter() - t0,
                               f"{status}; certified ({raw.queries} queries); not post-processed",
                               {"trajectory": trajectory.astype(np.float32), "toppra_s": nan,
-                               "toppra_raw_s": nan, "proxy_raw_s": np.array([cost])})
+                               "toppra_raw_s": nan, "proxy_raw_s": np.array([cost]),
+                               **({"path": trajectory} if query_key else {})})
         post = run_postprocess(certifier, trajectory,
-                               stream_seed(self.random_seed, environment.key, action_id),
+                               stream_seed(self.random_seed, query_key or environment.key, action_id),
                                self.config.postprocess, self.config.max_speed_rad_s,
                                time_raw=report_measures)
         t_phase = self._phase("postprocess", t_phase)
@@ -358,7 +351,8 @@ class ManipulationDomain:
         if not final.success:  # cannot happen with proven shortcuts; keep the raw path then
             final_traj, note = trajectory, f"post-processed path {final.status}: raw kept"
         cost = execution_time_s(final_traj, self.config.max_speed_rad_s)
-        arrays = {"trajectory": final_traj.astype(np.float32), **post.arrays()}
+        arrays = {"trajectory": final_traj.astype(np.float32), **post.arrays(),
+                  **({"path": final_traj} if query_key else {})}
         return Evaluation(float(cost), True, time.perf_counter() - t0,
                           f"{status}; certified ({raw.queries} queries); {note}", arrays)
 

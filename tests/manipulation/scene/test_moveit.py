@@ -206,10 +206,11 @@ def test_a_run_on_problem_files_and_a_split_too_small(tmp_path):
     bare = subprocess.run(plan[:4] + [str(sdf), "--start", start, "--goal", goal, "--no-postprocess"],
                           capture_output=True, text=True, timeout=300)
     assert bare.returncode == done.returncode, bare.stderr[-2000:]
-    (listed, tried), (listed_bare, tried_bare) = (out.stdout.splitlines()[:2] for out in (done, bare))
-    assert listed_bare == listed and tried_bare.split(" (cost")[0] == tried.split(" (cost")[0]
-    if "(cost" in tried:  # the raw path before shortcuts is never faster
-        assert float(tried_bare.split("(cost ")[1][:-1]) >= float(tried.split("(cost ")[1][:-1])
+    (listed, _, answer), (listed_bare, _, answer_bare) = (out.stdout.splitlines()[:3] for out in (done, bare))
+    assert listed_bare == listed and answer_bare.split(" (")[0] == answer.split(" (")[0]
+    if "succeeded" in answer:  # the raw path before shortcuts is never faster
+        cost = re.compile(r": cost ([0-9.e+-]+) s, duration [0-9.e+-]+ s$")
+        assert float(cost.search(answer_bare)[1]) >= float(cost.search(answer)[1])
     done = subprocess.run(plan[:4] + [str(sdf)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 2 and "give both 'start' and 'goal'" in done.stderr
     blocked = tmp_path / "blocked.yaml"  # a box around the arm's base: the start collides
