@@ -74,9 +74,10 @@ def main() -> int:
         predict.append(time.perf_counter() - t0)
         same += listed == [ids[j] for j in run_lists[i][: args.budget]]
     for environment in fresh():
-        total.append(planner.plan(environment, args.budget).timings["total_s"])
+        total.append(planner.plan(environment, args.budget, fallback=False).timings["total_s"])
     for environment in fresh() if staged else ():
-        bare.append(planner.plan(environment, args.budget, postprocess=False).timings["total_s"])
+        bare.append(planner.plan(environment, args.budget, fallback=False,
+                                 postprocess=False).timings["total_s"])
     in_run = results["methods"][planner.name]
     print(f"{planner.name} on {results['scenario']['name']}: {n} test queries, budget {args.budget}, one core")
     print(f"  load bundle          {1e3 * load_s:8.1f} ms; build domain {1e3 * domain_s:8.1f} ms")

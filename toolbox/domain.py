@@ -118,7 +118,7 @@ class QueriesFromFiles(Protocol):
         """The environment of ``files``; ``ValueError`` naming the parameter for bad input."""
 
     def record_query(self, environment: Any, result: Any, path: str) -> Any:
-        """Write a recording of ``result`` (a :class:`~toolbox.model.PlanResult`) to ``path``."""
+        """Write a recording of ``result`` (a :class:`~toolbox.plan_result.PlanResult`) to ``path``."""
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from toolbox.model import PLAN_MODES
+from toolbox.plan_result import PLAN_MODES
 
 EPILOG = """example:
   python -m toolbox.plan reports/mbm_panda/model scene0007.yaml request0007.yaml \\
