@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import toolbox
+from tests.manipulation.judge.test_timing import _on_path
 from tests.manipulation.scene.test_moveit import _scenario, write_problems
 from toolbox import pipeline
 from toolbox.manipulation.judge.certify import certify
@@ -73,14 +74,6 @@ def blocked(bundle, planner):
     return [str(path), request_file]
 
 
-def _off_polyline(points: np.ndarray, vertices: np.ndarray) -> float:
-    """The largest ∞-norm distance of ``points`` from the polyline through ``vertices``."""
-    a, d = vertices[:-1], np.diff(vertices, axis=0)
-    t = np.einsum("pij,ij->pi", points[:, None] - a[None], d) / np.einsum("ij,ij->i", d, d)
-    foot = a[None] + np.clip(t, 0.0, 1.0)[..., None] * d[None]
-    return float(np.abs(points[:, None] - foot).max(axis=2).min(axis=1).max())
-
-
 def _assert_certified_and_timed(planner, environment, result):
     path = result.path
     assert path.dtype == np.float64 and path.ndim == 2 and len(path) >= 2
@@ -92,7 +85,7 @@ def _assert_certified_and_timed(planner, environment, result):
     assert positions.shape == velocities.shape == (len(times), path.shape[1])
     assert np.array_equal(positions[0], path[0]) and np.array_equal(positions[-1], path[-1])
     assert not velocities[0].any() and not velocities[-1].any()
-    assert _off_polyline(positions, path) <= 1e-9
+    assert _on_path(positions, path) <= 1e-9
     kin = planner.domain._kin
     assert np.all(positions >= kin.q_lower) and np.all(positions <= kin.q_upper)
     v_max, _ = planner.domain.joint_limits_rate(environment)
@@ -105,7 +98,7 @@ def _assert_certified_and_timed(planner, environment, result):
     assert trajectory.end_time() == pytest.approx(result.duration_s, abs=1e-12)
     dense = np.linspace(0.0, trajectory.end_time(), 3001)
     on_path = np.array([trajectory.value(t).ravel() for t in dense])
-    assert _off_polyline(on_path, path) <= 1e-9
+    assert _on_path(on_path, path) <= 1e-9
     np.testing.assert_allclose(np.array([trajectory.value(t).ravel() for t in times]), positions,
                                rtol=0, atol=1e-9)
     np.testing.assert_allclose(np.array([trajectory.EvalDerivative(t, 1).ravel() for t in times[1:-1]]),
