@@ -60,6 +60,11 @@ class FittedMethod:
     closed_loop_slots: list[int] | None = None  # budgets it drives a closed loop at (None: all)
     all_columns: bool = False  # reads the outcomes of every column (library and references)
     selection: dict = dataclasses.field(default_factory=dict)  # a cross-validated choice, if any
+    spec: object = None  # the scenario entry that built the estimator (the chosen candidate's)
+    random_state: int | None = None  # the estimator's seed
+    index: int | None = None  # its place in the scenario's methods (the seed's stream)
+    fit_inputs: np.ndarray | None = None  # what the last fit read (a bundle stores it to refit)
+    fit_outcomes: np.ndarray | None = None
 
     def outcomes(self, data: Dataset) -> np.ndarray:
         if self.all_columns:
@@ -73,7 +78,8 @@ class FittedMethod:
 
     def fit(self, data: Dataset) -> "FittedMethod":
         t0 = time.perf_counter()
-        self.estimator.fit(self.inputs(data), self.outcomes(data))
+        self.fit_inputs, self.fit_outcomes = self.inputs(data), self.outcomes(data)
+        self.estimator.fit(self.fit_inputs, self.fit_outcomes)
         self.fit_s = time.perf_counter() - t0
         return self
 
@@ -129,14 +135,18 @@ def method_random_state(random_seed: int, index: int) -> int:
                                       spawn_key=(len(SPLITS), index)).generate_state(1)[0])
 
 
+def build_context(scenario: sc.Scenario, random_state: int, references: dict[str, int]) -> BuildContext:
+    """What a method spec of ``scenario`` builds its estimator from."""
+    return BuildContext(n_slots=scenario.slots, objective=objective_of(scenario),
+                        random_state=random_state, references=references)
+
+
 def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> FittedMethod:
     """An unfitted method from its scenario entry (``methods[index]``)."""
     if isinstance(spec, CrossValidatedMethod):  # a choice among candidates, not one estimator
         return _cross_validated(spec, index, scenario, data)
     references = {a: j for j, a in enumerate(data.action_ids) if j >= data.n_library}
-    context = BuildContext(n_slots=scenario.slots, objective=objective_of(scenario),
-                           random_state=method_random_state(scenario.random_seed, index),
-                           references=references)
+    context = build_context(scenario, method_random_state(scenario.random_seed, index), references)
     try:
         estimator, features = spec.build(context)
     except KeyError as exc:  # a reference action the domain does not have
@@ -150,7 +160,8 @@ def build_method(spec, index: int, scenario: sc.Scenario, data: Dataset) -> Fitt
                         success_outcomes=uses_success(scenario), n_fit=n_fit, n_predict=n_predict,
                         drives_closed_loop=spec.drives_closed_loop,
                         closed_loop_slots=spec.closed_loop_slots,
-                        all_columns=spec.role in ("oracle", "reference") and getattr(spec, "actions", "all") == "all")
+                        all_columns=spec.role in ("oracle", "reference") and getattr(spec, "actions", "all") == "all",
+                        spec=spec, random_state=context.random_state, index=index)
 
 
 def _cross_validated(spec, index: int, scenario: sc.Scenario, data: Dataset) -> "CrossValidated":
@@ -176,28 +187,39 @@ class CrossValidated(FittedMethod):
     objective: object = None  # prepared on the whole training split
 
     def fit(self, data: Dataset) -> "CrossValidated":
-        from toolbox.conseqopt import slot_curves
-
         t0 = time.perf_counter()
-        blocks = [b for b in np.array_split(np.arange(data.n), min(self.folds, data.n)) if b.size]
-        scores: dict[str, list[float]] = {name: [] for name in self.make}
-        for block in blocks:
-            train, held = data.rows(np.setdiff1d(np.arange(data.n), block)), data.rows(block)
-            outcomes = held.success if self.success_outcomes else held.cost
-            for name, make in self.make.items():
-                lists = make().fit(train).predict(held)
-                scores[name].append(float(slot_curves(lists, outcomes, self.objective,
-                                                      held.success).value.mean()))
+        blocks, scores = cross_validated_scores(self.make, data, self.folds, self.success_outcomes,
+                                                self.objective)
         means = {name: float(np.mean(s)) for name, s in scores.items()}
         chosen = max(means, key=lambda name: (means[name], -list(means).index(name)))
         best = self.make[chosen]().fit(data)
         self.estimator, self.features = best.estimator, best.features
         self.n_predict, self.drives_closed_loop = best.n_predict, best.drives_closed_loop
+        self.spec, self.random_state, self.index = best.spec, best.random_state, best.index
+        self.fit_inputs, self.fit_outcomes = best.fit_inputs, best.fit_outcomes
         self.selection = {"folds": len(blocks), "chosen": chosen, "chosen_kind": best.kind,
                           "candidates": {name: {"mean_value": means[name], "per_fold": scores[name]}
                                          for name in self.make}}
         self.fit_s = time.perf_counter() - t0
         return self
+
+
+def cross_validated_scores(make: dict, data: Dataset, folds: int, success_outcomes: bool,
+                           objective) -> tuple[list[np.ndarray], dict[str, list[float]]]:
+    """The folds (consecutive blocks of ``data``'s environments) and, per method of ``make``
+    (name -> a maker of the unfitted method), the mean objective over slots 1..N of its lists
+    for each held-out fold when fitted on the other folds."""
+    from toolbox.conseqopt import slot_curves
+
+    blocks = [b for b in np.array_split(np.arange(data.n), min(folds, data.n)) if b.size]
+    scores: dict[str, list[float]] = {name: [] for name in make}
+    for block in blocks:
+        train, held = data.rows(np.setdiff1d(np.arange(data.n), block)), data.rows(block)
+        outcomes = held.success if success_outcomes else held.cost
+        for name, maker in make.items():
+            lists = maker().fit(train).predict(held)
+            scores[name].append(float(slot_curves(lists, outcomes, objective, held.success).value.mean()))
+    return blocks, scores
 
 
 def fit_method(method: FittedMethod, data: Dataset) -> FittedMethod:

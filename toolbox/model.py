@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
 import time
 from dataclasses import dataclass, field
@@ -38,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from toolbox.version import __version__
+from toolbox.bundle.arrays import MAX_BUNDLE_BYTES, REFIT_FILE
 from toolbox.bundle.manifest import BUNDLE_SCHEMA, MANIFEST, STRICT_VERSIONS, check_files, read_manifest
 from toolbox.bundle.read import MAX_SKOPS_BYTES, BundleError, inspect_skops, read_bytes
 from toolbox.bundle.schema import check_schema
@@ -72,24 +74,29 @@ def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "method"
 
 
-def save_bundle(folder: Path, scenario, domain: Domain, fitted: list, normalizer: float | None) -> dict:
-    """Write the fitted learners and baselines of a run to ``folder``; return its summary."""
+MANIFEST_RESERVE = 1_000_000
+"""Bytes of a bundle's budget kept for its manifest (the committed reports' are about 21 kB)."""
+
+
+def save_bundle(folder: Path, scenario, domain: Domain, fitted: list, normalizer: float | None,
+                train=None, test=None) -> dict:
+    """Write the fitted learners and baselines of a run to ``folder``; return its summary.
+
+    With the run's ``train`` and ``test`` splits every method also gets refit data (see
+    :mod:`toolbox.portable`) and the learned methods training scores, the best of which is the
+    bundle's default method. The bundle stays within
+    :data:`~toolbox.bundle.arrays.MAX_BUNDLE_BYTES`: the data files first, then the refit data
+    of the methods with the smallest arrays first, then the ``.skops`` files smallest first; a
+    ``.skops`` file that does not fit is left out (its method refits on load), and a method with
+    neither is left out of the bundle (the summary's ``left_out``)."""
     import skops.io as sio
 
     from toolbox.evaluation import evaluation_key
+    from toolbox.portable import RefitStore, default_method, refit_arrays, refit_entry, training_scores
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    methods, files = [], {}
-    for method in fitted:
-        if method.role not in ("learned", "baseline"):
-            continue  # the oracle needs the outcomes; a reference action needs no model
-        name = f"{_slug(method.name)}.skops"
-        sio.dump(method.estimator, folder / name)
-        files[name] = _sha256(folder / name)
-        methods.append({"name": method.name, "kind": method.kind, "role": method.role,
-                        "file": name, "features": method.features, "n_fit": method.n_fit,
-                        "n_predict": method.n_predict})
+    files: dict[str, str] = {}
     scenario_json = scenario.model_dump(mode="json")
     if isinstance(domain, BundledFiles):  # data files travel with the bundle, named relatively
         for path, source in domain.bundled_files().items():
@@ -100,6 +107,32 @@ def save_bundle(folder: Path, scenario, domain: Domain, fitted: list, normalizer
             for key in path[:-1]:
                 section = section[key]
             section[path[-1]] = name
+    room = MAX_BUNDLE_BYTES - MANIFEST_RESERVE - sum((folder / f).stat().st_size for f in files)
+    saved = [m for m in fitted if m.role in ("learned", "baseline")]  # the oracle needs the
+    # outcomes; a reference action needs no model
+    store, refits = RefitStore(), {}
+    if test is not None:
+        payloads = {m.name: refit_arrays(m, test) for m in saved
+                    if m.spec is not None and m.fit_inputs is not None}
+        for name in sorted(payloads, key=lambda n: store.size(payloads[n])):
+            if store.size(payloads[name]) <= room - sum(a.nbytes for a in store.arrays.values()):
+                refits[name] = refit_entry(next(m for m in saved if m.name == name), store.add(payloads[name]))
+    if refits:
+        atomic_write_bytes(folder / REFIT_FILE, store.to_bytes())
+        files[REFIT_FILE] = _sha256(folder / REFIT_FILE)
+        room -= (folder / REFIT_FILE).stat().st_size
+    blobs = {m.name: sio.dumps(m.estimator) for m in saved}
+    for name in sorted(blobs, key=lambda n: len(blobs[n])):
+        if len(blobs[name]) <= room:
+            file = f"{_slug(name)}.skops"
+            atomic_write_bytes(folder / file, blobs[name])
+            files[file] = _sha256(folder / file)
+            room -= len(blobs[name])
+    scores = training_scores(scenario, saved, train) if train is not None else {}
+    methods = [{"name": m.name, "kind": m.kind, "role": m.role, "file": f"{_slug(m.name)}.skops",
+                "features": m.features, "n_fit": m.n_fit, "n_predict": m.n_predict,
+                "refit": refits.get(m.name), "training_score": scores.get(m.name)}
+               for m in saved if m.name in refits or f"{_slug(m.name)}.skops" in files]
     manifest = {
         "schema": BUNDLE_SCHEMA, "versions": versions(),
         "scenario": scenario_json, "scenario_hash": scenario.digest(),
@@ -107,9 +140,13 @@ def save_bundle(folder: Path, scenario, domain: Domain, fitted: list, normalizer
         "action_ids": list(domain.action_ids()), "reference_ids": list(domain.reference_ids()),
         "objective": {"kind": scenario.objective.kind, "normalizer": normalizer},
         "slots": scenario.slots, "methods": methods, "files": files,
+        "default_method": default_method(methods) if methods else None,
     }
     atomic_write_text(folder / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True))
     return {"path": folder.name, "methods": [m["name"] for m in methods],
+            "default_method": manifest["default_method"],
+            "refit_only": [m["name"] for m in methods if m["file"] not in files],
+            "left_out": [m.name for m in saved if m.name not in {e["name"] for e in methods}],
             "bytes": sum((folder / f).stat().st_size for f in [*files, MANIFEST])}
 
 
@@ -259,14 +296,11 @@ def _manifest(folder: Path) -> dict:
     return read_manifest(Path(folder))
 
 
-def _check_versions(folder: Path, manifest: dict) -> None:
-    """The toolbox and scikit-learn versions must be this installation's."""
+def _version_differences(manifest: dict) -> list[str]:
+    """The versions a bundle must match that differ from this installation's."""
     here = versions()
-    differ = [f"{k} {v} (this installation: {here.get(k)})" for k, v in manifest["versions"].items()
-              if k in STRICT_VERSIONS and here.get(k) != v]
-    if differ:
-        raise BundleError(f"{folder}: the bundle was written with {', '.join(differ)}; retrain with "
-                          "python -m toolbox.run on this installation")
+    return [f"{k} {v} (this installation: {here.get(k)})" for k, v in manifest["versions"].items()
+            if k in STRICT_VERSIONS and here.get(k) != v]
 
 
 def _check_files(folder: Path, manifest: dict, names: list[str]) -> None:
@@ -306,12 +340,20 @@ def _estimator(folder: Path, method: dict, digest: str):
 
 
 def load(folder, method: str | None = None) -> Planner:
-    """The planner of one method of a bundle (default: its first learned method).
+    """The planner of one method of a bundle (default: the bundle's default method, the learned
+    method with the best training score; for a bundle before portable bundles, its first
+    learned method).
+
+    With this installation's toolbox and scikit-learn versions and the method's ``.skops``
+    file in the bundle, the estimator is that file's, built after every check. Otherwise (other
+    versions, or a ``.skops`` file left out) it is refitted from the bundle's refit data and
+    verified against the lists the run predicted (:func:`toolbox.portable.refit_estimator`).
 
     Raises :class:`~toolbox.bundle.read.BundleError` (a ``ValueError``) for a missing,
-    corrupt or hostile bundle, a missing or changed file of the method, another toolbox or
-    scikit-learn version, or an unknown method name. Only the method's own file is read and
-    checked: a bundle may be shipped without the others.
+    corrupt or hostile bundle, a missing or changed file of the method, a refit that lists
+    other actions than the run's, another version without refit data, or an unknown method
+    name. Only the method's own files are read and checked: a bundle may be shipped without
+    the others.
     """
     folder = Path(folder)
     manifest = _manifest(folder)
@@ -319,10 +361,27 @@ def load(folder, method: str | None = None) -> Planner:
     if not entries:
         raise BundleError(f"{folder}: the bundle holds no fitted method")
     if method is None:
-        method = next((m["name"] for m in manifest["methods"] if m["role"] == "learned"),
-                      manifest["methods"][0]["name"])
+        method = manifest.get("default_method") or next(
+            (m["name"] for m in manifest["methods"] if m["role"] == "learned"), manifest["methods"][0]["name"])
     if not isinstance(method, str) or method not in entries:
         raise BundleError(f"The 'method' parameter must be one of {list(entries)}. Got {method!r} instead.")
-    _check_versions(folder, manifest)
     entry = entries[method]
-    return Planner(folder, manifest, entry, _estimator(folder, entry, manifest["files"][entry["file"]]))
+    differ = _version_differences(manifest)
+    refit = entry.get("refit")
+    shipped = entry["file"] in manifest["files"] and (refit is None or os.path.lexists(folder / entry["file"]))
+    if shipped and not differ:
+        return Planner(folder, manifest, entry, _estimator(folder, entry, manifest["files"][entry["file"]]))
+    if refit is None and manifest["schema"] >= 2:
+        raise BundleError(f"{folder}: the bundle was written with {', '.join(differ)} and holds no refit "
+                          f"data for {method!r} (its arrays did not fit the bundle's size bound); "
+                          "retrain with python -m toolbox.run on this installation")
+    if refit is None:
+        raise BundleError(f"{folder}: the bundle was written with {', '.join(differ)} and predates "
+                          "portable bundles (it holds no refit data); rewrite it on this installation "
+                          "with python -m toolbox.run SCENARIO.yaml --out DIR (its scenario is the "
+                          "manifest's 'scenario')")
+    from toolbox.portable import refit_estimator
+
+    planner = Planner(folder, manifest, entry, None)
+    planner.estimator = refit_estimator(folder, manifest, entry, planner.scenario)
+    return planner

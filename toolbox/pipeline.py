@@ -74,7 +74,7 @@ def run(scenario: sc.Scenario, out_dir: Path, *, workers: int | None = None,
             results = evaluate_methods(scenario, domain, train, test, executor, fitted)
         results["assets"] = _domain_assets(scenario, domain, out_dir, key, datasets, results, fitted)
         results["model"] = save_bundle(out_dir / "model", scenario, domain, fitted,
-                                       results["objective"]["normalizer"])
+                                       results["objective"]["normalizer"], train=train, test=test)
         times = np.concatenate([train.time_s.ravel(), test.time_s.ravel()])
         results["evaluation"] = {
             "key": key, "evaluated": stats.evaluated, "reused": stats.reused, "wall_s": stats.wall_s,

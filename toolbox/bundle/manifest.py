@@ -25,9 +25,13 @@ from toolbox.bundle.read import (
     read_bytes,
     safe_name,
 )
+from toolbox.bundle.arrays import ARRAY_NAME, REFIT_FILE
 from toolbox.bundle.types import KIND_CLASSES
 
-BUNDLE_SCHEMA = 1
+BUNDLE_SCHEMA = 2
+"""Schema of the bundles a run writes: schema 1 plus refit data, training scores and the
+default method. A bundle of schema 1 (before portable bundles) still loads."""
+SCHEMAS = (1, 2)
 MANIFEST = "manifest.json"
 STRICT_VERSIONS = ("toolbox", "scikit-learn")
 """Versions a bundle must match to load (estimators are objects of these packages); numpy and
@@ -38,6 +42,11 @@ FIELDS = ("action_ids", "domain", "evaluation_key", "files", "methods", "objecti
           "reference_ids", "scenario", "scenario_hash", "schema", "slots", "versions")
 METHOD_FIELDS = {"name": str, "kind": str, "role": str, "file": str, "features": str,
                  "n_fit": int, "n_predict": int}
+PORTABLE_FIELDS = ("default_method",)
+"""Fields a manifest of schema 2 has besides :data:`FIELDS`."""
+PORTABLE_METHOD_FIELDS = ("refit", "training_score")
+"""Fields a method entry of schema 2 has besides :data:`METHOD_FIELDS` (each may be null)."""
+REFIT_FIELDS = ("file", "spec", "random_state", "inputs", "outcomes", "verify_inputs", "verify_lists")
 _SHA256 = re.compile(r"[0-9a-f]{64}\Z")
 
 
@@ -56,8 +65,8 @@ def read_manifest(folder: Path) -> dict:
     if nested_deeper(manifest, MAX_DEPTH):
         raise BundleError(f"{path}: not a bundle manifest (nested deeper than {MAX_DEPTH} levels)")
     if not isinstance(manifest, dict) or type(manifest.get("schema")) is not int \
-            or manifest["schema"] != BUNDLE_SCHEMA:
-        raise BundleError(f"{path}: not a bundle manifest of schema {BUNDLE_SCHEMA}")
+            or manifest["schema"] not in SCHEMAS:
+        raise BundleError(f"{path}: not a bundle manifest of schema {' or '.join(map(str, SCHEMAS))}")
     _check_fields(manifest, path)
     return manifest
 
@@ -71,8 +80,9 @@ def _check_fields(manifest: dict, path: Path) -> None:
     def fail(key: str, problem: str):
         raise BundleError(f"{path}: {key}: {problem}")
 
-    missing = [key for key in FIELDS if key not in manifest]
-    unknown = sorted(set(manifest) - set(FIELDS))
+    fields = FIELDS + (PORTABLE_FIELDS if manifest["schema"] >= 2 else ())
+    missing = [key for key in fields if key not in manifest]
+    unknown = sorted(set(manifest) - set(fields))
     if missing or unknown:
         fail(missing[0] if missing else unknown[0],
              "missing" if missing else "not a field of a bundle manifest")
@@ -104,11 +114,17 @@ def _check_fields(manifest: dict, path: Path) -> None:
     if not isinstance(files, dict):
         fail("files", f"expected an object of file names to SHA-256 digests, found {_shown(files)}")
     for name, digest in files.items():
-        if not safe_name(name) or not (name.endswith(".skops") or name.startswith("data_")):
-            fail("files", f"{_shown(name)} is not a plain .skops or data_ file name inside the bundle")
+        if not safe_name(name) or not (name.endswith(".skops") or name.startswith("data_")
+                                       or name == REFIT_FILE):
+            fail("files", f"{_shown(name)} is not a plain .skops, data_ or {REFIT_FILE} file name "
+                          "inside the bundle")
         if not isinstance(digest, str) or not _SHA256.match(digest):
             fail(f"files.{name}", f"expected 64 lowercase hex digits, found {_shown(digest)}")
     _check_methods(manifest, fail)
+    if manifest["schema"] >= 2:
+        default = manifest["default_method"]
+        if default not in [m["name"] for m in manifest["methods"]] and not (default is None and not manifest["methods"]):
+            fail("default_method", f"{_shown(default)} names no method of the bundle")
 
 
 def _check_methods(manifest: dict, fail) -> None:
@@ -116,10 +132,12 @@ def _check_methods(manifest: dict, fail) -> None:
     if not isinstance(methods, list):
         fail("methods", f"expected a list of method entries, found {_shown(methods)}")
     names = set()
+    portable = manifest["schema"] >= 2
+    expected = set(METHOD_FIELDS) | (set(PORTABLE_METHOD_FIELDS) if portable else set())
     for index, entry in enumerate(methods):
         key = f"methods[{index}]"
-        if not isinstance(entry, dict) or set(entry) != set(METHOD_FIELDS):
-            fail(key, f"expected an object of {sorted(METHOD_FIELDS)}, found {_shown(entry)}")
+        if not isinstance(entry, dict) or set(entry) != expected:
+            fail(key, f"expected an object of {sorted(expected)}, found {_shown(entry)}")
         for field, kind in METHOD_FIELDS.items():
             if type(entry[field]) is not kind:
                 fail(f"{key}.{field}", f"expected {'a string' if kind is str else 'an integer'}, "
@@ -132,12 +150,38 @@ def _check_methods(manifest: dict, fail) -> None:
                                 f"({', '.join(KIND_CLASSES)})")
         if entry["role"] not in ("learned", "baseline") or entry["features"] not in ("X", "F"):
             fail(key, "role must be learned or baseline and features X or F")
-        if entry["file"] not in manifest["files"] or not entry["file"].endswith(".skops"):
+        refit = entry.get("refit")
+        if not safe_name(entry["file"]) or not entry["file"].endswith(".skops") \
+                or (entry["file"] not in manifest["files"] and refit is None):
             fail(f"{key}.file", f"{_shown(entry['file'])} is not a .skops file listed in files")
+        if portable:
+            _check_portable(entry, key, manifest, fail)
         n_fit, n_predict = entry["n_fit"], entry["n_predict"]
         if not 0 <= n_fit <= n_predict <= len(manifest["action_ids"]) or n_predict < 1:
             fail(key, "n_fit and n_predict must satisfy 0 <= n_fit <= n_predict <= the number of "
                       "action_ids, n_predict >= 1")
+
+
+def _check_portable(entry: dict, key: str, manifest: dict, fail) -> None:
+    """A method entry's refit object and training score (schema 2)."""
+    score = entry["training_score"]
+    if score is not None and (type(score) not in (int, float) or score != score or abs(score) == float("inf")):
+        fail(f"{key}.training_score", f"expected a finite number or null, found {_shown(score)}")
+    refit = entry["refit"]
+    if refit is None:
+        return
+    if not isinstance(refit, dict) or set(refit) != set(REFIT_FIELDS):
+        fail(f"{key}.refit", f"expected null or an object of {sorted(REFIT_FIELDS)}, found {_shown(refit)}")
+    if refit["file"] != REFIT_FILE or REFIT_FILE not in manifest["files"]:
+        fail(f"{key}.refit.file", f"expected {REFIT_FILE!r} listed in files, found {_shown(refit['file'])}")
+    if not isinstance(refit["spec"], dict):
+        fail(f"{key}.refit.spec", f"expected an object, found {_shown(refit['spec'])}")
+    seed = refit["random_state"]
+    if type(seed) is not int or not 0 <= seed < 2**32:
+        fail(f"{key}.refit.random_state", f"expected an integer in [0, 2**32), found {_shown(seed)}")
+    for field in REFIT_FIELDS[3:]:
+        if not isinstance(refit[field], str) or not ARRAY_NAME.match(refit[field]):
+            fail(f"{key}.refit.{field}", f"expected an array name a<number>, found {_shown(refit[field])}")
 
 
 def check_files(folder: Path, manifest: dict, names: list[str]) -> None:

@@ -167,33 +167,34 @@ def inspect_skops(data: bytes, where: Path) -> tuple[bytes, dict[str, ArrayHeade
     return schema, headers
 
 
-def _check_end_record(data: bytes, where: Path) -> None:
+def _check_end_record(data: bytes, where: Path, what: str = "a skops file") -> None:
     """The zip's end record must be its last 22 bytes and describe a small central directory
     right before it, which is then the one zipfile reads too."""
     size = _END_RECORD.size
     if len(data) < size or data[-size:-size + 4] != _END_SIGNATURE:
-        raise BundleError(f"{where}: not a skops file (no zip end record at its end)")
+        raise BundleError(f"{where}: not {what} (no zip end record at its end)")
     _, disk, first_disk, on_disk, entries, cd_size, cd_offset, comment = _END_RECORD.unpack(data[-size:])
     if len(data) >= size + 20 and data[-size - 20:-size - 16] == _ZIP64_LOCATOR:
-        raise BundleError(f"{where}: not a skops file (zip64 records; a skops file is a plain zip)")
+        raise BundleError(f"{where}: not {what} (zip64 records; {what} is a plain zip)")
     if (disk, first_disk, comment) != (0, 0, 0) or on_disk != entries:
-        raise BundleError(f"{where}: not a skops file (a zip split over disks or with a comment)")
+        raise BundleError(f"{where}: not {what} (a zip split over disks or with a comment)")
     if entries > MAX_MEMBERS or cd_size > entries * (_CENTRAL_ENTRY_BYTES + 64):
-        raise BundleError(f"{where}: has {entries} zip members in a {cd_size}-byte directory; a "
-                          f"skops file of a bundle has at most {MAX_MEMBERS}")
+        raise BundleError(f"{where}: has {entries} zip members in a {cd_size}-byte directory; "
+                          f"{what} of a bundle has at most {MAX_MEMBERS}")
     if cd_offset + cd_size != len(data) - size:
-        raise BundleError(f"{where}: not a skops file (data outside the zip's members)")
+        raise BundleError(f"{where}: not {what} (data outside the zip's members)")
 
 
-def _check_members(infos: list, where: Path) -> None:
+def _check_members(infos: list, where: Path, pattern: re.Pattern = _MEMBER_NAME,
+                   what: str = "a skops file", holds: str = "schema.json and <number>.npy") -> None:
     names = [info.filename for info in infos]
     if len(names) > MAX_MEMBERS:
-        raise BundleError(f"{where}: has {len(names)} zip members; a skops file of a bundle has "
+        raise BundleError(f"{where}: has {len(names)} zip members; {what} of a bundle has "
                           f"at most {MAX_MEMBERS}")
     for info in infos:
-        if not _MEMBER_NAME.match(info.filename):
-            raise BundleError(f"{where}: holds a member named {info.filename[:80]!r}; a skops file "
-                              "holds only schema.json and <number>.npy")
+        if not pattern.match(info.filename):
+            raise BundleError(f"{where}: holds a member named {info.filename[:80]!r}; {what} "
+                              f"holds only {holds}")
         if info.flag_bits & 0x1 or info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
             raise BundleError(f"{where}: member {info.filename} is encrypted or compressed other "
                               "than stored or deflated")
@@ -203,7 +204,7 @@ def _check_members(infos: list, where: Path) -> None:
     if len(set(names)) != len(names):
         twice = sorted({n for n in names if names.count(n) > 1})
         raise BundleError(f"{where}: holds the member {twice[0]} more than once")
-    if "schema.json" not in names:
+    if pattern is _MEMBER_NAME and "schema.json" not in names:
         raise BundleError(f"{where}: not a skops file (no schema.json)")
     if sum(info.file_size for info in infos) > MAX_UNPACKED_BYTES:
         raise BundleError(f"{where}: unpacks to more than {MAX_UNPACKED_BYTES} bytes")
