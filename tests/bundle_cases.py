@@ -353,15 +353,16 @@ MANIFEST_CASES = {
     "versions_without_scikit_learn": (lambda m: m["versions"].pop("scikit-learn"), "versions.scikit-learn: missing"),
     "methods_string": (lambda m: m.__setitem__("methods", "x"), "methods: expected a list of method entries, found 'x'"),
     "method_without_file": (lambda m: m["methods"][0].pop("file"), "methods[0]: expected an object of "
-                            "['features', 'file', 'kind', 'n_fit', 'n_predict', 'name', 'role'], found"),
+                            "['features', 'file', 'kind', 'n_fit', 'n_predict', 'name', 'refit', 'role', "
+                            "'training_score'], found"),
     "n_fit_string": (lambda m: m["methods"][0].__setitem__("n_fit", "3"), "methods[0].n_fit: expected an integer, found '3'"),
     "n_predict_beyond_the_actions": (lambda m: m["methods"][0].__setitem__("n_predict", 10**6),
                                      "methods[0]: n_fit and n_predict must satisfy"),
     "unknown_kind": (lambda m: m["methods"][0].__setitem__("kind", "eval"), "methods[0].kind: 'eval' is not a kind a bundle saves"),
     "file_outside": (lambda m: m["files"].__setitem__("../x.skops", "0" * 64),
-                     "files: '../x.skops' is not a plain .skops or data_ file name inside the bundle"),
+                     "files: '../x.skops' is not a plain .skops, data_ or refit.npz file name inside the bundle"),
     "file_absolute": (lambda m: m["files"].__setitem__("/etc/passwd", "0" * 64),
-                      "files: '/etc/passwd' is not a plain .skops or data_ file name inside the bundle"),
+                      "files: '/etc/passwd' is not a plain .skops, data_ or refit.npz file name inside the bundle"),
     "digest_not_hex": (lambda m: m["files"].__setitem__("static_greedy.skops", "abc"),
                        "files.static_greedy.skops: expected 64 lowercase hex digits, found 'abc'"),
     "action_ids_numbers": (lambda m: m.__setitem__("action_ids", [1, 2]), "action_ids: expected a list of strings, found [1, 2]"),
@@ -370,7 +371,20 @@ MANIFEST_CASES = {
     "objective_list": (lambda m: m.__setitem__("objective", []), "objective: expected {kind: string, normalizer: number or null}, found []"),
     "files_missing": (lambda m: m.pop("files"), "files: missing"),
     "unknown_field": (lambda m: m.__setitem__("hook", "x"), "hook: not a field of a bundle manifest"),
-    "schema_string": (lambda m: m.__setitem__("schema", "1"), "not a bundle manifest of schema 1"),
+    "schema_string": (lambda m: m.__setitem__("schema", "1"), "not a bundle manifest of schema 1 or 2"),
+    "refit_seed_string": (lambda m: m["methods"][0]["refit"].__setitem__("random_state", "3"),
+                          "methods[0].refit.random_state: expected an integer in [0, 2**32), found '3'"),
+    "refit_array_outside": (lambda m: m["methods"][0]["refit"].__setitem__("inputs", "../a0"),
+                            "methods[0].refit.inputs: expected an array name a<number>, found '../a0'"),
+    "refit_other_file": (lambda m: m["methods"][0]["refit"].__setitem__("file", "x.skops"),
+                         "methods[0].refit.file: expected 'refit.npz' listed in files, found 'x.skops'"),
+    "refit_list": (lambda m: m["methods"][0].__setitem__("refit", []),
+                   "methods[0].refit: expected null or an object of"),
+    "training_score_string": (lambda m: m["methods"][0].__setitem__("training_score", "1"),
+                              "methods[0].training_score: expected a finite number or null, found '1'"),
+    "default_method_unknown": (lambda m: m.__setitem__("default_method", "eval"),
+                               "default_method: 'eval' names no method of the bundle"),
+    "default_method_missing": (lambda m: m.pop("default_method"), "default_method: missing"),
     "deep": (lambda m: m.__setitem__("scenario", json.loads('{"a":' * 100 + "1" + "}" * 100)),
              "not a bundle manifest (nested deeper than 64 levels)"),
 }
@@ -452,3 +466,100 @@ TREE_CASES = {
                          "a gradient-boosting tree splits on a feature the model does not have"),
 }
 """A tampering of a forest's or a boosting model's trees (method, edit, end of message)."""
+
+
+# -- hostile refit data (refit.npz), loaded for a method shipped without its .skops file -------
+def copy_refit(model: Path, target: Path, method: str) -> tuple[Path, dict]:
+    """``target``: the manifest and ``refit.npz`` of ``model`` (no ``.skops`` file); the path of
+    ``refit.npz`` and the method's entry."""
+    target.mkdir(parents=True, exist_ok=True)
+    shutil.copy(model / "manifest.json", target / "manifest.json")
+    shutil.copy(model / "refit.npz", target / "refit.npz")
+    manifest = json.loads((model / "manifest.json").read_text())
+    return target / "refit.npz", next(m for m in manifest["methods"] if m["name"] == method)
+
+
+def refit_members(path: Path) -> dict[str, np.ndarray]:
+    with np.load(path, allow_pickle=False) as loaded:
+        return {name: loaded[name] for name in loaded.files}
+
+
+def _refit_array(field: str, value):
+    """``refit.npz`` with the method's array ``field`` replaced by ``value(old array)``."""
+    from toolbox.bundle.arrays import write_arrays
+
+    def build(path: Path, entry: dict, marker: Path) -> None:
+        arrays = refit_members(path)
+        arrays[entry["refit"][field]] = value(arrays[entry["refit"][field]])
+        replace_file(path, write_arrays(arrays))
+    return build
+
+
+def _refit_member(name: str, data):
+    """``refit.npz`` with one more member ``name`` holding ``data(marker)``."""
+    def build(path: Path, entry: dict, marker: Path) -> None:
+        members = read_members(path)
+        replace_file(path, raw_zip([*(stored(n, d) for n, d in members.items()), stored(name, data(marker))]))
+    return build
+
+
+def _npy_claiming(shape) -> bytes:
+    header = {"descr": "<f8", "fortran_order": False, "shape": shape}
+    buffer = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buffer, header)
+    return buffer.getvalue()
+
+
+def _refit_sparse(path: Path, entry: dict, marker: Path) -> None:
+    with open(path, "r+b") as handle:
+        handle.truncate(30_000_000)  # sparse: no disk used
+
+
+def _refit_symlink(path: Path, entry: dict, marker: Path) -> None:
+    path.rename(marker.parent / "elsewhere.npz")
+    path.symlink_to(marker.parent / "elsewhere.npz")
+
+
+def _refit_spec(edit):
+    def build(path: Path, entry: dict, marker: Path) -> None:
+        def change(manifest):
+            edit(next(m for m in manifest["methods"] if m["name"] == entry["name"])["refit"]["spec"])
+        edit_manifest(path.parent, change)
+    return build
+
+
+def _swap_first_two(lists: np.ndarray) -> np.ndarray:
+    lists = lists.copy()
+    lists[0, [0, 1]] = lists[0, [1, 0]]
+    return lists
+
+
+REFIT_CASES = {
+    "object_dtype": (_refit_member("a99.npy", _pickled_object_array),
+                     "member a99.npy holds an array of dtype object; a bundle's arrays are numbers"),
+    "inputs_of_objects_by_name": (_refit_array("inputs", lambda a: np.zeros(a.shape, dtype="U3")),
+                                  "holds an array of dtype <U3; a bundle's arrays are numbers"),
+    "outcomes_wrong_shape": (_refit_array("outcomes", lambda a: a[:, :-1]),
+                             "outcomes: has the shape"),
+    "inputs_one_dimensional": (_refit_array("inputs", lambda a: a.ravel()), "inputs: has the shape"),
+    "verify_lists_floats": (_refit_array("verify_lists", lambda a: a.astype(float)),
+                            "verify_lists: holds float64, expected integers"),
+    "verify_lists_outside": (_refit_array("verify_lists", lambda a: a + 10**6),
+                             "verify_lists: lists actions outside [0, "),
+    "tampered_verification": (_refit_array("verify_lists", _swap_first_two),
+                              "refitted on this installation, it lists other actions than the run did "
+                              "for verification environment 0 (of "),
+    "header_claims_a_terabyte": (_refit_member("a98.npy", lambda marker: _npy_claiming((10**11,))),
+                                 "unpacks to more than"),
+    "member_outside": (_refit_member("../a0.npy", lambda marker: b"x"),
+                       "holds a member named '../a0.npy'; a refit file holds only a<number>.npy arrays"),
+    "random_bytes": (lambda path, entry, marker: replace_file(path, os.urandom(4096)),
+                     "not a refit file (no zip end record at its end)"),
+    "oversized": (_refit_sparse, "is 30000000 bytes, more than the 25000000 a bundle's refit file may have"),
+    "symlink": (_refit_symlink, "is a symbolic link"),
+    "changed": (lambda path, entry, marker: path.write_bytes(path.read_bytes() + b"\0"), "checksum mismatch"),
+    "spec_of_another_kind": (_refit_spec(lambda spec: spec.__setitem__("kind", "oracle")), "spec: kind 'oracle'"),
+    "spec_unknown_kind": (_refit_spec(lambda spec: spec.__setitem__("kind", "eval")),
+                          "spec: not a method the toolbox builds"),
+}
+"""A change to a bundle's refit data and the message its refit gets."""

@@ -35,15 +35,39 @@ def test_the_allow_list_is_exactly_what_the_bundles_of_every_method_kind_hold(ru
     assert seen == ALLOWED
 
 
+def _assert_every_method_lists_what_the_run_listed(results, folder):
+    ids = results["action_ids"]
+    for name in results["model"]["methods"]:
+        planner = toolbox.load(folder, name)
+        if planner.method["kind"] == "random_order":  # draws anew at every call
+            continue
+        expected = [[ids[j] for j in row] for row in results["methods"][name]["test_lists"][:3]]
+        assert [planner.select(planner.environment("test", i)) for i in range(3)] == expected, name
+
+
 def test_every_method_kind_loads_and_lists_what_the_run_listed(runs):
     for results, folder in runs:
-        ids = results["action_ids"]
-        for name in results["model"]["methods"]:
-            planner = toolbox.load(folder, name)
-            if planner.method["kind"] == "random_order":  # draws anew at every call
-                continue
-            expected = [[ids[j] for j in row] for row in results["methods"][name]["test_lists"][:3]]
-            assert [planner.select(planner.environment("test", i)) for i in range(3)] == expected, name
+        _assert_every_method_lists_what_the_run_listed(results, folder)
+
+
+def test_every_method_kind_shipped_without_its_skops_file_refits_to_the_run_lists(runs, tmp_path):
+    for results, folder in runs:
+        bundle = tmp_path / folder.parent.name
+        cases.copy_refit(folder, bundle, results["model"]["methods"][0])
+        _assert_every_method_lists_what_the_run_listed(results, bundle)
+        assert not list(bundle.glob("*.skops"))
+
+
+@pytest.mark.parametrize("case", sorted(cases.REFIT_CASES))
+def test_hostile_refit_data_is_refused_in_one_line_and_runs_nothing(model, tmp_path, case):
+    build, message = cases.REFIT_CASES[case]
+    path, entry = cases.copy_refit(model, tmp_path / "bundle", "static_greedy")
+    marker = tmp_path / "marker"
+    build(path, entry, marker)
+    with pytest.raises(BundleError, match=re.escape(f"{path}: ") + ".*" + re.escape(message)) as raised:
+        toolbox.load(path.parent, "static_greedy")
+    assert "\n" not in str(raised.value)
+    assert not marker.exists()
 
 
 @pytest.mark.parametrize("case", sorted(cases.SKOPS_CASES))

@@ -3,14 +3,18 @@ evaluation key that its scenario gives today is the one the run wrote into the b
 scenario field must not change it: see ``toolbox.manipulation.config_key.NEUTRAL_VALUES``),
 and each of its model files passes the checks of a bundle from a stranger (manifest fields,
 checksum, zip structure, every schema node on the allow-list). The versions a bundle must
-match are checked apart: a bundle written by another scikit-learn is refused by
-``toolbox.load`` with a message saying so."""
+match are checked apart: a committed bundle predates portable bundles (it holds no refit
+data), so on another scikit-learn ``toolbox.load`` refuses it with a message saying so and
+how to rewrite it; on the same versions it loads as it always did."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
+
+import toolbox
 
 from toolbox.datasets import DatasetNotFound
 from toolbox.evaluation import build_domain, evaluation_key
@@ -55,3 +59,20 @@ def test_every_model_file_of_a_committed_bundle_passes_the_allow_list(name):
         if same_versions:  # built as toolbox.load builds it, its trees checked
             built = type(_estimator(folder, method, digest))
             assert f"{built.__module__}.{built.__qualname__}" in KIND_CLASSES[method["kind"]]
+
+
+@pytest.mark.parametrize("name", COMMITTED)
+def test_a_committed_bundle_loads_on_its_versions_and_says_how_to_rewrite_it_on_others(name):
+    folder = REPORTS / name / "model"
+    manifest = _manifest(folder)
+    differ = [k for k in STRICT_VERSIONS if versions()[k] != manifest["versions"][k]]
+    present = [m["name"] for m in manifest["methods"] if (folder / m["file"]).is_file()]
+    if not differ:
+        assert toolbox.load(folder, present[0]).name == present[0]
+        return
+    written = ", ".join(f"{k} {manifest['versions'][k]} (this installation: {versions()[k]})" for k in differ)
+    with pytest.raises(toolbox.BundleError, match=re.escape(
+            f"{folder}: the bundle was written with {written} and predates portable bundles (it holds "
+            "no refit data); rewrite it on this installation with python -m toolbox.run SCENARIO.yaml "
+            "--out DIR")):
+        toolbox.load(folder, present[0])
