@@ -510,6 +510,14 @@ def _npy_claiming(shape) -> bytes:
     return buffer.getvalue()
 
 
+def _refit_bomb(path: Path, entry: dict, marker: Path) -> None:
+    """A member of 1000 MiB of zeros after a header claiming 3 numbers, deflated, whose zip entry
+    claims 100 bytes (zipfile reads no more than that)."""
+    compressor = zlib.compressobj(9, zlib.DEFLATED, -15)
+    stream = compressor.compress(_npy_claiming((3,))) + compressor.flush(zlib.Z_FULL_FLUSH)
+    replace_file(path, raw_zip([("a97.npy", stream + deflate_bomb(1000 * MiB), zipfile.ZIP_DEFLATED, 0, 100)]))
+
+
 def _refit_sparse(path: Path, entry: dict, marker: Path) -> None:
     with open(path, "r+b") as handle:
         handle.truncate(30_000_000)  # sparse: no disk used
@@ -550,7 +558,8 @@ REFIT_CASES = {
                               "refitted on this installation, it lists other actions than the run did "
                               "for verification environment 0 (of "),
     "header_claims_a_terabyte": (_refit_member("a98.npy", lambda marker: _npy_claiming((10**11,))),
-                                 "unpacks to more than"),
+                                 "unpacks to more than 25000000 bytes"),
+    "deflate_bomb_lying_header": (_refit_bomb, "not a refit file (corrupt zip: Bad CRC-32 for file 'a97.npy')"),
     "member_outside": (_refit_member("../a0.npy", lambda marker: b"x"),
                        "holds a member named '../a0.npy'; a refit file holds only a<number>.npy arrays"),
     "random_bytes": (lambda path, entry, marker: replace_file(path, os.urandom(4096)),

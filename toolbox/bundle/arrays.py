@@ -22,7 +22,6 @@ from pathlib import Path
 import numpy as np
 
 from toolbox.bundle.read import (
-    MAX_UNPACKED_BYTES,
     BundleError,
     _check_end_record,
     _check_members,
@@ -35,7 +34,8 @@ MAX_BUNDLE_BYTES = 25_000_000
 """Largest bundle a run writes (all its files): large ``.skops`` files are left out first
 (their methods refit on load), then the refit data of the methods with the largest arrays."""
 MAX_REFIT_BYTES = MAX_BUNDLE_BYTES
-"""Largest ``refit.npz`` a bundle may carry (read into memory once)."""
+"""Largest ``refit.npz`` a bundle may carry (read into memory once), and largest total of its
+decompressed arrays (a run stores at most that many bytes of arrays, counted uncompressed)."""
 ARRAY_NAME = re.compile(r"a[0-9]{1,4}\Z")
 _MEMBER = re.compile(r"a[0-9]{1,4}\.npy\Z")
 _WHAT = "a refit file"
@@ -78,7 +78,8 @@ def read_arrays(folder: Path, name: str, digest: str) -> dict[str, np.ndarray]:
             total = 0
             for info in infos:
                 with archive.open(info) as member:
-                    total += _read_array(member, info.filename, MAX_UNPACKED_BYTES - total, path)[1]
+                    total += _read_array(member, info.filename, MAX_REFIT_BYTES - total, path,
+                                         MAX_REFIT_BYTES)[1]
         with np.load(io.BytesIO(data), allow_pickle=False) as loaded:
             return {key: loaded[key] for key in loaded.files}
     except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, EOFError, RuntimeError,

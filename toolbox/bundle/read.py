@@ -221,8 +221,10 @@ def _read_member(member, name: str, limit: int, where: Path) -> bytes:
     return b"".join(parts)
 
 
-def _read_array(member, name: str, limit: int, where: Path) -> tuple[ArrayHeader, int]:
-    """An ``.npy`` member's header, and its size, with its data streamed past and counted."""
+def _read_array(member, name: str, limit: int, where: Path,
+                cap: int = MAX_UNPACKED_BYTES) -> tuple[ArrayHeader, int]:
+    """An ``.npy`` member's header, and its size, with its data streamed past and counted
+    (``limit``: the bytes left of the file's ``cap`` on its decompressed members)."""
     import numpy as np
 
     try:
@@ -242,7 +244,7 @@ def _read_array(member, name: str, limit: int, where: Path) -> tuple[ArrayHeader
     for extent in shape:
         expected *= extent
     if header_bytes + expected > limit:
-        raise BundleError(f"{where}: unpacks to more than {MAX_UNPACKED_BYTES} bytes")
+        raise BundleError(f"{where}: unpacks to more than {cap} bytes")
     counted, digest = 0, hashlib.sha256()
     while counted <= expected and (block := member.read(_CHUNK)):
         counted += len(block)
