@@ -3,12 +3,17 @@
 A bundle is a folder::
 
     model/manifest.json        what was learned, from what, with which versions; file checksums
-    model/<method>.skops       each fitted method's estimator, in skops' format
+    model/<method>.skops       each fitted method's estimator, in skops' format (a large one may
+                               be left out: the bundle stays within 25 MB)
+    model/refit.npz            what each method was fitted on, to refit it (toolbox.portable)
     model/data_<field>.<ext>   a data file the scenario names (a learned seed library), copied
 
 ``manifest.json`` holds the scenario (as run), the library's action ids, the reference ids,
 the objective and its normalizer, the domain's evaluation key (what the robot, scenes and
-optimizer were), the toolbox / scikit-learn / Drake versions and a SHA-256 per file.
+optimizer were), the toolbox / scikit-learn / Drake versions, a SHA-256 per file, each method's refit entry and
+training score, and the default method (the learned one with the best training score).
+On other toolbox or scikit-learn versions, or without its ``.skops`` file, a method is
+refitted from ``refit.npz`` and verified against the lists the run predicted.
 Estimators are written with skops (``skops.io``), not pickle. A bundle may come from a
 stranger, so :func:`load` treats it as data: it checks the manifest's every field
 (:mod:`toolbox.bundle.manifest`), reads the method's file once without following links and
