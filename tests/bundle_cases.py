@@ -39,6 +39,7 @@ methods:
   - {kind: conseqopt_regressor, name: regressor ridge, predict_with_new_actions: true}
   - {kind: conseqopt_regressor, name: regressor trees, estimator: {kind: extra_trees, n_estimators: 2}, difference: signed, aggregate: min}
   - {kind: conseqopt_regressor, name: regressor boosting, estimator: {kind: gradient_boosting, max_iter: 2}, max_train_actions: 3}
+  - {kind: conseqopt_regressor, name: regressor deep trees, estimator: {kind: extra_trees, n_estimators: 2, min_samples_leaf: 1}}
   - {kind: scp, name: scp ridge, n_rounds: 1}
   - {kind: scp, name: scp trees, n_rounds: 1, estimator: {kind: extra_trees, n_estimators: 2}}
   - {kind: scp, name: scp boosting, n_rounds: 1, estimator: {kind: gradient_boosting, max_iter: 2}, max_train_actions: 3}
@@ -333,6 +334,13 @@ def _tree_outputs(path, marker):
     edit_schema(path, edit)
 
 
+def _fast_path_depth(path, marker):
+    def edit(schema):
+        for node in find(schema, lambda n: n["__class__"] == "ForestPredictor"):
+            node["content"]["content"]["depth"] = json_node(10**9)
+    edit_schema(path, edit)
+
+
 def _is_tree(state) -> bool:
     return state["__loader__"] == "TreeNode"
 
@@ -462,6 +470,7 @@ TREE_CASES = {
                    "a tree has a split whose children are not later nodes of the tree"),
     "tree_feature": ("regressor trees", _tree_edit(_is_tree, _set("feature", 10**8)),
                      "a tree splits on a feature it does not have"),
+    "fast_path_depth": ("regressor trees", _fast_path_depth, "a forest's fast path differs from the one its forest gives"),
     "boosting_feature": ("regressor boosting", _tree_edit(_is_predictor, _set("feature_idx", 10**8)),
                          "a gradient-boosting tree splits on a feature the model does not have"),
 }
