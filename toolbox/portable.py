@@ -164,7 +164,8 @@ def refit_estimator(folder: Path, manifest: dict, entry: dict, scenario):
         raise BundleError(f"{path}: {entry['name']}: cannot be refitted from the stored arrays "
                           f"({type(exc).__name__}: {str(exc)[:120]})") from None
     if lists.shape != verify_lists.shape or not np.array_equal(lists, verify_lists):
-        differ = np.nonzero(~np.all(lists == verify_lists, axis=1))[0] if lists.shape == verify_lists.shape else [0]
+        same_shape = lists.shape == verify_lists.shape
+        differ = np.nonzero(~np.all(lists == verify_lists, axis=1))[0] if same_shape else [0]
         raise BundleError(f"{path}: {entry['name']}: refitted on this installation, it lists other actions "
                           f"than the run did for verification environment {int(differ[0])} (of "
                           f"{len(verify_lists)}); the bundle cannot be reproduced here")

@@ -13,6 +13,7 @@ files the bundle carries against their checksums, refusing links and special fil
 from __future__ import annotations
 
 import json
+import math
 import re
 from pathlib import Path
 
@@ -123,7 +124,8 @@ def _check_fields(manifest: dict, path: Path) -> None:
     _check_methods(manifest, fail)
     if manifest["schema"] >= 2:
         default = manifest["default_method"]
-        if default not in [m["name"] for m in manifest["methods"]] and not (default is None and not manifest["methods"]):
+        names = [m["name"] for m in manifest["methods"]]
+        if default not in names and not (default is None and not names):
             fail("default_method", f"{_shown(default)} names no method of the bundle")
 
 
@@ -165,7 +167,7 @@ def _check_methods(manifest: dict, fail) -> None:
 def _check_portable(entry: dict, key: str, manifest: dict, fail) -> None:
     """A method entry's refit object and training score (schema 2)."""
     score = entry["training_score"]
-    if score is not None and (type(score) not in (int, float) or score != score or abs(score) == float("inf")):
+    if score is not None and (type(score) not in (int, float) or not math.isfinite(score)):
         fail(f"{key}.training_score", f"expected a finite number or null, found {_shown(score)}")
     refit = entry["refit"]
     if refit is None:

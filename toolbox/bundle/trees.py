@@ -74,9 +74,14 @@ def _check_fast_path(fast, forest_class, where) -> None:
         _fail(where, "a forest's fast path holds no forest of extra trees")
     expected = vars(type(fast)(forest))
     held = vars(fast)
+
+    def same(key: str, value) -> bool:
+        mine = held[key]
+        return isinstance(mine, np.ndarray) and mine.dtype == value.dtype and mine.shape == value.shape \
+            and bool(np.array_equal(mine, value))
+
     if set(held) != set(expected) or type(held["depth"]) is not int or held["depth"] != expected["depth"] \
-            or not all(isinstance(held[k], np.ndarray) and held[k].dtype == v.dtype and held[k].shape == v.shape
-                       and np.array_equal(held[k], v) for k, v in expected.items() if isinstance(v, np.ndarray)):
+            or not all(same(k, v) for k, v in expected.items() if isinstance(v, np.ndarray)):
         _fail(where, "a forest's fast path differs from the one its forest gives")
 
 
