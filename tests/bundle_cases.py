@@ -334,13 +334,6 @@ def _tree_outputs(path, marker):
     edit_schema(path, edit)
 
 
-def _fast_path_depth(path, marker):
-    def edit(schema):
-        for node in find(schema, lambda n: n["__class__"] == "ForestPredictor"):
-            node["content"]["content"]["depth"] = json_node(10**9)
-    edit_schema(path, edit)
-
-
 def _is_tree(state) -> bool:
     return state["__loader__"] == "TreeNode"
 
@@ -470,7 +463,6 @@ TREE_CASES = {
                    "a tree has a split whose children are not later nodes of the tree"),
     "tree_feature": ("regressor trees", _tree_edit(_is_tree, _set("feature", 10**8)),
                      "a tree splits on a feature it does not have"),
-    "fast_path_depth": ("regressor trees", _fast_path_depth, "a forest's fast path differs from the one its forest gives"),
     "boosting_feature": ("regressor boosting", _tree_edit(_is_predictor, _set("feature_idx", 10**8)),
                          "a gradient-boosting tree splits on a feature the model does not have"),
 }

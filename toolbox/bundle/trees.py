@@ -6,10 +6,7 @@ memory or loop forever. skops only checks a tree's type, so :func:`check_trees` 
 structure of every tree of the estimator a bundle built (found by walking its attributes):
 every split node's children come after it and inside the node array, its feature is a column
 of the input the ensemble accepts, and no gradient-boosting node or binning is categorical
-(the toolbox's features are numbers; categorical splits index further bitsets). A forest's
-fast path (``toolbox.conseqopt.trees.ForestPredictor``, walked a set number of levels) must
-hold exactly the arrays and depth it computes from its forest, once that forest's trees are
-checked; its negation (``toolbox.conseqopt.linear.Negated``) must wrap one.
+(the toolbox's features are numbers; categorical splits index further bitsets).
 """
 
 from __future__ import annotations
@@ -21,12 +18,6 @@ import numpy as np
 from toolbox.bundle.read import BundleError
 
 _LEAVES = (str, bytes, int, float, np.ndarray, np.generic)
-_FOREST_PREDICTOR = "toolbox.conseqopt.trees.ForestPredictor"
-_NEGATED = "toolbox.conseqopt.linear.Negated"
-
-
-def _qualified(kind: type) -> str:
-    return f"{kind.__module__}.{kind.__qualname__}"
 
 
 def check_trees(estimator, where) -> int:
@@ -35,7 +26,7 @@ def check_trees(estimator, where) -> int:
     from sklearn.ensemble._hist_gradient_boosting.predictor import TreePredictor
     from sklearn.tree import ExtraTreeRegressor
 
-    checked, seen, stack, fast_paths = 0, set(), [estimator], []
+    checked, seen, stack = 0, set(), [estimator]
     while stack:
         item = stack.pop()
         if item is None or id(item) in seen or isinstance(item, _LEAVES):
@@ -49,11 +40,6 @@ def check_trees(estimator, where) -> int:
             checked += 1
         elif kind is HistGradientBoostingRegressor and hasattr(item, "_predictors"):
             checked += _check_boosting(item, TreePredictor, where)
-        elif _qualified(kind) == _FOREST_PREDICTOR:
-            fast_paths.append(item)
-        elif _qualified(kind) == _NEGATED and (set(vars(item)) != {"predict"}
-                                               or _qualified(type(item.predict)) != _FOREST_PREDICTOR):
-            _fail(where, "a negated prediction wraps something other than a forest's fast path")
         if isinstance(item, (list, tuple)):
             stack.extend(item)
         elif isinstance(item, dict):
@@ -62,27 +48,7 @@ def check_trees(estimator, where) -> int:
             stack.append(item.__self__)
         elif hasattr(item, "__dict__"):
             stack.extend(vars(item).values())
-    for fast in fast_paths:  # after the walk: the trees of their forests are checked
-        _check_fast_path(fast, ExtraTreesRegressor, where)
     return checked
-
-
-def _check_fast_path(fast, forest_class, where) -> None:
-    """A forest's fast path must be what it computes from its (checked) forest."""
-    forest = vars(fast).get("forest")
-    if type(forest) is not forest_class:
-        _fail(where, "a forest's fast path holds no forest of extra trees")
-    expected = vars(type(fast)(forest))
-    held = vars(fast)
-
-    def same(key: str, value) -> bool:
-        mine = held[key]
-        return isinstance(mine, np.ndarray) and mine.dtype == value.dtype and mine.shape == value.shape \
-            and bool(np.array_equal(mine, value))
-
-    if set(held) != set(expected) or type(held["depth"]) is not int or held["depth"] != expected["depth"] \
-            or not all(same(k, v) for k, v in expected.items() if isinstance(v, np.ndarray)):
-        _fail(where, "a forest's fast path differs from the one its forest gives")
 
 
 def _fail(where, problem: str):

@@ -35,8 +35,6 @@ ALLOWED = frozenset({
     ("ObjectNode", _T + "learners.ConSeqOptClassifier"),
     ("ObjectNode", _T + "learners.ConSeqOptRegressor"),
     ("ObjectNode", _T + "linear.LinearPredictor"),
-    ("ObjectNode", _T + "linear.Negated"),
-    ("ObjectNode", _T + "trees.ForestPredictor"),
     ("ObjectNode", _T + "objectives.BestCost"),
     ("ObjectNode", _T + "objectives.ProbabilityOfSuccess"),
     ("ObjectNode", _T + "scp.SCP"),
