@@ -58,3 +58,22 @@ def test_a_free_straight_edge_is_the_plan(known_scene, kin):
                   FallbackConfig(), seed=1)
     assert result.success and result.status == "direct edge"
     assert result.trajectory.shape == (2, 7)
+
+
+def test_rrtconnect_plans_for_an_arm_of_other_than_seven_joints(known_scene):
+    from toolbox.manipulation.robot.chain import arm_kinematics
+    from toolbox.manipulation.robot.config import RobotConfig
+
+    scene, _ = known_scene
+    six = RobotConfig(joints=tuple(f"iiwa_joint_{i}" for i in range(1, 7)))  # joint 7 held at 0
+    kin6 = arm_kinematics(six)
+    model = build_scene_model(scene.to_sdf(), 0.02, six)
+    q_start, q_goal = scene.q_start[:6], scene.q_goal[:6]
+    assert kin6.n_joints == 6 and model.checker.CheckConfigCollisionFree(q_start)
+    assert model.checker.CheckConfigCollisionFree(q_goal)
+    assert not model.checker.CheckEdgeCollisionFree(q_start, q_goal)  # so RRTConnect plans
+    certifier = Certifier(model, CertificationConfig())
+    result = plan(certifier, q_start, q_goal, kin6.q_lower, kin6.q_upper, FallbackConfig(), seed=11)
+    assert result.success and "rrtconnect solved" in result.status, result.status
+    assert result.trajectory.shape[1] == 6
+    assert certify(certifier, result.trajectory).success

@@ -1,4 +1,4 @@
-"""The complete-planner fallback, run for real: OMPL RRTConnect in 7-D, with proven edges.
+"""The complete-planner fallback, run for real: OMPL RRTConnect in the planned joints' space, with proven edges.
 
 This is the only file that imports ``ompl``. A state is valid when Drake's
 ``SceneGraphCollisionChecker`` finds it free (environment and self collision); a motion is
@@ -49,7 +49,7 @@ def seed_ompl(seed: int) -> None:
 
 @dataclass(frozen=True)
 class FallbackResult:
-    trajectory: np.ndarray  # (n, 7); just [start, goal] when no path was found
+    trajectory: np.ndarray  # (n, joints); just [start, goal] when no path was found
     success: bool  # every edge proven (the final certificate is the caller's)
     plan_time_s: float
     status: str
@@ -59,13 +59,14 @@ class FallbackResult:
 class _ProvenMotion(ob.MotionValidator):
     """OMPL motion check = an edge proof; counts the queries it spends."""
 
-    def __init__(self, info, certifier: Certifier, counter: dict, edge_queries: int) -> None:
+    def __init__(self, info, certifier: Certifier, counter: dict, edge_queries: int, n_joints: int) -> None:
         super().__init__(info)
         self._certifier, self._counter, self._edge_queries = certifier, counter, edge_queries
+        self._n = n_joints
 
     def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 (OMPL's name)
-        qa = np.array([s1[i] for i in range(7)])
-        qb = np.array([s2[i] for i in range(7)])
+        qa = np.array([s1[i] for i in range(self._n)])
+        qb = np.array([s2[i] for i in range(self._n)])
         proof = self._certifier.prove_edge(qa, qb, budget=self._edge_queries)
         self._counter["queries"] += proof.queries
         return proof.proven
@@ -88,9 +89,10 @@ def plan(
                               "direct edge", direct.queries)
     counter = {"queries": direct.queries, "safety_net": False}
     seed_ompl(seed)
-    space = ob.RealVectorStateSpace(7)
-    bounds = ob.RealVectorBounds(7)
-    for i in range(7):
+    n = len(q_start)
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for i in range(n):
         bounds.setLow(i, float(q_lower[i]))
         bounds.setHigh(i, float(q_upper[i]))
     space.setBounds(bounds)
@@ -99,14 +101,14 @@ def plan(
 
     def valid(state) -> bool:
         counter["queries"] += 1
-        return bool(checker.CheckConfigCollisionFree(np.array([state[i] for i in range(7)])))
+        return bool(checker.CheckConfigCollisionFree(np.array([state[i] for i in range(n)])))
 
     setup.setStateValidityChecker(valid)
     info = setup.getSpaceInformation()
-    motion = _ProvenMotion(info, certifier, counter, config.edge_queries)
+    motion = _ProvenMotion(info, certifier, counter, config.edge_queries, n)
     info.setMotionValidator(motion)
     start, goal = space.allocState(), space.allocState()
-    for i in range(7):
+    for i in range(n):
         start[i] = float(q_start[i])
         goal[i] = float(q_goal[i])
     setup.setStartAndGoalStates(start, goal)
@@ -132,7 +134,7 @@ def plan(
         return FallbackResult(np.stack([q_start, q_goal]), False, time.perf_counter() - t0,
                               f"rrtconnect: {solved} ({spent})", counter["queries"])
     states = setup.getSolutionPath().getStates()
-    waypoints = np.array([[s[i] for i in range(7)] for s in states])
+    waypoints = np.array([[s[i] for i in range(n)] for s in states])
     waypoints[0], waypoints[-1] = q_start, q_goal
     return FallbackResult(waypoints, True, time.perf_counter() - t0,
                           f"rrtconnect solved, {len(waypoints)} waypoints ({spent})",
