@@ -131,7 +131,8 @@ def test_check_command_prints_the_resolved_scenario_and_its_digest(tmp_path):
 def test_scenario_help_is_short():
     done = subprocess.run([sys.executable, "-m", "toolbox.scenario", "--help"], capture_output=True,
                           text=True, check=True)
-    assert len(done.stdout.splitlines()) <= 6
+    assert len(done.stdout.splitlines()) <= 16
+    assert "examples:" in done.stdout and "exit status:" in done.stdout
     assert "check FILE" in done.stdout and "reference [--readme README.md]" in done.stdout
     wrong = subprocess.run([sys.executable, "-m", "toolbox.scenario", "chekc", "x.yaml"],
                            capture_output=True, text=True)

@@ -148,12 +148,19 @@ def test_seeds_are_named_the_straight_line_and_the_library(domain, scene):
     assert features.F.shape[0] == len(seeds.library)
 
 
-def test_a_query_evaluation_is_the_runs_judgement_without_report_measures(domain, scene):
+def test_a_query_evaluation_is_the_runs_judgement_of_the_scene_keyed_by_content(domain, scene):
     from toolbox.domain import QueryEvaluation
+
+    from toolbox.manipulation.query import content_key
+    from toolbox.manipulation.seeds.library import FALLBACK
 
     assert isinstance(domain, QueryEvaluation)
     ids = domain.reference_ids() + domain.action_ids()
-    for action, ev in zip(ids, domain.evaluate(scene, ids)):
+    key, seeds = content_key(scene), domain.seeds(scene)
+    run = [domain.evaluate_fallback(scene, query_key=key) if a == FALLBACK
+           else domain.evaluate_seed(scene, seeds.by_id(a), query_key=key) for a in ids]
+    # keyed by its content, a query is the run's judgement of that scene
+    for action, ev in zip(ids, run):
         query = domain.evaluate_for_query(scene, action)
         assert (query.success, query.cost) == (ev.success, ev.cost), action
         np.testing.assert_array_equal(query.arrays["trajectory"], ev.arrays["trajectory"])
