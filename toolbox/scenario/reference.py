@@ -1,7 +1,7 @@
 """The scenario field reference: Markdown tables of every model a scenario file can hold.
 
 Generated from the models themselves, starting at :class:`~toolbox.scenario.Scenario` and
-following every field's type breadth-first, so the README cannot drift from the code
+following every field's type breadth-first, so the manual cannot drift from the code
 (``tests/test_readme.py`` checks it). One table per model: each field's key, type, default,
 constraints and meaning (its ``description``, or the docstring under it).
 
@@ -10,8 +10,10 @@ default is named by its class (whose own table lists its defaults) with the valu
 differ from those; a list of models is summarized as its entries, and when spelling out their
 values would make a long cell, by their names alone with the file that sets them.
 
-``python -m toolbox.scenario.reference`` prints the reference; ``--readme README.md`` rewrites
-the README's block between :data:`README_MARKERS` (``python -m toolbox.scenario`` does the same).
+``python -m toolbox.scenario.reference`` prints the reference; ``--readme FILE`` rewrites the
+block between :data:`README_MARKERS` in FILE, the manual's page :data:`REFERENCE_PAGE`
+(``python -m toolbox.scenario`` does the same). A pattern is printed as code, so that a
+Markdown renderer does not read its brackets as a link.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ from toolbox.scenario.model import Scenario
 from toolbox.scenario.schema import is_model, iter_models, tag_key, tag_of, union_members
 
 README_MARKERS = ("<!-- reference:start -->", "<!-- reference:end -->")
+#: The manual's page that holds the reference, relative to the repository's root.
+REFERENCE_PAGE = "docs/reference/scenario.md"
 
 #: A list of models whose entries, values included, take more characters is shown by name.
 LONG_DEFAULT = 200
@@ -76,7 +80,7 @@ def reference_markdown() -> str:
 
 
 def readme_with_reference(text: str) -> str:
-    """``text`` (the README) with the block between the reference markers regenerated."""
+    """``text`` (the reference page) with the block between the reference markers regenerated."""
     start, end = README_MARKERS
     head, _, rest = text.partition(start)
     _, _, tail = rest.partition(end)
@@ -84,7 +88,7 @@ def readme_with_reference(text: str) -> str:
 
 
 def main(argv: list[str]) -> int:
-    """``--readme README.md`` rewrites that file's reference block; no argument prints it."""
+    """``--readme FILE`` rewrites that file's reference block; no argument prints it."""
     if not argv:
         print(reference_markdown())
         return 0
@@ -92,7 +96,7 @@ def main(argv: list[str]) -> int:
         readme = Path(argv[1])
         readme.write_text(readme_with_reference(readme.read_text(encoding="utf-8")), encoding="utf-8")
         return 0
-    print("usage: python -m toolbox.scenario.reference [--readme README.md]", file=sys.stderr)
+    print(f"usage: python -m toolbox.scenario.reference [--readme {REFERENCE_PAGE}]", file=sys.stderr)
     return 2
 
 
@@ -140,7 +144,7 @@ def _metadata_bounds(metadata) -> list[str]:
         for name, symbol in _SYMBOLS:
             value = getattr(meta, name, None)
             if value is not None:
-                out.append(f"{symbol} {_number(value)}")
+                out.append(f"{symbol} `{value}`" if name == "pattern" else f"{symbol} {_number(value)}")
     return out
 
 
