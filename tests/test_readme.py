@@ -162,3 +162,14 @@ def test_ci_builds_the_manual_strictly():
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     assert ".venv/bin/pip install -e '.[docs]'" in ci
     assert ".venv/bin/mkdocs build --strict" in ci
+
+
+def test_the_tours_scenario_loads(tmp_path):
+    from toolbox.scenario import load_scenario
+
+    text = README.split("Save this as `mine.yaml`:\n\n```yaml\n", 1)[1].split("```", 1)[0]
+    path = tmp_path / "mine.yaml"
+    path.write_text(text, encoding="utf-8")
+    scenario = load_scenario(path)
+    assert scenario.name == "mine" and scenario.domain.kind == "synthetic"
+    assert "python -m toolbox.scenario check mine.yaml" in README
