@@ -9,6 +9,12 @@
   the fixed list at all: the per-environment oracle, and a context-cluster oracle (one greedy
   list per k-means cluster of the training contexts, applied to held-out environments by
   their nearest cluster). A learned method cannot beat the fixed list by more than this.
+* :func:`room_captured`: the share of that room a method takes, (fixed − method) /
+  (fixed − oracle) in mean best cost at every k, with a paired bootstrap CI.
+
+Group-resampled intervals (a cluster bootstrap over scene families or maps) are computed only
+with at least :data:`MIN_GROUPS` groups: over fewer, the resampled groups are too few for a
+percentile interval to mean anything.
 """
 
 from __future__ import annotations
@@ -21,6 +27,10 @@ from toolbox import conseqopt as co
 
 METRICS = ("value", "failed", "best_cost")
 """Per-slot metrics compared (``failed`` is reported as failure counts, ``failures``)."""
+MIN_GROUPS = 10
+"""Fewest environment groups over which a CI that resamples whole groups is computed."""
+MIN_ROOM = 1e-9
+"""Smallest relative room (fixed − oracle) / fixed in which a captured share is defined."""
 
 
 def _ci(values: np.ndarray, confidence: float, resamples: int, scale: float = 1.0) -> dict:
@@ -63,7 +73,7 @@ def _differences(a: dict[str, np.ndarray], b: dict[str, np.ndarray], rows: np.nd
         diff = a[name][rows] - b[name][rows]
         key, scale = ("failures", float(n)) if name == "failed" else (name, 1.0)
         out[key] = _ci(diff, confidence, resamples, scale)
-        if groups is not None and len(np.unique(groups[rows])) > 1:
+        if groups is not None and len(np.unique(groups[rows])) >= MIN_GROUPS:
             out[key]["groups_resampled"] = _group_ci(diff, groups[rows], confidence, resamples, scale)
     return out
 
@@ -143,4 +153,43 @@ def context_headroom(X_train: np.ndarray, outcomes_train: np.ndarray, X_test: np
     if fixed_cost and oracle_cost:
         out["oracle_gain_percent"] = [100 * (f - o) / f if f else 0.0
                                       for f, o in zip(fixed_cost, oracle_cost)]
+    return out
+
+
+def room_captured(best_cost: Mapping[str, np.ndarray], fixed: str, oracle: np.ndarray,
+                  confidence: float, resamples: int) -> dict:
+    """The share of the oracle's advantage over the fixed list that each method captures.
+
+    ``best_cost`` maps a method to its per-environment best cost after k slots
+    ``(n_env, K)``; ``oracle`` is the per-environment oracle's ``(n_env, K)``. At every k the
+    share is ``(F − M) / (F − O)`` of the mean costs (1 = all the room, 0 = none, negative =
+    worse than the fixed list), with a percentile CI from resampling environments (paired:
+    the same resample for the three). ``None`` where the oracle is not cheaper than the fixed
+    list (no room to capture).
+    """
+    base = np.asarray(best_cost[fixed], dtype=float)
+    oracle = np.asarray(oracle, dtype=float)
+    n = base.shape[0]
+    idx = np.random.default_rng(0).integers(0, n, size=(resamples, n))
+    tail = (1 - confidence) / 2 * 100
+    room = base.mean(axis=0) - oracle.mean(axis=0)
+    defined = room > MIN_ROOM * np.maximum(np.abs(base.mean(axis=0)), 1.0)
+    boot_room = base[idx].mean(axis=1) - oracle[idx].mean(axis=1)
+    out = {"oracle_gain_percent": [float(100 * r / f) if f else 0.0
+                                   for r, f in zip(room, base.mean(axis=0))],
+           "methods": {}}
+    for name, cost in best_cost.items():
+        if name == fixed:
+            continue
+        cost = np.asarray(cost, dtype=float)
+        gain = base.mean(axis=0) - cost.mean(axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            share = np.where(defined, gain / room, np.nan)
+            boot = (base[idx].mean(axis=1) - cost[idx].mean(axis=1)) / boot_room
+        low, high = np.full(share.shape, np.nan), np.full(share.shape, np.nan)
+        finite = np.where(np.isfinite(boot), boot, np.nan)[:, defined]
+        if finite.size:
+            low[defined], high[defined] = np.nanpercentile(finite, [tail, 100 - tail], axis=0)
+        out["methods"][name] = {key: [float(v) if ok else None for v, ok in zip(values, defined)]
+                                for key, values in (("mean", share), ("low", low), ("high", high))}
     return out

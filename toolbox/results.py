@@ -7,21 +7,20 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
 import time
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-import toolbox
 from toolbox import conseqopt as co
-from toolbox.scenario import model as sc
-from toolbox.comparisons import context_headroom, versus_fixed_list
+from toolbox.comparisons import context_headroom, room_captured, versus_fixed_list
 from toolbox.dataset import Dataset
 from toolbox.files import atomic_write_text
 from toolbox.methods import FittedMethod
+from toolbox.scenario import model as sc
 from toolbox.scenario.loading import scenario_error
+from toolbox.version import code_version
 
 RESULTS_SCHEMA = 1
 """Version of the layout of ``results.json``."""
@@ -228,6 +227,11 @@ def offline_results(scenario: sc.Scenario, train: Dataset, test: Dataset, object
     groups = _groups(test)
     if fixed is not None:
         results["versus_fixed_list"] = versus_fixed_list(curves, fixed, groups, confidence, resamples)
+        # the oracle: per environment, the cheapest library action (in every list of k >= 1)
+        costs = {m.name: _best_cost(lists[m.name], test.cost) for m in fitted
+                 if m.role in ("learned", "baseline")}
+        oracle = np.tile(test.cost[:, :n_known].min(axis=1, keepdims=True), (1, scenario.slots))
+        results["room_captured"] = room_captured(costs, fixed, oracle, confidence, resamples)
     library_outcomes = (train.library_success() if outcomes_test.dtype == bool else train.library_cost())
     results["context_headroom"] = context_headroom(
         train.context(), library_outcomes[:, :n_known], test.context(),
@@ -241,23 +245,16 @@ def offline_results(scenario: sc.Scenario, train: Dataset, test: Dataset, object
     return results
 
 
+def _best_cost(lists: np.ndarray, cost: np.ndarray) -> np.ndarray:
+    """Per environment, the smallest cost among the first k listed actions ``(n_env, K)``."""
+    picked = np.take_along_axis(cost, lists, axis=1)
+    return np.minimum.accumulate(picked, axis=1)
+
+
 def _groups(data: Dataset) -> np.ndarray | None:
     """The environment groups a domain recorded (scene family, map), if every record has one."""
     groups = [info.get("group") for info in data.info]
     return None if any(g is None for g in groups) else np.asarray(groups, dtype=str)
-
-
-def code_version() -> dict:
-    version = {"toolbox": toolbox.__version__, "git": None}
-    try:
-        root = Path(toolbox.__file__).resolve().parents[1]
-        out = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty"],
-                             capture_output=True, text=True, timeout=5)
-        if out.returncode == 0:
-            version["git"] = out.stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        pass
-    return version
 
 
 def _finite(obj):

@@ -223,7 +223,7 @@ def _run(args, scenario, domain, out_dir: Path, log_file: _LogFile) -> int:
     from toolbox import pipeline
     from toolbox.parallel import WorkerLost
     from toolbox.report import write_report
-    from toolbox.report.summary import terminal_summary
+    from toolbox.report.terminal import terminal_summary
 
     log = logging.getLogger("toolbox")
     log.info("scenario %s (%s), output %s", scenario.name, args.scenario, out_dir)

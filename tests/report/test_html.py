@@ -148,8 +148,30 @@ def test_slot_tables_show_the_results_numbers(run):
 
 
 def _headline_rows(page: str) -> tuple[list[str], dict[str, list[str]]]:
-    (rows,) = [rows for heading, rows in _parse(page).tables if heading.startswith("Did the learned lists beat")]
+    (rows,) = [rows for heading, rows in _parse(page).tables
+               if heading.startswith(("Did the learned lists beat", "All methods at N"))]
     return rows[0], {row[0].removesuffix(" (fixed list)"): row[1:] for row in rows[1:]}
+
+
+def test_the_headline_has_a_row_per_n_with_the_room_captured(run):
+    results, _, page = run
+    n, envs = results["sizes"]["slots"], results["sizes"]["test"]
+    (rows,) = [rows for heading, rows in _parse(page).tables if heading == "At every N"]
+    assert rows[0][:3] == ["N", "best learned list at N", f"failures (of {envs}) vs the fixed list [95% CI]"]
+    assert [int(row[0]) for row in rows[1:]] == list(range(1, min(n, 5) + 1))
+    room = results["room_captured"]
+    for row in rows[1:]:
+        k, best = int(row[0]), row[1]
+        assert results["methods"][best]["role"] == "learned"
+        fails = results["methods"][best]["slots"]["failures"]["mean"][k - 1]
+        assert row[2].startswith(f"{fails:.0f} vs "), row
+        assert _shows(row[4], room["oracle_gain_percent"][k - 1] / 100), row
+        share = room["methods"][best]
+        if share["mean"][k - 1] is None:
+            assert row[5] == "–"
+        else:
+            mean, low, high = (100 * share[key][k - 1] for key in ("mean", "low", "high"))
+            assert row[5].startswith(f"{mean:.0f}% [{low:.0f}, {high:.0f}]"), row
 
 
 def test_the_first_section_is_the_headline_against_the_fixed_list(run):

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from toolbox.report.plots import slot_figures
-from toolbox.report.summary import (closed_loop_headline, headline, offline_headline, terminal_summary,
-                                    verdict)
+from toolbox.report.summary import closed_loop_headline, headline, offline_headline, verdict
+from toolbox.report.terminal import terminal_summary
 from toolbox.report.wording import cost_wording
 
 
@@ -120,11 +120,23 @@ def test_closed_loop_headline_at_every_n_against_the_baseline_and_the_fixed_list
     assert headline(results)["closed_loop_info"]["metric"] == "traversal cost"
 
 
-def test_a_ci_that_resamples_whole_groups_is_reported_beside_the_paired_one():
-    grouped = {"fixed_list": "fixed", "methods": {"learned B": {
+def _grouped(n_groups):
+    return {"fixed_list": "fixed", "methods": {"learned B": {
         "best_cost": {"mean": [-2.0, -1.0], "low": [-3.0, -1.5], "high": [-1.0, -0.4],
-                      "groups_resampled": {"mean": [-2.0, -1.0], "low": [-4.0, -2.5], "high": [1.0, 0.3]}}}}}
-    row = next(r for r in offline_headline(_results(versus_fixed_list=grouped))["rows"] if r["method"] == "learned B")
+                      "groups_resampled": {"mean": [-2.0, -1.0], "low": [-4.0, -2.5], "high": [1.0, 0.3]}},
+        "by_group": {f"family {g}": {"environments": 3} for g in range(n_groups)}}}}
+
+
+def test_a_ci_that_resamples_whole_groups_is_reported_beside_the_paired_one():
+    row = next(r for r in offline_headline(_results(versus_fixed_list=_grouped(10)))["rows"]
+               if r["method"] == "learned B")
     assert row["best_cost_vs_fixed"]["groups"] == {"low": -2.5, "high": 0.3, "verdict": "no measurable difference"}
-    text = terminal_summary(_results(versus_fixed_list=grouped, report_wording=WORDING))
+    text = terminal_summary(_results(versus_fixed_list=_grouped(10), report_wording=WORDING))
     assert "execution time -1.00 s [-1.50, -0.40] (resampling whole groups: [-2.50, +0.30]) (better)" in text
+
+
+def test_over_fewer_than_ten_groups_no_group_resampled_interval_is_shown():
+    row = next(r for r in offline_headline(_results(versus_fixed_list=_grouped(9)))["rows"]
+               if r["method"] == "learned B")
+    assert "groups" not in row["best_cost_vs_fixed"]
+    assert "resampling whole groups" not in terminal_summary(_results(versus_fixed_list=_grouped(9)))

@@ -3,7 +3,7 @@ a domain adds (pictures, meshcat recordings).
 
 The report knows no domain: the page (:mod:`~toolbox.report.html`) is built from
 ``results.json`` alone: its headline first (:mod:`~toolbox.report.summary`, as HTML in
-:mod:`~toolbox.report.headline`; :func:`~toolbox.report.summary.terminal_summary` is the same
+:mod:`~toolbox.report.headline`; :func:`~toolbox.report.terminal.terminal_summary` is the same
 as text), then its closed-loop section (:mod:`~toolbox.report.closed_loop`), figures
 (:mod:`~toolbox.report.plots`) and tables (:mod:`~toolbox.report.tables`), in the words the
 domain declared (:mod:`~toolbox.report.wording`);

@@ -1,5 +1,5 @@
 """``python -m toolbox.report DIR [--scenario FILE]``: regenerate DIR/index.html from
-DIR/results.json.
+DIR/results.json; the page says it was re-rendered, when and by which code.
 
 ``--scenario FILE`` takes the paper's claims (``report.paper``, :mod:`toolbox.scenario.claims`)
 from FILE instead of the scenario recorded in results.json, for results that predate them:
@@ -16,6 +16,7 @@ or the located problems of a bad or foreign FILE.
 
 from __future__ import annotations
 
+import datetime as _dt
 import json
 import sys
 from pathlib import Path
@@ -24,6 +25,7 @@ from toolbox import cli
 from toolbox.report.html import write_report
 from toolbox.report.paper import paper_rows, with_claims
 from toolbox.safe_files import MAX_JSON_DEPTH, FileProblem, json_depth, read_bytes
+from toolbox.version import code_version
 
 REQUIRED = ("schema", "scenario", "sizes", "action_ids", "objective", "methods")
 """Top-level keys every results.json written by ``toolbox.run`` has."""
@@ -57,7 +59,9 @@ def _results(path: Path) -> dict:
 
 def _claims_from(scenario_file: Path, results: dict, path: Path) -> tuple[dict, object]:
     """``results`` with the paper's claims of ``scenario_file``, if it is the run's scenario."""
-    from toolbox.scenario.loading import load_scenario  # the registry's config models, on demand
+    from toolbox.scenario.loading import (
+        load_scenario,  # the registry's config models, on demand
+    )
 
     scenario = load_scenario(scenario_file)
     if scenario.digest() != results["scenario"].get("hash"):
@@ -107,7 +111,8 @@ def main(argv: list[str] | None = None) -> int:
         scenario = None
         if args.scenario is not None:
             results, scenario = _claims_from(args.scenario, results, path)
-        page = write_report(args.directory, results)
+        today = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d")
+        page = write_report(args.directory, results, {"date": today, "code": code_version()})
         for row in paper_rows(results):
             for warning in row["warnings"]:
                 line = _located(scenario, warning) if scenario else f"{path}: scenario.settings.{warning}"

@@ -5,8 +5,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from toolbox.report.summary import (closed_loop_headline, closed_loop_sentences, number,
-                                    offline_headline, offline_sentences, signed, verdict)
+from toolbox.report.per_n import MIN_ROOM_PERCENT, per_n_headline, room_text
+from toolbox.report.summary import (
+    closed_loop_headline,
+    closed_loop_sentences,
+    number,
+    offline_headline,
+    offline_sentences,
+    signed,
+    verdict,
+)
 from toolbox.report.tables import esc
 from toolbox.report.wording import closed_loop_info, cost_wording
 
@@ -34,13 +42,17 @@ def _percent_cell(d: Mapping | None) -> str:
     return _cell(f"{d['percent']:+.1f}%", f"[{d['low']:+.1f}, {d['high']:+.1f}]", cls, stacked=True)
 
 
+def _difference_parts(d: Mapping, key: str, unit: str) -> tuple[str, str]:
+    """A paired difference and its CI as text: failure counts as integers, costs with a unit."""
+    if key == "failures":
+        return f"{d['mean']:+.0f}", f"[{d['low']:+.0f}, {d['high']:+.0f}]"
+    return signed(d["mean"], unit), f"[{signed(d['low'])}, {signed(d['high'])}]"
+
+
 def _difference_cell(d: Mapping | None, key: str, unit: str) -> str:
     if not d:
         return "<td>–</td>"
-    if key == "failures":
-        return _cell(f"{d['mean']:+.0f}", f"[{d['low']:+.0f}, {d['high']:+.0f}]", VERDICT_CLASS[d["verdict"]])
-    return _cell(signed(d["mean"], unit), f"[{signed(d['low'])}, {signed(d['high'])}]",
-                 VERDICT_CLASS[d["verdict"]])
+    return _cell(*_difference_parts(d, key, unit), VERDICT_CLASS[d["verdict"]])
 
 
 def _name(label: str, color: str | None, fixed: bool) -> str:
@@ -110,6 +122,64 @@ def offline_table(results: Mapping, colors: Mapping[str, str]) -> str:
     return f"<div class=scroll><table><tr>{head}</tr>{''.join(rows)}</table></div>"
 
 
+def per_n_table(results: Mapping, colors: Mapping[str, str], title: str = "At every N") -> str:
+    """At every shown N: the best learned list against the fixed list, and the room captured."""
+    entries = per_n_headline(results)
+    if not entries:
+        return ""
+    w = cost_wording(results)
+    unit = f" {w['cost_unit']}" if w["cost_unit"] else ""
+    envs = results["sizes"]["test"]
+    has_failures = any(e["fixed_failures"] and e["fixed_failures"]["mean"] for e in entries) or any(
+        r["failures"] and r["failures"]["mean"] for e in entries for r in e["rows"])
+    head = ("<th>N</th><th style='text-align:left'>best learned list at N</th>"
+            + (f"<th>failures (of {envs})<br>vs the fixed list [95% CI]</th>" if has_failures else "")
+            + f"<th>mean {esc(w['cost_label'])}<br>vs the fixed list [95% CI]</th>"
+            "<th>oracle cheaper than the fixed list by</th><th>room captured [95% CI]</th>"
+            "<th>learned lists better than the fixed list</th>")
+    rows = []
+    for e in entries:
+        best = next((r for r in e["rows"] if r["method"] == e["best"]), None)
+        if best is None:
+            continue
+        color = colors.get(best["method"])
+        swatch = f"<span class=swatch style='background:{color}'></span>" if color else ""
+        cells = [f"<td>{e['k']}</td>", f"<td style='text-align:left'>{swatch}{esc(best['method'])}</td>"]
+        for key in ("failures", "best_cost"):
+            if key == "failures" and not has_failures:
+                continue
+            mine, theirs, d = best[key], e[f"fixed_{key}"], best[f"{key}_vs_fixed"]
+            shown = (lambda v: f"{v:.0f}") if key == "failures" else (lambda v: number(v) + unit)
+            main = "–" if not mine else shown(mine["mean"]) + ("" if not theirs else f" vs {shown(theirs['mean'])}")
+            if d:
+                diff, ci = _difference_parts(d, key, unit)
+                cells.append(_cell(main, f"{diff} {ci}", VERDICT_CLASS[d["verdict"]], stacked=True))
+            else:
+                cells.append(_cell(main))
+        gain = e["oracle_gain_percent"]
+        cells.append("<td>–</td>" if gain is None else f"<td>{gain:.1f}%</td>")
+        room = best["room"]
+        low_room = gain is not None and gain < MIN_ROOM_PERCENT
+        cells.append(f"<td>{esc(room_text(room))}" + ("<br><span class=ci>little room</span>" if low_room else "")
+                     + "</td>")
+        n_learned = sum(1 for r in e["rows"] if r["best_cost"])
+        beats = [f"{e['beats'][key]} of {n_learned} on {label}" for key, label in
+                 (("failures", "failures"), ("best_cost", w["cost_label"]))
+                 if (key != "failures" or has_failures) and any(r[f"{key}_vs_fixed"] for r in e["rows"])]
+        cells.append(f"<td>{esc('; '.join(beats)) or '–'}</td>")
+        rows.append(f"<tr>{''.join(cells)}</tr>")
+    estimated = any(r["room"] and r["room"].get("estimated") for e in entries for r in e["rows"])
+    note = ("Per list length N: the learned list with the fewest failures (then the lowest cost) at "
+            "that N, its numbers against the best fixed list's (paired per test environment, 95% "
+            "bootstrap CI), and the share of the room it captured: (fixed − learned) / (fixed − "
+            "oracle) in mean " + esc(w["cost_label"]) + ", the oracle being the cheapest library "
+            "action per environment."
+            + (" ≈: computed from the means, since these results predate the paired CI of the share."
+               if estimated else ""))
+    return (f"<h3>{esc(title)}</h3><div class=scroll><table><tr>{head}</tr>{''.join(rows)}</table></div>"
+            f"<p class=ci>{note}</p>")
+
+
 def headline_section(results: Mapping, colors: Mapping[str, str]) -> str:
     """The first screen of the report."""
     closed = results.get("closed_loop")
@@ -133,5 +203,9 @@ def headline_section(results: Mapping, colors: Mapping[str, str]) -> str:
         note = (f"Every method at N = {h['n']}, the list's first N actions on each of the "
                 f"{h['environments']} test environments; {paired}.")
         table = offline_table(results, colors)
-    return (f"<section class=headline><h2>Did the learned lists beat {fixed}?</h2>{sentences}"
-            f"{table}<p class=ci>{note}</p></section>")
+    per_n = per_n_table(results, colors, "At every N, per state (offline)" if closed else "At every N")
+    if closed:  # the closed loop first, the per-state list lengths after it
+        body = f"{table}<p class=ci>{note}</p>{per_n}"
+    else:
+        body = per_n + (f"<h3>All methods at N = {h['n']}</h3>" if per_n else "") + f"{table}<p class=ci>{note}</p>"
+    return f"<section class=headline><h2>Did the learned lists beat {fixed}?</h2>{sentences}{body}</section>"

@@ -152,7 +152,7 @@ def run_date(results: Mapping, out_dir: Path | None) -> str:
     return when.strftime("%Y-%m-%d %H:%M UTC")
 
 
-def _header(results: Mapping, out_dir: Path | None) -> str:
+def _header(results: Mapping, out_dir: Path | None, rerendered: Mapping | None = None) -> str:
     sc, sizes = results["scenario"], results["sizes"]
     objective = results.get("objective", {})
     normalizer = objective.get("normalizer")
@@ -164,10 +164,17 @@ def _header(results: Mapping, out_dir: Path | None) -> str:
             f"<code>{esc(objective.get('kind'))}</code>{esc(normalizer)} · seed {sc['random_seed']} · "
             f"scenario hash <code>{esc(sc['hash'][:12])}</code> · toolbox "
             f"{esc(results['code_version'].get('toolbox'))} ({esc(results['code_version'].get('git'))})"
-            + (f" · run {esc(when)}" if when else "") + "</p>")
+            + (f" · run {esc(when)}" if when else "") + "</p>"
+            + ("" if not rerendered else
+               f"<p class=sub>This page was re-rendered from the run's results.json on {esc(rerendered['date'])} "
+               f"by toolbox {esc(rerendered['code'].get('toolbox'))} ({esc(rerendered['code'].get('git'))}); "
+               "the numbers are the run's own, the words and tables today's.</p>"))
 
 
-def render(results: Mapping, out_dir: Path | None = None, assets: Sequence[Mapping] = ()) -> str:
+def render(results: Mapping, out_dir: Path | None = None, assets: Sequence[Mapping] = (),
+           rerendered: Mapping | None = None) -> str:
+    """The report page. ``rerendered`` (``{"date", "code"}``) says the page was made again from
+    a finished run's results.json, when and by which code."""
     colors = method_colours(list(results["methods"]))
     colors.update({k: v for k, v in closed_loop_colours(results, colors).items() if k not in colors})
     sizes = results["sizes"]
@@ -186,7 +193,7 @@ succeeds. The dashed grey lines (named in the figure) try the whole library in a
 hover for the measured compute seconds per query.</p>"""
     body = f"""
 <main>
-{_header(results, out_dir)}
+{_header(results, out_dir, rerendered)}
 {headline_section(results, colors)}
 {paper_section(results)}
 {_legend(results, colors)}
@@ -211,9 +218,9 @@ hover for the measured compute seconds per query.</p>"""
             f"<body>{body}</body></html>")
 
 
-def write_report(out_dir: str | Path, results: Mapping) -> Path:
+def write_report(out_dir: str | Path, results: Mapping, rerendered: Mapping | None = None) -> Path:
     """Write ``index.html`` beside ``results.json`` (with the domain's ``results["assets"]``)."""
     out_dir = Path(out_dir)
     path = out_dir / "index.html"
-    atomic_write_text(path, render(results, out_dir, results.get("assets", ())))
+    atomic_write_text(path, render(results, out_dir, results.get("assets", ()), rerendered))
     return path

@@ -5,7 +5,7 @@ Domains that act (``results["closed_loop"]``) are judged by the closed loop: mea
 at every budget N against the domain's baseline and against the fixed list, paired over the
 same runs. The others by failures and mean best cost at N, paired per test environment
 (``results["versus_fixed_list"]``, when the results carry it). :func:`headline` is the plain
-data, :func:`terminal_summary` the lines ``python -m toolbox.run`` prints; the report renders
+data, :func:`toolbox.report.terminal.terminal_summary` the lines ``python -m toolbox.run`` prints; the report renders
 the same data (:func:`toolbox.report.html.render`).
 """
 
@@ -15,6 +15,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from toolbox.comparisons import MIN_GROUPS
 from toolbox.report.plots import role
 from toolbox.report.wording import closed_loop_info, cost_wording
 
@@ -85,7 +86,8 @@ def offline_headline(results: Mapping) -> dict:
                 "mean": diff["mean"][-1], "low": diff["low"][-1], "high": diff["high"][-1],
                 "verdict": verdict(diff["low"][-1], diff["high"][-1])}
             grouped = (diff or {}).get("groups_resampled")
-            if grouped:  # a CI that resamples whole groups (scene families, maps)
+            if grouped and len((paired.get(name) or {}).get("by_group") or {}) >= MIN_GROUPS:
+                # a CI that resamples whole groups (scene families, maps), over enough groups
                 row[f"{key}_vs_fixed"]["groups"] = {"low": grouped["low"][-1], "high": grouped["high"][-1],
                                                     "verdict": verdict(grouped["low"][-1], grouped["high"][-1])}
         rows.append(row)
@@ -143,11 +145,11 @@ def headline(results: Mapping) -> dict:
             "wording": cost_wording(results), "closed_loop_info": closed_loop_info(results)}
 
 
-def _rate(rate: float | None) -> str:
+def rate_text(rate: float | None) -> str:
     return "–" if rate is None else f"{rate:.1%}"
 
 
-def _percent(d: Mapping | None) -> str:
+def percent_text(d: Mapping | None) -> str:
     return "–" if not d else f"{d['percent']:+.1f}% [{d['low']:+.1f}, {d['high']:+.1f}]"
 
 
@@ -175,10 +177,10 @@ def closed_loop_sentences(results: Mapping) -> list[str]:
         parts = []
         if best["vs_baseline"]:
             vs = best["vs_baseline"]
-            parts.append(f"{_percent(vs)} against {b['baseline_label']} ({verdict(vs['low'], vs['high'])})")
+            parts.append(f"{percent_text(vs)} against {b['baseline_label']} ({verdict(vs['low'], vs['high'])})")
         if best["vs_fixed"]:
             vs = best["vs_fixed"]
-            parts.append(f"{_percent(vs)} against the fixed list, {b['fixed']} "
+            parts.append(f"{percent_text(vs)} against the fixed list, {b['fixed']} "
                          f"({verdict(vs['low'], vs['high'])})")
         tallies = [t for t in (_tally(b["rows"], "vs_baseline", b["baseline_label"]),
                                _tally(b["rows"], "vs_fixed", "the fixed list")) if t]
@@ -211,7 +213,7 @@ def offline_sentences(results: Mapping) -> list[str]:
         diffs = [(k, best[f"{k}_vs_fixed"]) for k in ("failures", "best_cost") if best[f"{k}_vs_fixed"]]
         if diffs:
             text += ". Paired difference: " + ", ".join(
-                f"{'failures' if k == 'failures' else w['cost_label']} {_difference(d, k, unit)} "
+                f"{'failures' if k == 'failures' else w['cost_label']} {difference_text(d, k, unit)} "
                 f"({d['verdict']})" for k, d in diffs)
             tallies = [t for k in ("failures", "best_cost") if (t := _tally(
                 [{**r, "d": r[f"{k}_vs_fixed"]} for r in h["rows"]], "d",
@@ -225,7 +227,7 @@ def offline_sentences(results: Mapping) -> list[str]:
     return [text + "."] + [s for s in sentences if s]
 
 
-def _difference(d: Mapping, key: str, unit: str) -> str:
+def difference_text(d: Mapping, key: str, unit: str) -> str:
     """A paired difference with its CI (and the CI resampling whole groups, if known): failure
     counts as integers, costs with their unit."""
     ci = (lambda v: f"{v:+.0f}") if key == "failures" else signed
@@ -233,42 +235,3 @@ def _difference(d: Mapping, key: str, unit: str) -> str:
     if d.get("groups"):
         text += f" (resampling whole groups: [{ci(d['groups']['low'])}, {ci(d['groups']['high'])}])"
     return text
-
-
-def terminal_summary(results: Mapping) -> str:
-    """What a run prints at its end: the headline sentences, then a table per metric with N
-    and units (for a domain that acts, the closed-loop table at every N)."""
-    w = cost_wording(results)
-    unit = f" ({w['cost_unit']})" if w["cost_unit"] else ""
-    n = results["sizes"]["slots"]
-    lines = [f"{results['scenario']['name']}: {results['sizes']['test']} test environments, "
-             f"lists of N = {n}"]
-    lines += closed_loop_sentences(results) or offline_sentences(results)
-    info = closed_loop_info(results)
-    for b in closed_loop_headline(results):
-        lines.append(f"\nclosed loop, N = {b['n']} ({info['budget_label']}), {b['runs']} runs")
-        width = min(48, max(len(r["label"]) for r in b["rows"]))
-        lines.append(f"  {'method':{width}s} {'mean ' + info['metric']:>22s} {'success':>8s} "
-                     f"{'vs ' + b['baseline_label']:>26s} {'vs fixed list':>26s}")
-        for r in b["rows"]:
-            lines.append(f"  {r['label'][:width]:{width}s} {number(r['mean']):>22s} {_rate(r['success_rate']):>8s} "
-                         f"{'baseline' if r['baseline'] else _percent(r['vs_baseline']):>26s} "
-                         f"{'fixed list' if r['fixed'] else _percent(r['vs_fixed']):>26s}")
-    h = offline_headline(results)
-    cost_head = f"mean {w['cost_label']}{unit} @N={n}"
-    fixed_head = f"vs {h['fixed']}" if h["fixed"] else ""
-    lines.append(f"\nper test environment, the first N = {n} of each list"
-                 + (" (paired differences against the fixed list, 95% CI)" if h["paired"] else ""))
-    width = min(48, max(len(r["method"]) for r in h["rows"]))
-    lines.append(f"  {'method':{width}s} {f'failures @N={n}':>14s} {cost_head:>{max(len(cost_head), 12)}s}"
-                 + (f"  {fixed_head}" if h["paired"] else ""))
-    for r in h["rows"]:
-        fails = "–" if not r["failures"] else f"{r['failures']['mean']:.0f}"
-        cost = number(r["best_cost"]["mean"]) if r["best_cost"] else "–"
-        line = f"  {r['method'][:width]:{width}s} {fails:>14s} {cost:>{max(len(cost_head), 12)}s}"
-        if h["paired"] and not r["fixed"]:
-            line += "  " + "; ".join(
-                f"{'failures' if k == 'failures' else w['cost_label']} {_difference(d, k, '')}"
-                for k in ("failures", "best_cost") if (d := r[f"{k}_vs_fixed"]))
-        lines.append(line.rstrip())
-    return "\n".join(lines)
