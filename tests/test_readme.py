@@ -144,11 +144,26 @@ def test_readme_links_into_every_section_of_the_manual():
         assert f"](docs/{section}/" in README, section
 
 
-def _commands_help():
-    spec = importlib.util.spec_from_file_location("commands_help", DOCS / "scripts" / "commands_help.py")
+def _script(name: str):
+    spec = importlib.util.spec_from_file_location(name, DOCS / "scripts" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def _commands_help():
+    return _script("commands_help")
+
+
+def test_results_pages_are_generated_from_the_committed_results():
+    pages = _script("results_pages").pages()
+    committed = {p.parent.name for p in (ROOT / "reports").glob("*/results.json")}
+    assert {p.stem for p in pages} == committed and len(committed) >= 1
+    for path, text in pages.items():
+        assert path.read_text(encoding="utf-8") == text, (
+            f"{path.relative_to(ROOT)} is stale: run `python docs/scripts/results_pages.py`")
+        nav = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
+        assert f"results/{path.name}" in nav, f"{path.name} is not in mkdocs.yml's nav"
 
 
 @pytest.mark.slow

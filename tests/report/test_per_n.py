@@ -42,7 +42,7 @@ def test_every_n_has_its_best_learned_list_and_paired_verdicts():
 
 
 def test_older_results_get_the_share_from_the_means():
-    k1, k2 = per_n_headline(_results())
+    k1, _ = per_n_headline(_results())
     a1 = next(r for r in k1["rows"] if r["method"] == "learned A")["room"]
     assert a1 == {"mean": pytest.approx((10.0 - 9.0) / (10.0 - 2.0)), "estimated": True}
     assert room_text(a1) == "≈12%"

@@ -1,0 +1,44 @@
+"""Write docs/results/NAME.md for every committed study ``reports/NAME/results.json``.
+
+``python docs/scripts/results_pages.py`` rewrites the pages from the runs' own results
+(:func:`toolbox.report.markdown.study_page`); ``tests/test_readme.py`` checks that the committed
+pages are what this script writes.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from toolbox.report.markdown import study_page  # the checkout's toolbox, after sys.path
+
+DATASETS = ("motionbenchmaker",)
+"""Datasets a study may need fetched first (named in its scenario's settings)."""
+
+
+def studies() -> list[Path]:
+    """Every committed study: a folder of reports/ with a results.json."""
+    return sorted(p.parent for p in (ROOT / "reports").glob("*/results.json"))
+
+
+def page(folder: Path) -> str:
+    results = json.loads((folder / "results.json").read_text(encoding="utf-8"))
+    scenario = Path("scenarios") / f"{folder.name}.yaml"
+    settings = json.dumps(results["scenario"].get("settings") or {})
+    needs = next((d for d in DATASETS if d in settings), None)
+    return study_page(results, folder.name, scenario.as_posix() if (ROOT / scenario).is_file() else None, needs)
+
+
+def pages() -> dict[Path, str]:
+    """``{docs/results/NAME.md: text}`` for every study."""
+    return {ROOT / "docs" / "results" / f"{folder.name}.md": page(folder) for folder in studies()}
+
+
+if __name__ == "__main__":
+    for path, text in pages().items():
+        path.write_text(text, encoding="utf-8")
+        print(path.relative_to(ROOT))
