@@ -1,8 +1,9 @@
 """Write docs/results/NAME.md for every committed study ``reports/NAME/results.json``.
 
 ``python docs/scripts/results_pages.py`` rewrites the pages from the runs' own results
-(:func:`toolbox.report.markdown.study_page`); ``tests/test_readme.py`` checks that the committed
-pages are what this script writes.
+(:func:`toolbox.report.markdown.study_page`), with the paper's claims of the study's scenario
+where its results predate them, as ``python -m toolbox.report DIR --scenario FILE`` does;
+``tests/test_readme.py`` checks that the committed pages are what this script writes.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from toolbox.report.markdown import study_page  # the checkout's toolbox, after sys.path
+from toolbox.report.__main__ import claims_from  # the checkout's toolbox, after sys.path
+from toolbox.report.markdown import study_page
 
 DATASETS = ("motionbenchmaker",)
 """Datasets a study may need fetched first (named in its scenario's settings)."""
@@ -25,9 +27,19 @@ def studies() -> list[Path]:
     return sorted(p.parent for p in (ROOT / "reports").glob("*/results.json"))
 
 
+def _has_claims(scenario: Path) -> bool:
+    from toolbox.scenario.loading import load_scenario
+
+    return load_scenario(scenario).report.paper is not None
+
+
 def page(folder: Path) -> str:
     results = json.loads((folder / "results.json").read_text(encoding="utf-8"))
     scenario = Path("scenarios") / f"{folder.name}.yaml"
+    recorded = ((results["scenario"].get("settings") or {}).get("report") or {}).get("paper")
+    if (ROOT / scenario).is_file() and not recorded and _has_claims(ROOT / scenario):
+        # results that predate the paper's claims take them from the run's own scenario
+        results, _ = claims_from(ROOT / scenario, results, folder / "results.json")
     settings = json.dumps(results["scenario"].get("settings") or {})
     needs = next((d for d in DATASETS if d in settings), None)
     return study_page(results, folder.name, scenario.as_posix() if (ROOT / scenario).is_file() else None, needs)

@@ -57,7 +57,7 @@ def _results(path: Path) -> dict:
     return results
 
 
-def _claims_from(scenario_file: Path, results: dict, path: Path) -> tuple[dict, object]:
+def claims_from(scenario_file: Path, results: dict, path: Path) -> tuple[dict, object]:
     """``results`` with the paper's claims of ``scenario_file``, if it is the run's scenario."""
     from toolbox.scenario.loading import (
         load_scenario,  # the registry's config models, on demand
@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         results = _results(path)
         scenario = None
         if args.scenario is not None:
-            results, scenario = _claims_from(args.scenario, results, path)
+            results, scenario = claims_from(args.scenario, results, path)
         today = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d")
         page = write_report(args.directory, results, {"date": today, "code": code_version()})
         for row in paper_rows(results):
