@@ -31,7 +31,7 @@ domain:
       - {shape: mesh, name: crate, file: meshes/crate.obj, position_m: [0.5, -0.5, 0.0], scale: [0.15, 0.15, 0.2]}
   fallback: {enabled: false}
 methods:
-  - {kind: conseqopt_regressor, name: ConSeqOpt regression}
+  - {kind: conseqopt_regressor, name: ConSeqOpt regression, estimator: {kind: ridge}}
   - {kind: static_greedy, name: static greedy}
   - {kind: reference, action: straight_line, name: No Seed (straight line)}
   - {kind: oracle, actions: library, name: oracle (best of 30)}

@@ -19,16 +19,16 @@ domain:
   seeds: {n_left: 15, n_right: 20}
   fallback: {enabled: true}
 methods:
-  - {kind: conseqopt_regressor, name: ConSeqOpt regression}
+  - {kind: conseqopt_regressor, name: ConSeqOpt regression, estimator: {kind: ridge}}
   - {kind: conseqopt_regressor, name: ConSeqOpt regression (extra trees), estimator: {kind: extra_trees}}
   - kind: cross_validated
     name: ConSeqOpt regression (cross-validated)
     candidates:
-      - {kind: conseqopt_regressor, name: ridge}
+      - {kind: conseqopt_regressor, name: ridge, estimator: {kind: ridge}}
       - {kind: conseqopt_regressor, name: extra trees, estimator: {kind: extra_trees}}
       - {kind: conseqopt_regressor, name: gradient boosting, estimator: {kind: gradient_boosting}}
       - {kind: static_greedy, name: static greedy}
-  - {kind: conseqopt_classifier, name: ConSeqOpt classification}
+  - {kind: conseqopt_classifier, name: ConSeqOpt classification, estimator: {kind: regression}}
   - {kind: scp, name: SCP}
   - {kind: sort_first_slot, name: sort by first regressor}
   - {kind: static_greedy, name: static greedy}
@@ -38,7 +38,7 @@ methods:
   - {kind: reference, action: rrt_connect, name: RRTConnect fallback}
   - {kind: oracle, actions: library, name: oracle (best of 30)}
   - {kind: oracle, name: oracle (best of everything)}
-  - {kind: conseqopt_regressor, name: ConSeqOpt regression with 5 new seeds, predict_with_new_actions: true}
+  - {kind: conseqopt_regressor, name: ConSeqOpt regression with 5 new seeds, predict_with_new_actions: true, estimator: {kind: ridge}}
 report:
   recordings: 3
   fallback_action: rrt_connect

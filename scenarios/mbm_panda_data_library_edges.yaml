@@ -31,9 +31,9 @@ domain:
   features: {seed_clearance: true}
   fallback: {enabled: false}
 methods:
-  - {kind: conseqopt_regressor, name: ConSeqOpt regression}
+  - {kind: conseqopt_regressor, name: ConSeqOpt regression, estimator: {kind: ridge}}
   - {kind: conseqopt_regressor, name: ConSeqOpt regression (extra trees), estimator: {kind: extra_trees}}
-  - {kind: conseqopt_classifier, name: ConSeqOpt classification}
+  - {kind: conseqopt_classifier, name: ConSeqOpt classification, estimator: {kind: regression}}
   - kind: cross_validated
     name: cross-validated choice
     candidates:  # chosen on 5 folds of the training problems, refitted on all of them

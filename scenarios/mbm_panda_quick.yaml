@@ -26,9 +26,9 @@ domain:
   optimizer: {kind: chomp, max_iterations: 40}
   fallback: {enabled: false}
 methods:
-  - {kind: conseqopt_regressor, name: ConSeqOpt regression}
+  - {kind: conseqopt_regressor, name: ConSeqOpt regression, estimator: {kind: ridge}}
   - {kind: conseqopt_regressor, name: ConSeqOpt regression (extra trees), estimator: {kind: extra_trees}}
-  - {kind: conseqopt_classifier, name: ConSeqOpt classification}
+  - {kind: conseqopt_classifier, name: ConSeqOpt classification, estimator: {kind: regression}}
   - {kind: static_greedy, name: static greedy}
   - {kind: random_order, name: random order}
   - {kind: reference, action: straight_line, name: No Seed (straight line)}

@@ -14,15 +14,8 @@ domain:
   optimizer: {kind: chomp}
   fallback: {enabled: true}
 methods:
+  # ConSeqOpt's learners choose their own estimator (ridge or trees) by cross-validation
   - {kind: conseqopt_regressor, name: ConSeqOpt regression}
-  - {kind: conseqopt_regressor, name: ConSeqOpt regression (extra trees), estimator: {kind: extra_trees}}
-  - kind: cross_validated
-    name: ConSeqOpt regression (cross-validated)
-    candidates:
-      - {kind: conseqopt_regressor, name: ridge}
-      - {kind: conseqopt_regressor, name: extra trees, estimator: {kind: extra_trees}}
-      - {kind: conseqopt_regressor, name: gradient boosting, estimator: {kind: gradient_boosting}}
-      - {kind: static_greedy, name: static greedy}
   - {kind: conseqopt_classifier, name: ConSeqOpt classification}
   - {kind: scp, name: SCP}
   - {kind: sort_first_slot, name: sort by first regressor}

@@ -31,7 +31,7 @@ domain:
       - {file: scenes/table_shelf.sdf, start_rad: [0.986, -0.3, 0.0, -1.9, 0.0, 1.2, 0.0]}
   fallback: {enabled: false}
 methods:
-  - {kind: conseqopt_regressor, name: ConSeqOpt regression}
+  - {kind: conseqopt_regressor, name: ConSeqOpt regression, estimator: {kind: ridge}}
   - {kind: static_greedy, name: static greedy}
   - {kind: reference, action: straight_line, name: No Seed (straight line)}
   - {kind: oracle, actions: library, name: oracle (best of 30)}

@@ -188,10 +188,7 @@ def test_params_clone_and_pickle_round_trip():
     (ConSeqOptClassifier(default_regressor()), np.zeros((10, 3)),
      "The 'estimator' parameter of ConSeqOptClassifier must be a str among {'auto'}, an object "
      "implementing 'fit' and 'decision_function' or None. Got Pipeline("),
-    (ConSeqOptRegressor(), np.zeros((2, 5, 3)),
-     "ConSeqOptRegressor with estimator='auto' cross-validates over 3 folds of environments and "
-     "needs at least 3 environments. Got 2; pass an estimator instead."),
-], ids=["unknown-string", "regressor-for-classifier", "too-few-environments"])
+], ids=["unknown-string", "regressor-for-classifier"])
 def test_bad_estimators_are_named(learner, features, message):
     outcomes = np.random.default_rng(0).uniform(1, 9, size=(features.shape[0], 5))
     with pytest.raises(ValueError, match=re.escape(message)):
@@ -290,3 +287,13 @@ def test_interaction_problem_hides_which_action_works_in_a_product():
     np.testing.assert_array_equal(sample.costs == 40.0, ~sample.success)
     with pytest.raises(ValueError, match=re.escape("'n_features' must be >= 3 * n_keys = 9")):
         InteractionProblem(n_keys=3, n_features=8)
+
+
+@pytest.mark.parametrize("learner", [ConSeqOptRegressor(n_slots=2), ConSeqOptClassifier(n_slots=2)], ids=str)
+def test_with_fewer_environments_than_folds_auto_takes_the_linear_candidate(learner):
+    rng = np.random.default_rng(0)
+    features = rng.normal(size=(2, 5, 3)) if isinstance(learner, ConSeqOptRegressor) else rng.normal(size=(2, 3))
+    fitted = learner.fit(features, rng.uniform(1, 9, size=(2, 5)))
+    assert fitted.cv_results_["candidate"][int(np.argmax(fitted.cv_results_["chosen"]))] == "ridge"
+    assert np.isnan(fitted.cv_results_["mean_test_score"]).all()
+    assert fitted.predict(features).shape == (2, 2)

@@ -83,19 +83,22 @@ def select_estimator(learner, features, outcomes, candidates: dict) -> tuple[obj
         and ``rank_test_score`` (by mean, 1 = best; equal means share a rank), as in
         scikit-learn's searches, and ``chosen`` (True for the chosen candidate: the first whose
         mean is at least the best mean minus ``std_test_score / sqrt(folds - 1)`` of the
-        best, the standard error of its mean).
+        best, the standard error of its mean). With fewer than :data:`AUTO_FOLDS` environments
+        nothing can be held out: the first (simplest, linear) candidate is chosen and the scores
+        are NaN.
     """
     n_env = outcomes.shape[0]
-    if n_env < AUTO_FOLDS:
-        raise ValueError(
-            f"{type(learner).__name__} with estimator='auto' cross-validates over {AUTO_FOLDS} "
-            f"folds of environments and needs at least {AUTO_FOLDS} environments. Got {n_env}; "
-            "pass an estimator instead."
-        )
+    names = list(candidates)
+    if n_env < AUTO_FOLDS:  # too few environments to hold any out: the simplest candidate
+        nan = np.full(len(names), np.nan)
+        results = {"candidate": names, **{f"split{j}_test_score": nan for j in range(AUTO_FOLDS)},
+                   "mean_test_score": nan, "std_test_score": nan,
+                   "rank_test_score": np.ones(len(names), dtype=np.int32),
+                   "chosen": np.arange(len(names)) == 0}
+        return candidates[names[0]], results
     seed = int(check_random_state(learner.random_state).randint(np.iinfo(np.int32).max))
     folds = KFold(AUTO_FOLDS, shuffle=True, random_state=seed).split(np.zeros(n_env))
     scorer = list_scorer(measure="objective")
-    names = list(candidates)
     scores = np.empty((len(names), AUTO_FOLDS))
     for j, (train, held) in enumerate(folds):
         for i, name in enumerate(names):

@@ -168,8 +168,8 @@ class ConSeqOptClassifierMethod(_Method):
     """Algorithm 1: a cost-sensitive classifier per slot on context features X."""
 
     kind: Literal["conseqopt_classifier"]
-    estimator: AutoCostSensitiveSpec = RegressionReductionSpec()
-    """Cost-sensitive classifier fitted for each slot on the context features X (``{kind: auto}``: chosen by cross-validation in fit)."""
+    estimator: AutoCostSensitiveSpec = AutoSpec()
+    """Cost-sensitive classifier fitted for each slot on the context features X; the default ``{kind: auto}`` chooses between the linear reduction and trees by cross-validation in fit (``{kind: regression}``: the paper's ridge reduction)."""
     role: ClassVar[str] = "learned"
 
     def build(self, context: BuildContext) -> tuple[Any, str]:
@@ -197,8 +197,8 @@ class ConSeqOptRegressorMethod(_RegressionMethod):
     """Algorithm 2: a regressor per slot on per-action features F."""
 
     kind: Literal["conseqopt_regressor"]
-    estimator: AutoRegressorSpec = RidgeSpec()
-    """Regressor that scores each action from its per-action features F (``{kind: auto}``: chosen by cross-validation in fit)."""
+    estimator: AutoRegressorSpec = AutoSpec()
+    """Regressor that scores each action from its per-action features F; the default ``{kind: auto}`` chooses between ridge and trees by cross-validation in fit (``{kind: ridge}``: the paper's linear regressor)."""
     difference: Literal["abs", "signed"] = "abs"
     """How later slots compare an action's features with earlier picks: element-wise absolute (abs) or signed difference."""
     aggregate: Literal["concat", "min"] = Field(
