@@ -6,7 +6,9 @@ Drake's KinematicTrajectoryOptimization), or plans with the RRTConnect fallback,
 the result in one way for all (:meth:`ManipulationDomain.judge`): certified, post-processed
 (certified shortcuts, TOPPRA timing) and certified again. An evaluation's ``arrays`` hold the
 final trajectory and, as one-element arrays, ``toppra_s`` / ``toppra_raw_s`` (TOPPRA durations
-of the final and the raw path) and ``proxy_raw_s`` (the raw path's proxy; NaN on failure). A
+of the final and the raw path, never above their rest-to-rest timing; a post-processed
+success adds ``toppra_bounded`` / ``toppra_raw_bounded``, the parts timed by that bound) and
+``proxy_raw_s`` (the raw path's proxy; NaN on failure). A
 query (:mod:`toolbox.manipulation.query`) leaves ``toppra_raw_s`` NaN, and without
 post-processing also ``toppra_s``; its cost is then the raw path's proxy.
 The Drake objects of a scene (plant, checker) are built inside the process that needs them
@@ -53,7 +55,7 @@ from toolbox.manipulation.seeds.library import (
 from toolbox.manipulation.seeds.library import FALLBACK
 
 #: bump when a change in this folder changes evaluations or features
-DOMAIN_VERSION = 2
+DOMAIN_VERSION = 3
 _MODEL_CACHE_SIZE = 4
 #: the phases of an evaluation that :attr:`ManipulationDomain.phase_seconds` times
 PHASES = ("optimize", "plan", "certify", "postprocess")
@@ -346,8 +348,9 @@ class ManipulationDomain(QueryAnswers):
         final_traj, final = post.trajectory, certify(certifier, post.trajectory)
         self._phase("certify", t_phase)
         note = f"{post.shortcuts} shortcuts"
-        if not (np.isfinite(post.toppra_s) and (np.isfinite(post.toppra_raw_s) or not report_measures)):
-            note += "; TOPPRA found no parameterization"
+        if post.toppra_bounded or post.toppra_raw_bounded:
+            note += (f"; rest-to-rest timing where TOPPRA failed or was slower: "
+                     f"{post.toppra_bounded} part(s) of the path, {post.toppra_raw_bounded} raw")
         if not final.success:  # cannot happen with proven shortcuts; keep the raw path then
             final_traj, note = trajectory, f"post-processed path {final.status}: raw kept"
         cost = execution_time_s(final_traj, self.config.max_speed_rad_s)

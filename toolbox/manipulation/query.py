@@ -21,7 +21,7 @@ import numpy as np
 
 from toolbox.domain import Evaluation, TimedPath
 from toolbox.manipulation.judge import timing
-from toolbox.manipulation.judge.postprocess import acceleration_limits
+from toolbox.manipulation.judge.postprocess import acceleration_limits, velocity_limits
 from toolbox.manipulation.seeds.library import FALLBACK
 
 
@@ -67,9 +67,8 @@ class QueryAnswers:
         """The arm's joint velocity and acceleration limits (as post-processing's TOPPRA uses
         them: the plant's, the configured acceleration where the plant has none)."""
         plant = self.scene_model(environment).plant
-        v = np.abs(np.asarray(plant.GetVelocityUpperLimits(), dtype=float))
-        v = np.where(v > 0.0, v, np.inf)
-        return v, acceleration_limits(plant, self.config.postprocess.acceleration_limit_rad_s2)
+        return (velocity_limits(plant),
+                acceleration_limits(plant, self.config.postprocess.acceleration_limit_rad_s2))
 
     def time_path(self, environment, path: np.ndarray,
                   period_s: float = timing.SAMPLE_PERIOD_S) -> TimedPath:

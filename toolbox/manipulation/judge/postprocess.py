@@ -13,7 +13,10 @@
    vertex, ``w`` the larger of the two unit directions' joint components: one clearance query
    proves that box free (:meth:`~toolbox.manipulation.judge.certify.Certifier.ball_radius`), so the
    blended C¹ path that TOPPRA times is certified too. Where no blend can be proven the arm
-   stops at the vertex.
+   stops at the vertex, and the path is timed part by part between such stops. The
+   rest-to-rest timing of each part along its vertices (stopping at every corner, exact and
+   always feasible) bounds what is reported: TOPPRA's duration where it is below it, else the
+   bound, counted in the outcome.
 
 The cost stays the paper's proxy (execution time at ``max_speed_rad_s`` per joint) of the
 post-processed path; TOPPRA's durations are recorded beside it.
@@ -30,12 +33,17 @@ import numpy as np
 from pydrake.multibody.optimization import CalcGridPointsOptions, Toppra
 from pydrake.trajectories import PiecewisePolynomial
 
+from toolbox.manipulation.judge import timing
 from toolbox.manipulation.judge.certify import Certifier
 from toolbox.manipulation.judge.collision import execution_time_s
 from toolbox.manipulation.judge.config import PostprocessConfig
 
 #: a blend shorter than this (rad) is no blend: the arm stops at the vertex
 MIN_BLEND_RAD = 1e-6
+#: two edge directions closer than this (∞-norm) meet at no corner (as in the rest-to-rest timing)
+COLLINEAR_TOL = timing.COLLINEAR_TOL
+#: a TOPPRA grid point this close (path parameter, rad) to a blend's middle or an end is left out
+GRID_GAP = 1e-7
 
 
 def stream_seed(random_seed: int, scene_key: str, action_id: str) -> np.random.SeedSequence:
@@ -87,52 +95,80 @@ def shortcut(certifier: Certifier, path: np.ndarray, rng: np.random.Generator,
     return path, taken
 
 
-def blended_path(certifier: Certifier, path: np.ndarray,
-                 config: PostprocessConfig
-                 ) -> tuple[PiecewisePolynomial, np.ndarray, np.ndarray] | None:
-    """The C¹ path TOPPRA times: straight pieces joined by proven quadratic corner blends.
+@dataclass(frozen=True)
+class BlendedPart:
+    """One rest-to-rest part of the blended path: from an end of the path or a stop to the next.
 
-    Parameterized by Euclidean joint-space length (unit speed on the straight pieces). A
-    cubic Hermite piece reproduces both a straight piece (equal tangents along it) and a
-    quadratic blend (tangents ``2(v − p_in)``, ``2(p_out − v)`` per unit of its parameter); a
-    vertex without a provable blend gets a zero tangent, which keeps the neighbouring pieces on
-    their edges (the Hermite weight along the edge is then monotone). Returns the path, the
-    parameters that must be grid points (blend middles: a blend's curvature is constant, so
-    one point sees it) and those of the stops (never grid points: the path's tangent vanishes
-    there, which leaves TOPPRA's path acceleration unconstrained); None for a path that does
-    not move.
-    """
-    V = _dedupe(np.asarray(path, dtype=float))
-    n = len(V)
-    if n < 2:
-        return None
-    d = np.diff(V, axis=0)
-    length = np.linalg.norm(d, axis=1)
-    u = d / length[:, None]
-    knots, tangents, sizes, marks, stops = [V[0]], [u[0]], [], [], []
-    for i in range(1, n - 1):
-        cap = config.blend_fraction * min(length[i - 1], length[i])
-        w = np.maximum(np.abs(u[i - 1]), np.abs(u[i]))
-        straight = np.abs(u[i] - u[i - 1]).max() < 1e-12  # no corner: nothing to prove
-        lam = cap if straight else certifier.ball_radius(V[i], w, cap)
-        if lam < MIN_BLEND_RAD:
-            knots.append(V[i]), tangents.append(np.zeros(V.shape[1]))
-            sizes.append(None)
-            stops.append(len(knots) - 1)
-            continue
+    ``vertices`` are the certified path's vertices it runs along; ``path`` is the C¹ curve TOPPRA
+    times (None for a part without a corner: one straight motion, timed in closed form) and
+    ``grid`` the parameters its grid must hold (blend middles: a blend's curvature is constant,
+    so one point sees it)."""
+
+    vertices: np.ndarray
+    path: PiecewisePolynomial | None
+    grid: np.ndarray
+
+
+def _part(V: np.ndarray, u: np.ndarray, first: int, last: int,
+          blends: list[tuple[int, float]], corner: bool) -> BlendedPart:
+    """The part from vertex ``first`` to ``last`` (both at rest) through its blends
+    ``(vertex, λ)``: straight pieces at unit speed and quadratic blends, as one cubic Hermite
+    (none without a ``corner``: a blend through a collinear vertex is straight too)."""
+    vertices = V[first:last + 1]
+    if not corner:
+        return BlendedPart(vertices, None, np.zeros(0))
+    knots, tangents, sizes = [V[first]], [u[first]], []
+    for i, lam in blends:
         knots += [V[i] - lam * u[i - 1], V[i] + lam * u[i]]
         tangents += [u[i - 1], u[i]]
         sizes += [None, 2 * lam]  # the piece before the blend is straight; the blend is 2λ long
-    knots.append(V[-1]), tangents.append(u[-1]), sizes.append(None)
+    knots.append(V[last]), tangents.append(u[last - 1]), sizes.append(None)
     K = np.array(knots)
-    breaks = [0.0]
+    breaks, grid = [0.0], []
     for k, size in enumerate(sizes):
         step = size if size is not None else float(np.linalg.norm(K[k + 1] - K[k]))
         if size is not None:
-            marks.append(breaks[-1] + 0.5 * step)
+            grid.append(breaks[-1] + 0.5 * step)
         breaks.append(breaks[-1] + max(step, 1e-12))
     pp = PiecewisePolynomial.CubicHermite(np.array(breaks), K.T, np.array(tangents).T)
-    return pp, np.unique(np.array(marks)), np.array([breaks[k] for k in stops])
+    return BlendedPart(vertices, pp, np.array(grid))
+
+
+def blended_path(certifier: Certifier, path: np.ndarray,
+                 config: PostprocessConfig) -> list[BlendedPart]:
+    """The path TOPPRA times, as rest-to-rest parts: straight pieces joined by proven quadratic
+    corner blends, split where the arm stops (a corner without a provable blend).
+
+    Each part is parameterized by Euclidean joint-space length, at unit speed on its straight
+    pieces: the arm's rest at a stop is the rest at the ends of two parts, not a point of zero
+    path speed inside one, which TOPPRA's discretization (constant path acceleration between
+    grid points) cannot cross: a grid interval over such a point makes it brake to a crawl
+    (1e5–5e6 s over two edges of a tenth of a radian). A cubic Hermite piece reproduces both
+    a straight piece (equal tangents along it) and a quadratic blend (tangents ``2(v − p_in)``,
+    ``2(p_out − v)`` per unit of its parameter). A collinear vertex is blended too (a straight
+    blend, whose middle is a grid point like every blend's) but never a stop. An empty list
+    for a path that does not move.
+    """
+    V = _dedupe(np.asarray(path, dtype=float))
+    if len(V) < 2:
+        return []
+    d = np.diff(V, axis=0)
+    length = np.linalg.norm(d, axis=1)
+    u = d / length[:, None]
+    parts, first, blends, corner = [], 0, [], False
+    for i in range(1, len(V) - 1):
+        cap = config.blend_fraction * min(length[i - 1], length[i])
+        w = np.maximum(np.abs(u[i - 1]), np.abs(u[i]))
+        straight = np.abs(u[i] - u[i - 1]).max() < COLLINEAR_TOL  # no corner: nothing to prove
+        lam = cap if straight else certifier.ball_radius(V[i], w, cap)
+        if lam >= MIN_BLEND_RAD:
+            blends.append((i, lam))
+            corner = corner or not straight
+        elif not straight:  # the arm stops at the vertex
+            parts.append(_part(V, u, first, i, blends, corner))
+            first, blends, corner = i, [], False
+    parts.append(_part(V, u, first, len(V) - 1, blends, corner))
+    return parts
 
 
 @contextlib.contextmanager
@@ -146,40 +182,67 @@ def _quiet_drake():
         drake_log.setLevel(level)
 
 
+def velocity_limits(plant) -> np.ndarray:
+    """The plant's joint velocity limits (a joint without one: unlimited)."""
+    v = np.abs(np.asarray(plant.GetVelocityUpperLimits(), dtype=float))
+    return np.where(v > 0.0, v, np.inf)
+
+
 def acceleration_limits(plant, default_rad_s2: float) -> np.ndarray:
     """The plant's acceleration limits where finite, else the configured default."""
     a = np.asarray(plant.GetAccelerationUpperLimits(), dtype=float)
     return np.where(np.isfinite(a) & (a > 0), a, default_rad_s2)
 
 
-def toppra_duration(certifier: Certifier, path: np.ndarray,
-                    config: PostprocessConfig) -> float:
-    """Time-optimal duration of the blended path under the arm's limits (NaN if TOPPRA fails)."""
-    built = blended_path(certifier, path, config)
-    if built is None:
-        return 0.0
-    pp, marks, stops = built
-    plant = certifier.model.plant
+def _toppra(part: BlendedPart, plant, v: np.ndarray, a: np.ndarray,
+            config: PostprocessConfig) -> float | None:
+    """TOPPRA's duration of one part (None if it finds no parameterization)."""
+    pp = part.path
     options = CalcGridPointsOptions(max_err=config.toppra_max_err_rad,
                                     max_iter=100, max_seg_length=config.toppra_max_seg_rad,
                                     min_points=config.toppra_min_points)
     base = np.asarray(Toppra.CalcGridPoints(pp, options)).ravel()
-    v = np.asarray(plant.GetVelocityUpperLimits(), dtype=float)
+    anchors = np.concatenate([[pp.start_time(), pp.end_time()], part.grid])
+    base = base[np.min(np.abs(base[:, None] - anchors[None, :]), axis=1) > GRID_GAP]
+    toppra = Toppra(pp, plant, np.unique(np.concatenate([anchors, base])))
+    toppra.AddJointVelocityLimit(-v, v)
+    toppra.AddJointAccelerationLimit(-a, a)
+    with _quiet_drake():  # a failure here is data (the rest-to-rest bound), not an error to log
+        result = toppra.SolvePathParameterization()
+    return None if result is None else float(result.end_time())
+
+
+@dataclass(frozen=True)
+class PathDuration:
+    """The execution time of a post-processed path and how it was found."""
+
+    seconds: float
+    bounded: int
+    """Parts (between stops) whose TOPPRA timing failed or exceeded their rest-to-rest timing,
+    which was taken instead: TOPPRA's answer is never above a timing known to be feasible."""
+
+
+def toppra_duration(certifier: Certifier, path: np.ndarray,
+                    config: PostprocessConfig) -> PathDuration:
+    """Time-optimal duration of the blended path under the arm's limits, part by part.
+
+    A part's rest-to-rest timing along its vertices (:mod:`~toolbox.manipulation.judge.timing`,
+    stopping at every corner) is feasible on the certified path, so it bounds the part's
+    optimal time: TOPPRA's duration is taken where it is below it, else the bound (and the part
+    counts in :attr:`PathDuration.bounded`). A part without a corner is one straight motion,
+    timed exactly in closed form."""
+    plant = certifier.model.plant
+    v = velocity_limits(plant)
     a = acceleration_limits(plant, config.acceleration_limit_rad_s2)
-    for extra in (marks, marks[::2], np.zeros(0)):  # fewer forced points if TOPPRA fails
-        grid = np.unique(np.concatenate([base, extra]))
-        grid = grid[np.concatenate([[True], np.diff(grid) > 1e-7])]
-        if stops.size:
-            grid = grid[np.min(np.abs(grid[:, None] - stops[None, :]), axis=1) > 1e-6]
-        grid[0], grid[-1] = pp.start_time(), pp.end_time()
-        toppra = Toppra(pp, plant, grid)
-        toppra.AddJointVelocityLimit(-v, v)
-        toppra.AddJointAccelerationLimit(-a, a)
-        with _quiet_drake():  # a failure here is data (NaN), not an error to log
-            result = toppra.SolvePathParameterization()
-        if result is not None:
-            return float(result.end_time())
-    return float("nan")
+    total, bounded = 0.0, 0
+    for part in blended_path(certifier, path, config):
+        bound = sum(m.duration for m in timing.motions(part.vertices, v, a))
+        found = None if part.path is None else _toppra(part, plant, v, a, config)
+        if found is None or found > bound:
+            bounded += part.path is not None
+            found = bound
+        total += found
+    return PathDuration(total, bounded)
 
 
 @dataclass(frozen=True)
@@ -191,10 +254,14 @@ class Postprocessed:
     toppra_s: float
     toppra_raw_s: float
     queries: int
+    toppra_bounded: int = 0  # parts of the path timed by the rest-to-rest bound (PathDuration)
+    toppra_raw_bounded: int = 0  # the same for the raw path
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {"toppra_s": np.array([self.toppra_s]), "toppra_raw_s": np.array([self.toppra_raw_s]),
-                "proxy_raw_s": np.array([self.proxy_raw_s])}
+                "proxy_raw_s": np.array([self.proxy_raw_s]),
+                "toppra_bounded": np.array([self.toppra_bounded]),
+                "toppra_raw_bounded": np.array([self.toppra_raw_bounded])}
 
 
 def postprocess(certifier: Certifier, raw: np.ndarray, seed: np.random.SeedSequence,
@@ -205,9 +272,11 @@ def postprocess(certifier: Certifier, raw: np.ndarray, seed: np.random.SeedSeque
     start = certifier.queries
     rng = np.random.default_rng(seed)
     path, taken = shortcut(certifier, raw, rng, config) if config.shortcut else (_dedupe(raw), 0)
-    toppra_raw = (toppra_duration(certifier, raw, config) if config.toppra and time_raw
-                  else float("nan"))
-    toppra = toppra_duration(certifier, path, config) if config.toppra else float("nan")
+    untimed = PathDuration(float("nan"), 0)
+    raw_time = (toppra_duration(certifier, raw, config) if config.toppra and time_raw
+                else untimed)
+    post_time = toppra_duration(certifier, path, config) if config.toppra else untimed
     return Postprocessed(path, taken, execution_time_s(path, max_speed_rad_s),
-                         execution_time_s(raw, max_speed_rad_s), toppra, toppra_raw,
-                         certifier.queries - start)
+                         execution_time_s(raw, max_speed_rad_s), post_time.seconds,
+                         raw_time.seconds, certifier.queries - start, post_time.bounded,
+                         raw_time.bounded)
