@@ -1,5 +1,5 @@
 """Every committed reference report's saved model stays loadable by this toolbox: the
-evaluation key that its scenario gives today is the one the run wrote into the bundle (a new
+environments key that its scenario gives today is the one the run wrote into the bundle (a new
 scenario field must not change it: see ``toolbox.manipulation.config_key.NEUTRAL_VALUES``),
 and each of its model files passes the checks of a bundle from a stranger (manifest fields,
 checksum, zip structure, every schema node on the allow-list). The versions a bundle must
@@ -17,7 +17,7 @@ import pytest
 import toolbox
 
 from toolbox.datasets import DatasetNotFound
-from toolbox.evaluation import build_domain, evaluation_key
+from toolbox.evaluation import build_domain, environments_key
 from toolbox.bundle.types import ALLOWED, KIND_CLASSES
 from toolbox.model import STRICT_VERSIONS, Planner, _checked_file, _estimator, _manifest, versions
 
@@ -40,7 +40,7 @@ def test_a_committed_bundle_has_the_key_its_scenario_gives_today(name):
         if "fetch" not in str(error):
             raise
         pytest.skip(f"needs a dataset: {error}")
-    assert evaluation_key(scenario, domain) == manifest["evaluation_key"]
+    assert environments_key(scenario, domain) == manifest["evaluation_key"]
     assert list(domain.action_ids()) == manifest["action_ids"]
 
 

@@ -89,7 +89,9 @@ class Domain(Protocol):
         """JSON-able description of everything that determines evaluations and features.
 
         The evaluation store hashes it: a change here re-evaluates, a change elsewhere
-        (a learner parameter) does not.
+        (a learner parameter) does not. An optional ``"measures"`` entry versions what is
+        recorded beside cost and success only: a saved model ignores it
+        (:func:`toolbox.evaluation.environments_key`).
         """
 
     def environment(self, split: str, index: int, seed: np.random.SeedSequence) -> Any:

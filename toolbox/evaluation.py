@@ -63,6 +63,15 @@ def evaluation_key(scenario: sc.Scenario, domain: Domain) -> str:
                        "domain": domain.evaluation_key()})
 
 
+def environments_key(scenario: sc.Scenario, domain: Domain) -> str:
+    """What a saved model must match: :func:`evaluation_key` without the version of the
+    measures a domain records beside cost and success (its key's ``"measures"`` entry, if
+    any), so that a change of those measures recomputes stored evaluations but leaves the
+    environments, library and features a model was trained on, and the model, valid."""
+    key = {k: v for k, v in domain.evaluation_key().items() if k != "measures"}
+    return sc._digest({"version": EVALUATION_VERSION, "random_seed": scenario.random_seed, "domain": key})
+
+
 def evaluate_environment(scenario_json: str, split: str, index: int,
                          action_ids: tuple[str, ...]) -> EnvironmentRecord:
     """The unit of parallel work: build one environment, evaluate actions, compute features."""

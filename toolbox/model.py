@@ -97,7 +97,7 @@ def save_bundle(folder: Path, scenario, domain: Domain, fitted: list, normalizer
     neither is left out of the bundle (the summary's ``left_out``)."""
     import skops.io as sio
 
-    from toolbox.evaluation import evaluation_key
+    from toolbox.evaluation import environments_key
     from toolbox.portable import RefitStore, default_method, refit_arrays, refit_entry, training_scores
 
     folder = Path(folder)
@@ -142,7 +142,7 @@ def save_bundle(folder: Path, scenario, domain: Domain, fitted: list, normalizer
     manifest = {
         "schema": BUNDLE_SCHEMA, "versions": versions(),
         "scenario": scenario_json, "scenario_hash": scenario.digest(),
-        "domain": scenario.domain.kind, "evaluation_key": evaluation_key(scenario, domain),
+        "domain": scenario.domain.kind, "evaluation_key": environments_key(scenario, domain),
         "action_ids": list(domain.action_ids()), "reference_ids": list(domain.reference_ids()),
         "objective": {"kind": scenario.objective.kind, "normalizer": normalizer},
         "slots": scenario.slots, "methods": methods, "files": files,
@@ -186,10 +186,10 @@ class Planner:
     def domain(self) -> Domain:
         """The domain, built on first use (for the arm: Drake plants; for the rover: maps)."""
         if self._domain is None:
-            from toolbox.evaluation import build_domain, evaluation_key
+            from toolbox.evaluation import build_domain, environments_key
 
             domain = build_domain(self.scenario)
-            key = evaluation_key(self.scenario, domain)
+            key = environments_key(self.scenario, domain)
             if key != self.manifest["evaluation_key"] or list(domain.action_ids()) != self.action_ids:
                 raise ValueError(f"{self.folder}: this toolbox builds a different domain or library "
                                  "from the bundle's scenario than the one the bundle was trained on")

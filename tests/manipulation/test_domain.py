@@ -5,6 +5,7 @@ import os
 import pickle
 import subprocess
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -189,3 +190,16 @@ def test_phase_seconds_split_the_evaluations_time(domain, scene):
     assert spent["optimize"] > 0.0 and spent["certify"] > 0.0
     assert (spent["postprocess"] > 0.0) == any(e.success for e in evaluations)
     assert sum(spent.values()) <= sum(e.time_s for e in evaluations)
+
+
+def test_a_change_of_the_measures_recomputes_stored_evaluations_but_keeps_saved_models(monkeypatch):
+    from toolbox.evaluation import environments_key, evaluation_key
+    from toolbox.manipulation import domain as domain_module
+    scenario = types.SimpleNamespace(random_seed=3)  # the keys read only its seed
+    built = ManipulationDomain(ManipulationConfig(), 3)
+    before = evaluation_key(scenario, built), environments_key(scenario, built)
+    monkeypatch.setattr(domain_module, "MEASURES_VERSION", domain_module.MEASURES_VERSION + 1)
+    assert evaluation_key(scenario, built) != before[0]
+    assert environments_key(scenario, built) == before[1]
+    monkeypatch.setattr(domain_module, "DOMAIN_VERSION", domain_module.DOMAIN_VERSION + 1)
+    assert environments_key(scenario, built) != before[1]

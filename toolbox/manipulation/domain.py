@@ -54,8 +54,12 @@ from toolbox.manipulation.seeds.library import (
 )
 from toolbox.manipulation.seeds.library import FALLBACK
 
-#: bump when a change in this folder changes evaluations or features
-DOMAIN_VERSION = 3
+#: bump when a change in this folder changes the environments, the library, the features or
+#: an evaluation's cost and success (a saved model must match it)
+DOMAIN_VERSION = 2
+#: bump when only the measures recorded beside cost and success change (the TOPPRA durations):
+#: stored evaluations are recomputed, saved models stay valid
+MEASURES_VERSION = 2
 _MODEL_CACHE_SIZE = 4
 #: the phases of an evaluation that :attr:`ManipulationDomain.phase_seconds` times
 PHASES = ("optimize", "plan", "certify", "postprocess")
@@ -122,6 +126,7 @@ class ManipulationDomain(QueryAnswers):
         return {
             "domain": "manipulation",
             "version": DOMAIN_VERSION,
+            "measures": MEASURES_VERSION,
             "random_seed": self.random_seed,
             "config": config_for_key(self.config),
             **({"library_sha256": self._data_sha} if self._data_sha else {}),
