@@ -44,6 +44,7 @@ class _Kin:
     """What a scene needs of the robot's kinematics: the planned joints and the tool point."""
 
     joint_names = tuple(JOINTS)
+    q_lower, q_upper = np.full(7, -3.0), np.full(7, 3.0)
 
     @staticmethod
     def tool_positions(q):
@@ -102,6 +103,41 @@ def test_a_problem_becomes_a_scene_with_its_shapes_start_and_goal(tmp_path):
     np.testing.assert_allclose(scene.q_start, START)
     assert scene.target is None and scene.family == "table"
     assert "<cylinder>" in scene.to_sdf()
+
+
+def _one_problem(tmp_path, goal_yaw: float):
+    folder = tmp_path / "problems" / "table"
+    folder.mkdir(parents=True)
+    (folder / "scene0001.yaml").write_text(SCENE.format(frame="world", x=0.7))
+    (folder / "request0001.yaml").write_text(_request(goal_yaw))
+    from toolbox.datasets.moveit import read_problem
+    from toolbox.manipulation.scene.moveit import scene_of_problem
+
+    problem = read_problem(folder / "scene0001.yaml", folder / "request0001.yaml")
+    return lambda: scene_of_problem(problem, "test", 0, _Kin(), SimpleNamespace(model="m", base_link=None), ("world",))
+
+
+def test_a_goal_that_misses_a_limit_by_rounding_is_moved_onto_it_and_said_once(tmp_path, caplog, monkeypatch):
+    from toolbox.manipulation.scene import moveit
+
+    monkeypatch.setattr(moveit, "_SAID", [])
+    build = _one_problem(tmp_path, 3.0 + 2.65e-6)  # the benchmark's Fetch: pi past 3.14159
+    with caplog.at_level("WARNING", logger="toolbox"):
+        scene, again = build(), build()
+    assert scene.q_goal[0] == 3.0 and again.q_goal[0] == 3.0
+    said = [r.getMessage() for r in caplog.records]
+    assert len(said) == 1 and "request0001.yaml: the goal: 1 joint value(s) within 1e-05" in said[0]
+    assert "iiwa_joint_1 = 3.00000265, limits [-3, 3]" in said[0]
+
+
+def test_a_goal_beyond_a_limit_is_one_line_naming_the_file_joint_and_digits(tmp_path):
+    build = _one_problem(tmp_path, 3.0004)
+    with pytest.raises(ConfigError) as error:
+        build()
+    text = str(error.value)
+    assert "request0001.yaml: the goal is outside the robot's joint limits: iiwa_joint_1 = 3.0004, " \
+           "limits [-3, 3], 0.0004 outside (more than the 1e-05 of rounding that is reconciled)" in text
+    assert error.value.loc == ("scenes",)
 
 
 def test_a_problem_is_read_only_when_its_environment_is_built(tmp_path):

@@ -6,17 +6,22 @@ the split is the same on any machine and whatever other families are listed) and
 train and test; a split's environments take the families in turn. A problem becomes a
 :class:`~toolbox.manipulation.scene.procedural.Scene`: its obstacles (boxes, cylinders, spheres with
 their poses), its start and goal for the robot's planned joints (by name), no target box.
+A start or goal value at most ``LIMIT_ROUNDING`` (1e-5) outside its joint limit (a file that
+rounds ±π past a limit of ±3.14159) is moved onto the limit, said once in the log; further
+out is one error naming the request file, the joint, its value and limits.
 """
 
 from __future__ import annotations
 
 import functools
+import logging
 import zlib
 from pathlib import Path
 
 import numpy as np
 
 from toolbox.domain import ConfigError
+from toolbox.manipulation.robot.configuration import LIMIT_ROUNDING, onto_limits
 from toolbox.manipulation.scene.obstacles import Box, Cylinder, Obstacle, Sphere
 from toolbox.manipulation.scene.config import MoveItProblems
 from toolbox.manipulation.scene.procedural import Scene
@@ -103,16 +108,36 @@ def scene_of_problem(problem, split: str, index: int, kin, robot, world_frames,
     """The scene of one problem for the robot's planned joints (by name); ``q_start`` and
     ``q_goal`` replace the request's when given."""
     names = kin.joint_names
-    try:
-        q_start = problem.start_positions(names) if q_start is None else q_start
-        q_goal = problem.goal_positions(names) if q_goal is None else q_goal
+    try:  # the file's values are reconciled with the limits; values given in place are the caller's
+        q_start = _reconciled(problem, "start", problem.start_positions(names), kin) if q_start is None else q_start
+        q_goal = _reconciled(problem, "goal", problem.goal_positions(names), kin) if q_goal is None else q_goal
     except ValueError as error:
+        if isinstance(error, ConfigError):
+            raise
         raise ConfigError(("robot", "joints"), str(error)) from None
     frames = (*world_frames, *((robot.base_link,) if robot.base_link else ()))
     return Scene(split=split, index=index, family=problem.family,
                  boxes=shapes(problem, frames), target=None, q_start=q_start, q_goal=q_goal,
                  p_pregrasp_m=tuple(float(x) for x in kin.tool_positions(q_goal[None])[0]),
                  details=(("problem", float(problem.index)),), robot_model=robot.model)
+
+
+def _reconciled(problem, which: str, q: np.ndarray, kin) -> np.ndarray:
+    """``q`` on the joint limits where a problem file misses them by rounding (said once per
+    process in the log); one located error where it misses them by more."""
+    q, moved, far = onto_limits(kin, q)
+    where = problem.request_file or problem.name
+    if far:
+        raise ConfigError(("scenes",), f"{where}: the {which} is outside the robot's joint limits: {far} "
+                          f"(more than the {LIMIT_ROUNDING:g} of rounding that is reconciled)")
+    if moved and not _SAID:
+        _SAID.append(where)
+        logging.getLogger("toolbox").warning("%s: the %s: %s; further such values are moved silently",
+                                             where, which, moved)
+    return q
+
+
+_SAID: list[str] = []  # the first problem file whose values were moved onto the limits
 
 
 def problem_scene(source: MoveItProblems, split: str, index: int, kin, robot) -> Scene:
