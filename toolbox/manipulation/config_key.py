@@ -32,6 +32,7 @@ NEUTRAL_VALUES: dict[tuple[str, ...], Any] = {
     ("optimizer", "early_stop_ends"): False,
     ("optimizer", "stall_iterations"): 0,
     ("optimizer", "stall_improvement"): 0.01,
+    ("optimizer", "kernel"): "numpy",
 }
 
 #: Fields of :data:`NEUTRAL_VALUES` that change nothing while another field (their switch)

@@ -16,7 +16,9 @@ tests). Obstacle gradients use ``Jᵀv`` without forming J: for a revolute joint
 o, ``(z × (p − o))·v = z·(p × v) − z·(o × v)``, summed over the spheres the joint moves.
 
 Distances are measured only for the sphere pairs a broad phase cannot rule out
-(:mod:`toolbox.manipulation.scene.broad_phase`); every value is the dense computation's.
+(:mod:`toolbox.manipulation.scene.broad_phase`); every value is the dense computation's. With
+``kernel: numba`` the obstacle and self-collision terms and the clearances come from the
+compiled loops of :mod:`toolbox.manipulation.optimize.kernels` instead (equal to rounding).
 
 CHOMP stops on its iteration budget, once clear (``early_stop``; with ``early_stop_ends`` the
 clearance asked for is at most what the fixed ends allow) or, with ``stall_iterations``, once
@@ -110,6 +112,38 @@ def _link_onehot(kin: ArmKinematics) -> np.ndarray:
     return _ONEHOT[key]
 
 
+def _compiled_terms(kin: ArmKinematics, centers: np.ndarray, boxes: ObstacleSet, eps: float,
+                    self_term: SelfTerm | None, cap_m: float | None):
+    """The workspace gradient at each sphere, the cost and the clearances of
+    :func:`obstacle_gradient`, from the compiled kernels."""
+    from toolbox.manipulation.optimize.kernels import obstacle_forces, pair_forces
+
+    v, costs, clearances = obstacle_forces(centers, kin.sphere_radius, boxes, eps, cap_m)
+    if self_term is not None:
+        v_self, cost_self, apart = pair_forces(centers, self_term.pairs, self_term.epsilon_m,
+                                               cap_m)
+        v = v + self_term.weight * v_self
+        costs = costs + self_term.weight * cost_self
+        clearances = np.minimum(clearances, apart)
+    return v, costs, clearances
+
+
+def compiled_obstacle_gradient(
+    kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet, eps: float,
+    self_term: SelfTerm | None = None, cap_m: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`obstacle_gradient` with the terms from the compiled kernels (``kernel: numba``)."""
+    poses = kin.link_poses(q)
+    centers = kin.sphere_centers(q, poses)
+    v, costs, clearances = _compiled_terms(kin, centers, boxes, eps, self_term, cap_m)
+    return _joint_gradient(kin, poses, centers, v), costs, clearances
+
+
+def _gradient(kernel: str):
+    """The obstacle gradient ``kernel`` names (looked up at each call)."""
+    return obstacle_gradient if kernel == "numpy" else compiled_obstacle_gradient
+
+
 def obstacle_gradient(
     kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet, eps: float,
     self_term: SelfTerm | None = None, cap_m: float | None = None,
@@ -143,6 +177,12 @@ def obstacle_gradient(
         v = v + self_term.weight * v_self
         costs = costs + self_term.weight * cost_self
         clearances = np.minimum(clearances, apart)
+    return _joint_gradient(kin, poses, centers, v), costs, clearances
+
+
+def _joint_gradient(kin: ArmKinematics, poses: np.ndarray, centers: np.ndarray,
+                    v: np.ndarray) -> np.ndarray:
+    """The joint-space gradient (B, n) of workspace gradients ``v`` (B, S, 3) at the spheres."""
     pxv = _cross(centers, v)  # (B, S, 3)
     # sums over spheres by link, then suffix sums: joint j moves links j..n
     onehot = _link_onehot(kin)  # (n+1, S)
@@ -150,16 +190,18 @@ def obstacle_gradient(
     by_link_v = onehot @ v
     suffix_pxv = np.cumsum(by_link_pxv[:, ::-1], axis=1)[:, ::-1][:, 1:]  # (B, n, 3)
     suffix_v = np.cumsum(by_link_v[:, ::-1], axis=1)[:, ::-1][:, 1:]
-    grad = kin.joint_space_gradient(poses, suffix_pxv, suffix_v)
-    return grad, costs, clearances
+    return kin.joint_space_gradient(poses, suffix_pxv, suffix_v)
 
 
 def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet,
-                  self_term: SelfTerm | None = None) -> float:
+                  self_term: SelfTerm | None = None, kernel: str = "numpy") -> float:
     """Smallest sphere-to-box clearance over all configurations ``q`` (with ``self_term``,
     the smallest pair distance too)."""
     poses = kin.link_poses(np.atleast_2d(q))  # once, for both distances
     centers = kin.sphere_centers(None, poses)
+    if kernel == "numba":  # an ε of -inf: no pair pays, the clearances are exact
+        return float(_compiled_terms(kin, centers, boxes, -np.inf, None if self_term is None
+                                     else SelfTerm(self_term.pairs, 0.0, -np.inf), None)[2].min())
     smallest = float(clearance(kin, q, boxes, poses, centers).min())
     if self_term is not None:
         smallest = min(smallest, float(pair_clearance(kin, self_term.pairs, poses, centers).min()))
@@ -168,7 +210,7 @@ def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet,
 
 def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: np.ndarray,
                      boxes: ObstacleSet, threshold: float, first: int = 4,
-                     self_term: SelfTerm | None = None) -> bool:
+                     self_term: SelfTerm | None = None, kernel: str = "numpy") -> bool:
     """Whether every edge midpoint of ``full`` clears the boxes by ``threshold``: the
     ``first`` midpoints beside the least clear interior waypoints are checked before the
     rest, so a run that is not clear yet usually pays for a few midpoints, not all of them
@@ -178,15 +220,15 @@ def _midpoints_clear(kin: ArmKinematics, full: np.ndarray, waypoint_clearance: n
                         np.concatenate([waypoint_clearance, [np.inf]]))  # per midpoint
     order = np.argsort(beside, kind="stable")
     head, rest = order[:first], order[first:]
-    if min_clearance(kin, mids[head], boxes, self_term) < threshold:
+    if min_clearance(kin, mids[head], boxes, self_term, kernel) < threshold:
         return False
-    return not len(rest) or min_clearance(kin, mids[rest], boxes, self_term) >= threshold
+    return not len(rest) or min_clearance(kin, mids[rest], boxes, self_term, kernel) >= threshold
 
 
 def _with_edge_samples(kin: ArmKinematics, q_start: np.ndarray, xi: np.ndarray,
                        q_goal: np.ndarray, boxes: ObstacleSet, eps: float,
                        samples: int, self_term: SelfTerm | None = None,
-                       cap_m: float | None = None
+                       cap_m: float | None = None, kernel: str = "numpy"
                        ) -> tuple[np.ndarray, np.ndarray, float, float]:
     """:func:`obstacle_gradient` at the waypoints and at ``samples`` evenly spaced
     configurations inside every edge (the fixed end edges too), each sample's gradient spread
@@ -197,7 +239,7 @@ def _with_edge_samples(kin: ArmKinematics, q_start: np.ndarray, xi: np.ndarray,
     full = np.vstack([q_start, xi, q_goal])
     t = np.arange(1, samples + 1) / (samples + 1)
     inside = full[:-1, None, :] * (1.0 - t)[None, :, None] + full[1:, None, :] * t[None, :, None]
-    g, cost, c = obstacle_gradient(kin, np.vstack([xi, inside.reshape(-1, J)]), boxes, eps,
+    g, cost, c = _gradient(kernel)(kin, np.vstack([xi, inside.reshape(-1, J)]), boxes, eps,
                                    self_term, cap_m)
     g_edge = g[n:].reshape(n + 1, samples, J)
     spread = np.zeros((n + 2, J))
@@ -224,7 +266,7 @@ def optimize(
     n = len(xi)
     if n == 0:
         return ChompResult(traj, 0, time.perf_counter() - t0, "no interior waypoints",
-                           min_clearance(kin, traj, boxes))
+                           min_clearance(kin, traj, boxes, kernel=config.kernel))
     metric = _metric(n)
     e = np.zeros((n + 1, kin.n_joints))
     e[0], e[-1] = -q_start, q_goal
@@ -240,7 +282,7 @@ def optimize(
     # broad phase measures only the pairs within the ε
     stop_at = config.early_stop_clearance_m
     if config.early_stop and config.early_stop_ends:
-        ends = min_clearance(kin, np.vstack([q_start, q_goal]), boxes, self_term)
+        ends = min_clearance(kin, np.vstack([q_start, q_goal]), boxes, self_term, config.kernel)
         stop_at = min(stop_at, ends - 0.5 * abs(ends))
     best_cost, best_at = np.inf, 1  # the stall test's best obstacle cost, and when it was had
     status = "iteration limit"
@@ -249,16 +291,16 @@ def optimize(
         if config.edge_samples:
             g_obs, clearances, inside, cost = _with_edge_samples(
                 kin, q_start, xi, q_goal, boxes, config.epsilon_m, config.edge_samples,
-                self_term, stop_at)
+                self_term, stop_at, config.kernel)
         else:
-            g_obs, costs, clearances = obstacle_gradient(kin, xi, boxes, config.epsilon_m,
-                                                         self_term, stop_at)
+            g_obs, costs, clearances = _gradient(config.kernel)(
+                kin, xi, boxes, config.epsilon_m, self_term, stop_at)
             inside, cost = np.inf, float(costs.sum())
         if (config.early_stop and iterations > 1
                 and min(clearances.min(), inside) >= stop_at):
             # clear at the waypoints; check the midpoints too before stopping
             if _midpoints_clear(kin, np.vstack([q_start, xi, q_goal]), clearances, boxes,
-                                stop_at, self_term=self_term):
+                                stop_at, self_term=self_term, kernel=config.kernel):
                 status = "clear"
                 iterations -= 1
                 break
@@ -281,4 +323,4 @@ def optimize(
             break
     full = np.vstack([q_start, xi, q_goal])
     return ChompResult(full, iterations, time.perf_counter() - t0, status,
-                       min_clearance(kin, full, boxes))
+                       min_clearance(kin, full, boxes, kernel=config.kernel))

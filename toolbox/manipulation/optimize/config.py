@@ -3,9 +3,10 @@
 
 from __future__ import annotations
 
+import importlib.util
 from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from toolbox.manipulation.bounds import (
     MAX_ITERATIONS,
@@ -99,6 +100,18 @@ class ChompConfig(StrictModel):
     did not end stops too; the certificate still decides success). 0: never. At most 10000."""
     stall_improvement: float = Field(default=0.01, gt=0.0, lt=1.0)
     """The relative fall of the obstacle cost that counts as progress for ``stall_iterations``."""
+    kernel: Literal["numpy", "numba"] = "numpy"
+    """How the obstacle and self-collision terms are computed: ``numpy`` (the reference, through
+    the broad phase) or ``numba`` (compiled loops, :mod:`toolbox.manipulation.optimize.kernels`;
+    equal to rounding, not bit for bit, so a scenario that sets it has its own evaluations).
+    ``numba`` needs the numba package installed."""
+
+    @field_validator("kernel")
+    @classmethod
+    def _kernel_installed(cls, kernel: str) -> str:
+        if kernel == "numba" and importlib.util.find_spec("numba") is None:
+            raise ValueError("numba is not installed (pip install numba), or use kernel: numpy")
+        return kernel
 
 
 class KinematicTrajoptConfig(RangeModel):

@@ -1,0 +1,298 @@
+"""CHOMP's compiled hot path (numba): the sphere–obstacle and the sphere-pair hinge terms.
+
+The numpy path (:func:`toolbox.manipulation.scene.broad_phase.near_obstacles`,
+:func:`toolbox.manipulation.scene.obstacles.signed_distance_gradient`,
+:func:`toolbox.manipulation.optimize.self_collision.self_forces`) is the reference; these
+kernels compute the same quantities in one compiled loop per term, densely (every sphere
+against every obstacle, every pair), with each shape's expressions written out in the order
+numpy evaluates them. Sums over pairs run in the reference's order, so the results agree with
+it to rounding (tests/manipulation/optimize/test_kernels.py), not bit for bit: CHOMP with
+``kernel: numba`` is its own configuration, with its own evaluation key.
+
+A configuration whose sphere centres hold a NaN gets a NaN clearance, as in the reference; its
+finite spheres take their forces when the clearance is capped, none when it is exact (the
+reference's broad phase then has NaN bounds and measures nothing there). Compiled with ``cache=True`` and without fastmath.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from toolbox.manipulation.scene.obstacles import ObstacleSet
+
+_NAN = np.nan
+
+
+@numba.njit(cache=True)
+def _nan_max(a, b):
+    """np.maximum: NaN when either is NaN."""
+    if a != a or b != b:
+        return _NAN
+    return a if a >= b else b
+
+
+@numba.njit(cache=True)
+def _nan_min(a, b):
+    """np.minimum: NaN when either is NaN."""
+    if a != a or b != b:
+        return _NAN
+    return a if a <= b else b
+
+
+@numba.njit(cache=True)
+def _sign(v):
+    return 1.0 if v >= 0.0 else -1.0
+
+
+@numba.njit(cache=True)
+def _distance(p, kind, center, rot, size, planes, grad):
+    """Signed distance of point ``p`` to one obstacle; with ``grad`` of length 3 its gradient
+    is written there (``grad`` of length 0: the distance only)."""
+    rx, ry, rz = p[0] - center[0], p[1] - center[1], p[2] - center[2]
+    want = grad.shape[0] == 3
+    if kind == 0:  # a box turned about z: _yaw_box_parts / _yaw_box_gradient
+        cos, sin = rot[0, 0], rot[1, 0]
+        lx = cos * rx + sin * ry
+        ly = cos * ry - sin * rx
+        qx, qy, qz = abs(lx) - size[0], abs(ly) - size[1], abs(rz) - size[2]
+        px, py, pz = _nan_max(qx, 0.0), _nan_max(qy, 0.0), _nan_max(qz, 0.0)
+        outside = np.sqrt(px * px + py * py + pz * pz)
+        q_max = _nan_max(_nan_max(qx, qy), qz)
+        d = outside + _nan_min(q_max, 0.0)
+        if want:
+            if outside > 1e-12:
+                gx, gy, gz = px / outside, py / outside, pz / outside
+            else:  # the first largest face (np.argmax)
+                gx, gy, gz = 0.0, 0.0, 0.0
+                if qx >= qy and qx >= qz:
+                    gx = 1.0
+                elif qy >= qz:
+                    gy = 1.0
+                else:
+                    gz = 1.0
+            gx, gy, gz = gx * _sign(lx), gy * _sign(ly), gz * _sign(rz)
+            grad[0] = cos * gx - sin * gy
+            grad[1] = sin * gx + cos * gy
+            grad[2] = gz
+        return d
+    if kind == 3:  # a sphere
+        norm = np.sqrt(rx * rx + ry * ry + rz * rz)
+        if want:
+            at_centre = norm <= 1e-12
+            inv = 1.0 / (1.0 if at_centre else norm)
+            grad[0] = 1.0 if at_centre else rx * inv
+            grad[1] = ry * inv
+            grad[2] = rz * inv
+        return norm - size[0]
+    lx = rx * rot[0, 0] + ry * rot[1, 0] + rz * rot[2, 0]  # R_WL^T r
+    ly = rx * rot[0, 1] + ry * rot[1, 1] + rz * rot[2, 1]
+    lz = rx * rot[0, 2] + ry * rot[1, 2] + rz * rot[2, 2]
+    if kind == 4:  # a convex hull: its largest face distance
+        best, d = 0, -np.inf
+        for m in range(planes.shape[0]):
+            face = planes[m, 0] * lx + planes[m, 1] * ly + planes[m, 2] * lz + planes[m, 3]
+            if face > d or face != face:
+                best, d = m, face
+                if face != face:
+                    break
+        if want:
+            for i in range(3):
+                grad[i] = rot[i, 0] * planes[best, 0] + rot[i, 1] * planes[best, 1] \
+                    + rot[i, 2] * planes[best, 2]
+        return d
+    radial = 0.0
+    if kind == 1:  # a box
+        q0, q1, q2 = abs(lx) - size[0], abs(ly) - size[1], abs(lz) - size[2]
+        p0, p1, p2 = _nan_max(q0, 0.0), _nan_max(q1, 0.0), _nan_max(q2, 0.0)
+        outside = np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+        q_max = _nan_max(_nan_max(q0, q1), q2)
+    else:  # a cylinder
+        radial = np.sqrt(lx * lx + ly * ly)
+        q0, q1, q2 = radial - size[0], abs(lz) - size[1], -np.inf
+        p0, p1, p2 = _nan_max(q0, 0.0), _nan_max(q1, 0.0), 0.0
+        outside = np.sqrt(p0 * p0 + p1 * p1)
+        q_max = _nan_max(q0, q1)
+    d = outside + _nan_min(q_max, 0.0)
+    if want:
+        is_out = outside > 1e-12
+        inv = 1.0 / outside if is_out else 0.0
+        f0 = q0 == q_max
+        f1 = (q1 == q_max) and not f0
+        f2 = (q2 == q_max) and not f0 and not f1
+        g0 = p0 * inv if is_out else (1.0 if f0 else 0.0)
+        g1 = p1 * inv if is_out else (1.0 if f1 else 0.0)
+        g2 = p2 * inv if is_out else (1.0 if f2 else 0.0)
+        if kind == 1:
+            gx, gy, gz = g0 * _sign(lx), g1 * _sign(ly), g2 * _sign(lz)
+        else:
+            on_axis = radial <= 1e-12
+            safe = 1.0 / (1.0 if on_axis else radial)
+            gx = g0 * (1.0 if on_axis else lx * safe)
+            gy = g0 * ly * safe
+            gz = g1 * _sign(lz)
+        for i in range(3):
+            grad[i] = rot[i, 0] * gx + rot[i, 1] * gy + rot[i, 2] * gz
+    return d
+
+
+@numba.njit(cache=True)
+def _hinge(d, eps):
+    """CHOMP's ε-smoothed cost and its derivative (chomp._hinge, one value)."""
+    if d < 0.0:
+        return -d + 0.5 * eps, -1.0
+    if d < eps:
+        return (d - eps) ** 2 / (2 * eps), (d - eps) / eps
+    return 0.0, 0.0
+
+
+@numba.njit(cache=True)
+def obstacle_term(centers, radius, kinds, obstacle_centers, rotations, sizes, planes, eps,
+                  cap):
+    """The obstacle hinge term at sphere centres (B, S, 3) with radii (S,): the gradient at
+    each sphere (B, S, 3), the cost (B,) and the smallest clearance (B,) (capped at ``cap``
+    when it is finite; NaN where a configuration's centres hold a NaN)."""
+    n_b, n_s = centers.shape[0], centers.shape[1]
+    n_k = kinds.shape[0]
+    v = np.zeros((n_b, n_s, 3))
+    cost = np.zeros(n_b)
+    smallest = np.full(n_b, np.inf)
+    grad = np.empty(3)
+    none = np.empty(0)
+    for b in range(n_b):
+        has_nan = False
+        for s in range(n_s):
+            p = centers[b, s]
+            if p[0] != p[0] or p[1] != p[1] or p[2] != p[2]:
+                has_nan = True
+            for k in range(n_k):
+                d = _distance(p, kinds[k], obstacle_centers[k], rotations[k], sizes[k],
+                              planes[k], none) - radius[s]
+                smallest[b] = _nan_min(smallest[b], d)
+                if d < eps:
+                    c, dc = _hinge(d, eps)
+                    _distance(p, kinds[k], obstacle_centers[k], rotations[k], sizes[k],
+                              planes[k], grad)
+                    for i in range(3):
+                        v[b, s, i] += grad[i] * dc
+                    cost[b] += c
+        if has_nan:
+            smallest[b] = _NAN
+            if cap == np.inf:  # the exact broad phase's bounds are NaN: nothing is measured
+                cost[b] = 0.0
+                v[b] = 0.0
+        elif cap < np.inf:
+            smallest[b] = _nan_min(smallest[b], cap)
+    return v, cost, smallest
+
+
+@numba.njit(cache=True)
+def pair_term(centers, base_centers, first, second, radius_sum, eps, cap):
+    """The self-collision hinge term for sphere pairs (``first`` moving, ``second`` a moving
+    sphere below S or a base sphere S + i at ``base_centers[i]``): the gradient at each moving
+    sphere (B, S, 3), the cost (B,) and the smallest pair distance (B,) (capped at ``cap``
+    when it is finite; NaN where a configuration's centres hold a NaN). The forces on the
+    first spheres are summed before those on the second, as the reference sums them."""
+    n_b, n_s = centers.shape[0], centers.shape[1]
+    n_p = first.shape[0]
+    v = np.zeros((n_b, n_s, 3))
+    cost = np.zeros(n_b)
+    smallest = np.full(n_b, np.inf)
+    push = np.zeros((n_p, 3))
+    diff = np.empty(3)
+    for b in range(n_b):
+        has_nan = False
+        for s in range(n_s):
+            for i in range(3):
+                if centers[b, s, i] != centers[b, s, i]:
+                    has_nan = True
+        if has_nan and cap == np.inf:  # the exact broad phase's bounds are NaN: nothing is measured
+            smallest[b] = _NAN
+            continue
+        for p in range(n_p):
+            a, c = first[p], second[p]
+            for i in range(3):
+                other = centers[b, c, i] if c < n_s else base_centers[c - n_s, i]
+                diff[i] = centers[b, a, i] - other
+            length = np.sqrt(diff[0] * diff[0] + diff[1] * diff[1] + diff[2] * diff[2])
+            d = length - radius_sum[p]
+            smallest[b] = _nan_min(smallest[b], d)
+            push[p, 0], push[p, 1], push[p, 2] = 0.0, 0.0, 0.0
+            if d < eps:
+                h, dc = _hinge(d, eps)
+                scale = length if length > 1e-12 else 1e-12
+                for i in range(3):
+                    push[p, i] = diff[i] / scale * dc
+                    v[b, a, i] += push[p, i]
+                cost[b] += h
+        for p in range(n_p):
+            c = second[p]
+            if c < n_s and (push[p, 0] != 0.0 or push[p, 1] != 0.0 or push[p, 2] != 0.0):
+                for i in range(3):
+                    v[b, c, i] -= push[p, i]
+        if has_nan:
+            smallest[b] = _NAN
+        elif cap < np.inf:
+            smallest[b] = _nan_min(smallest[b], cap)
+    return v, cost, smallest
+
+
+def packed_obstacles(obstacles: ObstacleSet) -> tuple[np.ndarray, ...]:
+    """The obstacles as the kernels' arrays, column by column (kept on the set): kinds (K,),
+    centres (K, 3), rotations R_WL (K, 3, 3), sizes (K, 3) and faces (K, m, 4), each padded."""
+    packed = obstacles.__dict__.get("_kernel_arrays")
+    if packed is not None:
+        return packed
+    n_k = len(obstacles)
+    groups = (obstacles.yaw_boxes, obstacles.boxes, obstacles.cylinders, obstacles.spheres,
+              obstacles.convexes)
+    n_faces = max([1] + [g.planes.shape[1] for g in groups if g.planes is not None and len(g.columns)])
+    centers, rotations = np.zeros((n_k, 3)), np.zeros((n_k, 3, 3))
+    sizes, planes = np.zeros((n_k, 3)), np.zeros((n_k, n_faces, 4))
+    for group in groups:
+        if not len(group.columns):
+            continue
+        cols = group.columns
+        centers[cols], rotations[cols] = group.centers, group.rotations
+        sizes[cols, :group.sizes.shape[1]] = group.sizes
+        if group.planes is not None:
+            m = group.planes.shape[1]
+            planes[cols, :m] = group.planes
+            planes[cols, m:] = group.planes[:, :1]  # a repeated face changes no maximum
+    packed = (np.asarray(obstacles.kind_of_column, dtype=np.int64), centers, rotations, sizes,
+              planes)
+    object.__setattr__(obstacles, "_kernel_arrays", packed)
+    return packed
+
+
+def obstacle_forces(centers: np.ndarray, radius: np.ndarray, obstacles: ObstacleSet,
+                    eps: float, cap_m: float | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`obstacle_term` for an :class:`ObstacleSet`: (gradient at each sphere (B, S, 3),
+    cost (B,), smallest clearance (B,); with ``cap_m`` the smaller of it and
+    ``max(eps, cap_m)``)."""
+    cap = np.inf if cap_m is None else max(eps, cap_m)
+    centers = np.ascontiguousarray(centers, dtype=float)
+    if not len(obstacles) or not centers.shape[1]:
+        n_b = len(centers)
+        return np.zeros_like(centers), np.zeros(n_b), np.full(n_b, cap)
+    return obstacle_term(centers, np.asarray(radius, dtype=float), *packed_obstacles(obstacles),
+                         float(eps), float(cap))
+
+
+def pair_forces(centers: np.ndarray, pairs, eps: float, cap_m: float | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`pair_term` for :class:`~toolbox.manipulation.optimize.self_collision.SelfCollisionPairs`
+    (the answer of ``self_forces``)."""
+    n_b = len(centers)
+    if not len(pairs):
+        return np.zeros_like(centers), np.zeros(n_b), np.full(n_b, np.inf)
+    cap = np.inf if cap_m is None else max(eps, cap_m)
+    base = np.asarray(pairs.base_center_W, dtype=float).reshape(-1, 3)
+    return pair_term(np.ascontiguousarray(centers, dtype=float), base,
+                     np.asarray(pairs.first, dtype=np.int64),
+                     np.asarray(pairs.second, dtype=np.int64),
+                     np.asarray(pairs.radius_sum, dtype=float), float(eps), float(cap))
+
+
+__all__ = ["obstacle_forces", "obstacle_term", "packed_obstacles", "pair_forces", "pair_term"]
