@@ -17,6 +17,12 @@ certifies and post-processes every result, and prints:
   rate, and how often the most frequent best seed is the best one; per scene family too.
 
     python benchmarks/seed_evaluation.py --scenes 24 --trajopt-scenes 6 --workers 2
+
+``--kernel both`` runs CHOMP with its numpy and its compiled (numba) obstacle terms in
+alternation (``--rounds`` times each, on the same scenes) and prints both seeds/s, e.g.
+
+    python benchmarks/seed_evaluation.py --scenario scenarios/mbm_panda_data_library_approach.yaml \
+        --scenes 4 --trajopt-scenes 0 --workers 2 --kernel both --rounds 2
 """
 
 from __future__ import annotations
@@ -260,6 +266,13 @@ def _print(result: dict) -> None:
               f"  top seeds {f['top_seeds_by_success']} best {f['top_seeds_by_best']}")
 
 
+def _warm_kernels() -> None:
+    """Compile (or load from numba's cache) the kernels once, before the workers fork."""
+    from toolbox.manipulation.optimize.kernels import warm_up
+
+    warm_up()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenes", type=int, default=24, help="scenes for CHOMP")
@@ -279,6 +292,11 @@ def main() -> None:
     parser.add_argument("--independent-check", type=float, default=0.0, metavar="STEP_RAD",
                         help="re-check every success on a fresh plant and checker (zero "
                              "padding) sampling each edge at STEP_RAD, e.g. 0.005; 0 skips it")
+    parser.add_argument("--kernel", choices=("numpy", "numba", "both"), default=None,
+                        help="CHOMP's obstacle terms: numpy, numba (compiled) or both in "
+                             "alternation; default: the scenario's (numpy)")
+    parser.add_argument("--rounds", type=int, default=1,
+                        help="with --kernel both: runs of each kernel, alternating")
     parser.add_argument("--json", help="also write the figures to this file")
     args = parser.parse_args()
     base = json.loads(args.config)
@@ -294,7 +312,12 @@ def main() -> None:
     if not args.fallback:
         base.setdefault("fallback", {"enabled": False})
     results = []
-    runs = [({**json.loads(args.chomp), "kind": "chomp"}, args.scenes)] if args.scenes > 0 else []
+    chomp = {**json.loads(args.chomp), "kind": "chomp"}
+    kernels = {None: [chomp.get("kernel", "numpy")], "both": ["numpy", "numba"] * args.rounds}.get(
+        args.kernel, [args.kernel])
+    if "numba" in kernels:
+        _warm_kernels()
+    runs = [({**chomp, "kernel": k}, args.scenes) for k in kernels] if args.scenes > 0 else []
     if args.trajopt_scenes > 0:
         runs.append(({**json.loads(args.trajopt), "kind": "kinematic_trajopt"}, args.trajopt_scenes))
     for optimizer, n in runs:
@@ -303,6 +326,11 @@ def main() -> None:
                      independent_step=args.independent_check)
         _print(result)
         results.append(result)
+    if len(kernels) > 1 and args.scenes > 0:
+        for kernel in ("numpy", "numba"):
+            rates = [r["seeds_per_s"] for r in results if r["settings"].get("kernel") == kernel]
+            print(f"CHOMP kernel {kernel}: seeds/s {', '.join(f'{x:.1f}' for x in rates)} "
+                  f"({args.workers} workers)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)

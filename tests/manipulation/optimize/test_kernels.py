@@ -83,10 +83,13 @@ def test_each_point_obstacle_distance_and_gradient_is_the_references(scene):
         d = pair_signed_distance(points, one, index)
         grad = signed_distance_gradient(points, one, index)
         cost, dc = chomp._hinge(d, eps)
-        v, c, smallest = kernels.obstacle_forces(points[:, None, :], np.zeros(1), one, eps)
-        _close(smallest, d)
-        _close(c, cost)
-        _close(v[:, 0], grad * dc[:, None])
+        at, *broad = kernels.single_cluster(points)
+        for cap in (np.inf, 20.0):
+            v, c, smallest = kernels.obstacle_term(at, np.zeros(1), *broad,
+                                                   *kernels.packed_obstacles(one), eps, cap)
+            _close(smallest, np.minimum(d, cap))
+            _close(c, cost)
+            _close(v[:, 0], grad * dc[:, None])
 
 
 @pytest.mark.parametrize("scene", ["yaw boxes", "mixed shapes"])
@@ -102,14 +105,22 @@ def test_the_obstacle_term_on_the_arm_is_the_references(kin, scene):
     g = signed_distance_gradient(centers[b[active], s[active]], obstacles, k[active]) * dc[:, None]
     v_ref = np.zeros_like(centers)
     np.add.at(v_ref, (b[active], s[active]), g)
-    v, c, smallest = kernels.obstacle_forces(centers, kin.sphere_radius, obstacles, 0.06)
+    v, c, smallest = kernels.obstacle_forces(kin, poses, centers, obstacles, 0.06)
     assert np.isnan(smallest[7]) and np.isnan(exact[7])  # its first links still pay
     _close(smallest, exact)
     _close(c, np.bincount(b[active], cost, minlength=len(q)))
     _close(v, v_ref)
     assert (c > 0).sum() > 10
-    capped = kernels.obstacle_forces(centers, kin.sphere_radius, obstacles, 0.06, 0.015)[2]
-    _close(capped, near_obstacles(kin, poses, centers, obstacles, 0.06, False)[4])
+    v, c, capped = kernels.obstacle_forces(kin, poses, centers, obstacles, 0.06, 0.015)
+    b, s, k, d, reference = near_obstacles(kin, poses, centers, obstacles, 0.06, False)
+    _close(capped, reference)
+    active = d < 0.06
+    cost, dc = chomp._hinge(d[active], 0.06)
+    g = signed_distance_gradient(centers[b[active], s[active]], obstacles, k[active]) * dc[:, None]
+    v_ref = np.zeros_like(centers)
+    np.add.at(v_ref, (b[active], s[active]), g)
+    _close(c, np.bincount(b[active], cost, minlength=len(q)))
+    _close(v, v_ref)  # the NaN configuration's finite spheres pay here
 
 
 def test_the_self_collision_term_is_the_references(kin, pairs):
@@ -119,7 +130,7 @@ def test_the_self_collision_term_is_the_references(kin, pairs):
     centers = kin.sphere_centers(None, poses)
     for cap in (None, 0.015):
         v_ref, c_ref, apart_ref = self_forces(kin, pairs, poses, centers, chomp._hinge, 0.02, cap)
-        v, c, apart = kernels.pair_forces(centers, pairs, 0.02, cap)
+        v, c, apart = kernels.pair_forces(kin, poses, centers, pairs, 0.02, cap)
         assert np.isnan(apart[3]) and np.isnan(apart_ref[3])
         _close(apart, apart_ref)
         _close(c, c_ref)
@@ -142,15 +153,15 @@ def test_chomps_gradient_with_the_kernels_is_the_numpy_one(kin, pairs):
 
 
 def test_no_obstacles_and_no_pairs_give_the_references_empty_answers(kin):
-    centers = kin.sphere_centers(_configurations(kin, 3, 1))
-    v, c, smallest = kernels.obstacle_forces(centers, kin.sphere_radius,
-                                             ObstacleSet.from_obstacles([]), 0.06)
+    poses = kin.link_poses(_configurations(kin, 3, 1))
+    centers = kin.sphere_centers(None, poses)
+    nothing = ObstacleSet.from_obstacles([])
+    v, c, smallest = kernels.obstacle_forces(kin, poses, centers, nothing, 0.06)
     assert not v.any() and not c.any() and np.isinf(smallest).all()
-    assert (kernels.obstacle_forces(centers, kin.sphere_radius, ObstacleSet.from_obstacles([]),
-                                    0.06, 0.015)[2] == 0.06).all()
+    assert (kernels.obstacle_forces(kin, poses, centers, nothing, 0.06, 0.015)[2] == 0.06).all()
     none = self_collision_pairs(DEFAULT_ROBOT)
     empty = type(none)(none.first[:0], none.second[:0], none.radius_sum[:0], none.base_center_W)
-    v, c, apart = kernels.pair_forces(centers, empty, 0.02)
+    v, c, apart = kernels.pair_forces(kin, poses, centers, empty, 0.02)
     assert not v.any() and not c.any() and np.isinf(apart).all()
 
 
@@ -174,3 +185,4 @@ def test_a_chomp_run_with_numba_ends_as_the_numpy_one(known_scene, small_config,
 def test_the_kernel_is_a_chomp_setting(kin):
     assert ChompConfig().kernel == "numpy"
     assert ChompConfig(kernel="numba").kernel == "numba"
+    kernels.warm_up()  # the benchmark's warm-up runs

@@ -112,16 +112,17 @@ def _link_onehot(kin: ArmKinematics) -> np.ndarray:
     return _ONEHOT[key]
 
 
-def _compiled_terms(kin: ArmKinematics, centers: np.ndarray, boxes: ObstacleSet, eps: float,
-                    self_term: SelfTerm | None, cap_m: float | None):
+def _compiled_terms(kin: ArmKinematics, poses: np.ndarray, centers: np.ndarray,
+                    boxes: ObstacleSet, eps: float, self_term: SelfTerm | None,
+                    cap_m: float | None):
     """The workspace gradient at each sphere, the cost and the clearances of
     :func:`obstacle_gradient`, from the compiled kernels."""
     from toolbox.manipulation.optimize.kernels import obstacle_forces, pair_forces
 
-    v, costs, clearances = obstacle_forces(centers, kin.sphere_radius, boxes, eps, cap_m)
+    v, costs, clearances = obstacle_forces(kin, poses, centers, boxes, eps, cap_m)
     if self_term is not None:
-        v_self, cost_self, apart = pair_forces(centers, self_term.pairs, self_term.epsilon_m,
-                                               cap_m)
+        v_self, cost_self, apart = pair_forces(kin, poses, centers, self_term.pairs,
+                                               self_term.epsilon_m, cap_m)
         v = v + self_term.weight * v_self
         costs = costs + self_term.weight * cost_self
         clearances = np.minimum(clearances, apart)
@@ -135,7 +136,7 @@ def compiled_obstacle_gradient(
     """:func:`obstacle_gradient` with the terms from the compiled kernels (``kernel: numba``)."""
     poses = kin.link_poses(q)
     centers = kin.sphere_centers(q, poses)
-    v, costs, clearances = _compiled_terms(kin, centers, boxes, eps, self_term, cap_m)
+    v, costs, clearances = _compiled_terms(kin, poses, centers, boxes, eps, self_term, cap_m)
     return _joint_gradient(kin, poses, centers, v), costs, clearances
 
 
@@ -200,7 +201,7 @@ def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet,
     poses = kin.link_poses(np.atleast_2d(q))  # once, for both distances
     centers = kin.sphere_centers(None, poses)
     if kernel == "numba":  # an ε of -inf: no pair pays, the clearances are exact
-        return float(_compiled_terms(kin, centers, boxes, -np.inf, None if self_term is None
+        return float(_compiled_terms(kin, poses, centers, boxes, -np.inf, None if self_term is None
                                      else SelfTerm(self_term.pairs, 0.0, -np.inf), None)[2].min())
     smallest = float(clearance(kin, q, boxes, poses, centers).min())
     if self_term is not None:

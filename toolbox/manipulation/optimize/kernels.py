@@ -3,9 +3,9 @@
 The numpy path (:func:`toolbox.manipulation.scene.broad_phase.near_obstacles`,
 :func:`toolbox.manipulation.scene.obstacles.signed_distance_gradient`,
 :func:`toolbox.manipulation.optimize.self_collision.self_forces`) is the reference; these
-kernels compute the same quantities in one compiled loop per term, densely (every sphere
-against every obstacle, every pair), with each shape's expressions written out in the order
-numpy evaluates them. Sums over pairs run in the reference's order, so the results agree with
+kernels compute the same quantities in one compiled loop per term, with the broad phase's
+bounding spheres (links', clusters') deciding which pairs are measured and each shape's
+expressions written out in the order numpy evaluates them. Sums over pairs run in the reference's order, so the results agree with
 it to rounding (tests/manipulation/optimize/test_kernels.py), not bit for bit: CHOMP with
 ``kernel: numba`` is its own configuration, with its own evaluation key.
 
@@ -19,6 +19,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from toolbox.manipulation.robot.kinematics import ArmKinematics
+from toolbox.manipulation.scene.broad_phase import arm_clusters, link_bounds, pair_table
 from toolbox.manipulation.scene.obstacles import ObstacleSet
 
 _NAN = np.nan
@@ -147,25 +149,79 @@ def _hinge(d, eps):
 
 
 @numba.njit(cache=True)
-def obstacle_term(centers, radius, kinds, obstacle_centers, rotations, sizes, planes, eps,
-                  cap):
+def _mark_near_spheres(near, b, link_centers, link_radius, link_start, link_members,
+                       cluster_centers, cluster_radius, cluster_slack, cluster_start,
+                       cluster_members, kinds, obstacle_centers, rotations, sizes, planes,
+                       within, exact):
+    """Mark in ``near`` (S, K) the sphere–obstacle pairs of configuration ``b`` the broad
+    phase measures (:func:`~toolbox.manipulation.scene.broad_phase.near_obstacles`)."""
+    n_k = kinds.shape[0]
+    none = np.empty(0)
+    near[:, :] = False
+    if exact:  # every cluster, against the smallest upper bound
+        n_g = cluster_radius.shape[0]
+        lower = np.empty((n_g, n_k))
+        upper = np.inf
+        for g in range(n_g):
+            for k in range(n_k):
+                d = _distance(cluster_centers[b, g], kinds[k], obstacle_centers[k], rotations[k],
+                              sizes[k], planes[k], none)
+                lower[g, k] = d - cluster_radius[g]
+                upper = _nan_min(upper, d + cluster_slack[g])
+        threshold = _nan_max(upper, within)
+        for g in range(n_g):
+            for k in range(n_k):
+                if lower[g, k] <= threshold:
+                    for m in range(cluster_start[g], cluster_start[g + 1]):
+                        near[cluster_members[m], k] = True
+        return
+    for link in range(link_radius.shape[0]):  # each link's bounding sphere first
+        for k in range(n_k):
+            d = _distance(link_centers[b, link], kinds[k], obstacle_centers[k], rotations[k],
+                          sizes[k], planes[k], none)
+            if not d - link_radius[link] < within:
+                continue
+            for e in range(link_start[link], link_start[link + 1]):
+                g = link_members[e]
+                d = _distance(cluster_centers[b, g], kinds[k], obstacle_centers[k],
+                              rotations[k], sizes[k], planes[k], none)
+                if d - cluster_radius[g] < within:
+                    for m in range(cluster_start[g], cluster_start[g + 1]):
+                        near[cluster_members[m], k] = True
+
+
+@numba.njit(cache=True)
+def obstacle_term(centers, radius, link_centers, link_radius, link_start, link_members,
+                  cluster_centers, cluster_radius, cluster_slack, cluster_start, cluster_members,
+                  kinds, obstacle_centers, rotations, sizes, planes, eps, cap):
     """The obstacle hinge term at sphere centres (B, S, 3) with radii (S,): the gradient at
     each sphere (B, S, 3), the cost (B,) and the smallest clearance (B,) (capped at ``cap``
-    when it is finite; NaN where a configuration's centres hold a NaN)."""
+    when it is finite; NaN where a configuration's centres hold a NaN). Only the pairs the
+    broad phase's bounding spheres (links' and clusters', centres (B, ·, 3)) cannot rule out
+    are measured, in the dense order."""
     n_b, n_s = centers.shape[0], centers.shape[1]
     n_k = kinds.shape[0]
+    exact = not cap < np.inf
+    within = eps if exact else cap
     v = np.zeros((n_b, n_s, 3))
     cost = np.zeros(n_b)
-    smallest = np.full(n_b, np.inf)
+    smallest = np.full(n_b, np.inf if exact else cap)
+    near = np.zeros((n_s, n_k), dtype=np.bool_)
     grad = np.empty(3)
     none = np.empty(0)
     for b in range(n_b):
+        _mark_near_spheres(near, b, link_centers, link_radius, link_start, link_members,
+                           cluster_centers, cluster_radius, cluster_slack, cluster_start,
+                           cluster_members, kinds, obstacle_centers, rotations, sizes, planes,
+                           within, exact)
         has_nan = False
         for s in range(n_s):
             p = centers[b, s]
             if p[0] != p[0] or p[1] != p[1] or p[2] != p[2]:
                 has_nan = True
             for k in range(n_k):
+                if not near[s, k]:
+                    continue
                 d = _distance(p, kinds[k], obstacle_centers[k], rotations[k], sizes[k],
                               planes[k], none) - radius[s]
                 smallest[b] = _nan_min(smallest[b], d)
@@ -178,27 +234,29 @@ def obstacle_term(centers, radius, kinds, obstacle_centers, rotations, sizes, pl
                     cost[b] += c
         if has_nan:
             smallest[b] = _NAN
-            if cap == np.inf:  # the exact broad phase's bounds are NaN: nothing is measured
-                cost[b] = 0.0
-                v[b] = 0.0
-        elif cap < np.inf:
-            smallest[b] = _nan_min(smallest[b], cap)
     return v, cost, smallest
 
 
 @numba.njit(cache=True)
-def pair_term(centers, base_centers, first, second, radius_sum, eps, cap):
+def pair_term(centers, base_centers, first, second, radius_sum, group_centers, group_first,
+              group_second, group_radius, group_slack, group_start, group_pairs, eps, cap):
     """The self-collision hinge term for sphere pairs (``first`` moving, ``second`` a moving
     sphere below S or a base sphere S + i at ``base_centers[i]``): the gradient at each moving
     sphere (B, S, 3), the cost (B,) and the smallest pair distance (B,) (capped at ``cap``
-    when it is finite; NaN where a configuration's centres hold a NaN). The forces on the
-    first spheres are summed before those on the second, as the reference sums them."""
+    when it is finite; NaN where a configuration's centres hold a NaN). Only the pairs whose
+    cluster pair (clusters' centres (B, G, 3), radii) the broad phase cannot rule out are
+    measured, in pair order; the forces on the first spheres are summed before those on the
+    second, as the reference sums them."""
     n_b, n_s = centers.shape[0], centers.shape[1]
-    n_p = first.shape[0]
+    n_p, n_q = first.shape[0], group_first.shape[0]
+    exact = not cap < np.inf
+    within = eps if exact else cap
     v = np.zeros((n_b, n_s, 3))
     cost = np.zeros(n_b)
-    smallest = np.full(n_b, np.inf)
+    smallest = np.full(n_b, np.inf if exact else cap)
     push = np.zeros((n_p, 3))
+    near = np.zeros(n_p, dtype=np.bool_)
+    lower = np.empty(n_q)
     diff = np.empty(3)
     for b in range(n_b):
         has_nan = False
@@ -206,10 +264,25 @@ def pair_term(centers, base_centers, first, second, radius_sum, eps, cap):
             for i in range(3):
                 if centers[b, s, i] != centers[b, s, i]:
                     has_nan = True
-        if has_nan and cap == np.inf:  # the exact broad phase's bounds are NaN: nothing is measured
-            smallest[b] = _NAN
-            continue
+        upper = np.inf
+        for q in range(n_q):
+            a, c = group_first[q], group_second[q]
+            x = group_centers[b, a, 0] - group_centers[b, c, 0]
+            y = group_centers[b, a, 1] - group_centers[b, c, 1]
+            z = group_centers[b, a, 2] - group_centers[b, c, 2]
+            length = np.sqrt(x * x + y * y + z * z)
+            lower[q] = length - (group_radius[a] + group_radius[c])
+            upper = _nan_min(upper, length + group_slack[q])
+        threshold = _nan_max(upper, within)
+        near[:] = False
+        for q in range(n_q):
+            if (lower[q] <= threshold) if exact else (lower[q] < within):
+                for m in range(group_start[q], group_start[q + 1]):
+                    near[group_pairs[m]] = True
         for p in range(n_p):
+            push[p, 0], push[p, 1], push[p, 2] = 0.0, 0.0, 0.0
+            if not near[p]:
+                continue
             a, c = first[p], second[p]
             for i in range(3):
                 other = centers[b, c, i] if c < n_s else base_centers[c - n_s, i]
@@ -217,7 +290,6 @@ def pair_term(centers, base_centers, first, second, radius_sum, eps, cap):
             length = np.sqrt(diff[0] * diff[0] + diff[1] * diff[1] + diff[2] * diff[2])
             d = length - radius_sum[p]
             smallest[b] = _nan_min(smallest[b], d)
-            push[p, 0], push[p, 1], push[p, 2] = 0.0, 0.0, 0.0
             if d < eps:
                 h, dc = _hinge(d, eps)
                 scale = length if length > 1e-12 else 1e-12
@@ -227,13 +299,11 @@ def pair_term(centers, base_centers, first, second, radius_sum, eps, cap):
                 cost[b] += h
         for p in range(n_p):
             c = second[p]
-            if c < n_s and (push[p, 0] != 0.0 or push[p, 1] != 0.0 or push[p, 2] != 0.0):
+            if near[p] and c < n_s:
                 for i in range(3):
                     v[b, c, i] -= push[p, i]
         if has_nan:
             smallest[b] = _NAN
-        elif cap < np.inf:
-            smallest[b] = _nan_min(smallest[b], cap)
     return v, cost, smallest
 
 
@@ -265,34 +335,69 @@ def packed_obstacles(obstacles: ObstacleSet) -> tuple[np.ndarray, ...]:
     return packed
 
 
-def obstacle_forces(centers: np.ndarray, radius: np.ndarray, obstacles: ObstacleSet,
-                    eps: float, cap_m: float | None = None
+def obstacle_forces(kin: ArmKinematics, link_poses: np.ndarray, centers: np.ndarray,
+                    obstacles: ObstacleSet, eps: float, cap_m: float | None = None
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`obstacle_term` for an :class:`ObstacleSet`: (gradient at each sphere (B, S, 3),
-    cost (B,), smallest clearance (B,); with ``cap_m`` the smaller of it and
-    ``max(eps, cap_m)``)."""
+    """:func:`obstacle_term` for the arm's spheres at ``centers`` (B, S, 3), its link poses
+    (B, n+1, 4, 4) there and an :class:`ObstacleSet`: (gradient at each sphere (B, S, 3), cost
+    (B,), smallest clearance (B,); with ``cap_m`` the smaller of it and ``max(eps, cap_m)``)."""
     cap = np.inf if cap_m is None else max(eps, cap_m)
     centers = np.ascontiguousarray(centers, dtype=float)
-    if not len(obstacles) or not centers.shape[1]:
-        n_b = len(centers)
+    n_b = len(centers)
+    if not len(obstacles) or not centers.shape[1] or not n_b:
         return np.zeros_like(centers), np.zeros(n_b), np.full(n_b, cap)
-    return obstacle_term(centers, np.asarray(radius, dtype=float), *packed_obstacles(obstacles),
-                         float(eps), float(cap))
+    clusters, bounds = arm_clusters(kin), link_bounds(kin)
+    return obstacle_term(
+        centers, np.asarray(kin.sphere_radius, dtype=float),
+        np.ascontiguousarray(bounds.world_centers(link_poses)), bounds.radius,
+        _ints(bounds.start), _ints(bounds.members),
+        np.ascontiguousarray(clusters.world_centers(link_poses)), clusters.radius,
+        clusters.slack, _ints(clusters.start), _ints(clusters.members),
+        *packed_obstacles(obstacles), float(eps), float(cap))
 
 
-def pair_forces(centers: np.ndarray, pairs, eps: float, cap_m: float | None = None
+def pair_forces(kin: ArmKinematics, link_poses: np.ndarray, centers: np.ndarray, pairs,
+                eps: float, cap_m: float | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`pair_term` for :class:`~toolbox.manipulation.optimize.self_collision.SelfCollisionPairs`
     (the answer of ``self_forces``)."""
     n_b = len(centers)
-    if not len(pairs):
+    if not len(pairs) or not n_b:
         return np.zeros_like(centers), np.zeros(n_b), np.full(n_b, np.inf)
     cap = np.inf if cap_m is None else max(eps, cap_m)
+    table = pair_table(kin, pairs)
     base = np.asarray(pairs.base_center_W, dtype=float).reshape(-1, 3)
-    return pair_term(np.ascontiguousarray(centers, dtype=float), base,
-                     np.asarray(pairs.first, dtype=np.int64),
-                     np.asarray(pairs.second, dtype=np.int64),
-                     np.asarray(pairs.radius_sum, dtype=float), float(eps), float(cap))
+    return pair_term(np.ascontiguousarray(centers, dtype=float), base, _ints(pairs.first),
+                     _ints(pairs.second), np.asarray(pairs.radius_sum, dtype=float),
+                     np.ascontiguousarray(table.clusters.world_centers(link_poses)),
+                     _ints(table.first), _ints(table.second), table.clusters.radius,
+                     table.slack, _ints(table.start), _ints(table.pairs), float(eps), float(cap))
 
 
-__all__ = ["obstacle_forces", "obstacle_term", "packed_obstacles", "pair_forces", "pair_term"]
+def _ints(values: np.ndarray) -> np.ndarray:
+    return np.asarray(values, dtype=np.int64)
+
+
+def single_cluster(points: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Broad-phase arrays that rule nothing out for one sphere at each of ``points`` (B, 3):
+    one link and one cluster around it, of a radius far beyond any scene (for
+    :func:`obstacle_term` on bare points)."""
+    at = np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 1, 3))
+    big, zero, start = np.array([1e9]), np.array([0.0]), np.array([0, 1], dtype=np.int64)
+    return at, at, big, start, start[:1], at, big, zero, start, start[:1]
+
+
+def warm_up() -> None:
+    """Compile the kernels (or load them from numba's cache) on a tiny problem."""
+    at, *arrays = single_cluster(np.zeros((1, 3)))
+    box = np.zeros((1, 3))
+    obstacle_term(at, np.zeros(1), *arrays, np.zeros(1, dtype=np.int64), box,
+                  np.eye(3)[None].copy(), box + 1.0, np.zeros((1, 1, 4)), 0.1, 0.2)
+    one = np.zeros(1, dtype=np.int64)
+    pair_term(np.zeros((1, 2, 3)), np.zeros((0, 3)), one, one + 1, np.ones(1),
+              np.zeros((1, 2, 3)), one, one + 1, np.ones(2), np.zeros(1),
+              np.array([0, 1], dtype=np.int64), one, 0.1, np.inf)
+
+
+__all__ = ["obstacle_forces", "obstacle_term", "packed_obstacles", "pair_forces", "pair_term",
+           "single_cluster", "warm_up"]

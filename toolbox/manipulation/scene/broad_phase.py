@@ -233,6 +233,15 @@ def _pair_table(kin: ArmKinematics, pairs) -> _PairTable:
                       np.concatenate([[0], np.cumsum(counts)]).astype(int), order)
 
 
+def pair_table(kin: ArmKinematics, pairs) -> _PairTable:
+    """The ``pairs`` grouped by cluster pair, for ``kin``'s spheres (kept on ``pairs``)."""
+    table = pairs.__dict__.get("_broad_phase_table")
+    if table is None or table.kin is not kin:  # built for this arm's spheres
+        table = _pair_table(kin, pairs)
+        object.__setattr__(pairs, "_broad_phase_table", table)
+    return table
+
+
 def near_pairs(kin: ArmKinematics, pairs, link_poses: np.ndarray, centers: np.ndarray,
                within: float, exact_minimum: bool = True
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -248,10 +257,7 @@ def near_pairs(kin: ArmKinematics, pairs, link_poses: np.ndarray, centers: np.nd
         empty = np.zeros(0, dtype=int)
         return (empty, empty, np.zeros((0, 3)), np.zeros(0), np.zeros(0),
                 np.full(n_b, np.inf if exact_minimum else within))
-    table = pairs.__dict__.get("_broad_phase_table")
-    if table is None or table.kin is not kin:  # built for this arm's spheres
-        table = _pair_table(kin, pairs)
-        object.__setattr__(pairs, "_broad_phase_table", table)
+    table = pair_table(kin, pairs)
     world = table.clusters.world_centers(link_poses)  # (B, G, 3)
     between = world[:, table.first] - world[:, table.second]
     length_c = np.sqrt(np.einsum("bqi,bqi->bq", between, between))
@@ -273,4 +279,4 @@ def near_pairs(kin: ArmKinematics, pairs, link_poses: np.ndarray, centers: np.nd
 
 
 __all__ = ["CLUSTER_SIZE", "Clusters", "arm_clusters", "link_bounds", "make_clusters",
-           "near_obstacles", "near_pairs", "with_base_centers"]
+           "near_obstacles", "near_pairs", "pair_table", "with_base_centers"]
