@@ -18,8 +18,9 @@ certifies and post-processes every result, and prints:
 
     python benchmarks/seed_evaluation.py --scenes 24 --trajopt-scenes 6 --workers 2
 
-``--kernel both`` runs CHOMP with its numpy and its compiled (numba) obstacle terms in
-alternation (``--rounds`` times each, on the same scenes) and prints both seeds/s, e.g.
+``--kernel both`` runs CHOMP with its numpy and its compiled (numba) hot path in alternation
+(``--rounds`` times each, on the same scenes and seeds) and prints both seeds/s, both CHOMP
+times per seed and how many seed outcomes differ between the kernels, e.g.
 
     python benchmarks/seed_evaluation.py --scenario scenarios/mbm_panda_data_library_approach.yaml \
         --scenes 4 --trajopt-scenes 0 --workers 2 --kernel both --rounds 2
@@ -219,6 +220,7 @@ def run(optimizer: dict, n_scenes: int, workers: int, base: dict, entropy: int,
         "median_query_latency_n3_ms": float(np.median(latency) * 1e3),
         "query_failures_n3": float(np.mean(~success[:, order].any(axis=1))),
         "success_rate": float(success.mean()),
+        "per_seed": {"success": success.tolist(), "cost": cost.tolist()},  # scene × action
         **_dataset_figures(success, cost),
         "families": {
             f: {"scenes": len(ix), **_dataset_figures(success[ix], cost[ix])}
@@ -264,6 +266,26 @@ def _print(result: dict) -> None:
               f"some seed {f['some_seed_succeeds']:.2f}  best seed {f['best_single_seed_success']:.2f}"
               f"  best share {f['most_frequent_best_share']:.2f}  library {f['library_success']:.2f}"
               f"  top seeds {f['top_seeds_by_success']} best {f['top_seeds_by_best']}")
+
+
+def _compare_kernels(results: list[dict], workers: int) -> None:
+    """Both kernels' seeds/s and CHOMP time per seed side by side, and how many seed outcomes
+    (certified success) of each numba run differ from the first numpy run's, same scenes."""
+    by_kernel = {k: [r for r in results if r["settings"]["kernel"] == k] for k in ("numpy", "numba")}
+    for kernel, runs in by_kernel.items():
+        rates = ", ".join(f"{r['seeds_per_s']:.1f}" for r in runs)
+        optimize = ", ".join(f"{r['mean_seed_phase_ms']['optimize']:.1f}" for r in runs)
+        print(f"CHOMP kernel {kernel}: seeds/s {rates}; optimize ms per seed {optimize} "
+              f"({workers} workers)")
+    reference = by_kernel["numpy"][0]["per_seed"]
+    success, cost = np.array(reference["success"]), np.array(reference["cost"])
+    for r in by_kernel["numba"]:
+        other, other_cost = np.array(r["per_seed"]["success"]), np.array(r["per_seed"]["cost"])
+        both = success & other
+        rel = np.abs(other_cost[both] - cost[both]) / np.maximum(np.abs(cost[both]), 1e-12)
+        print(f"numba vs numpy: {int((other != success).sum())} of {success.size} seed outcomes "
+              f"differ; cost where both succeed: {int((rel > 0).sum())} differ, largest "
+              f"relative difference {rel.max() if rel.size else 0.0:.2g}")
 
 
 def _warm_kernels() -> None:
@@ -327,10 +349,7 @@ def main() -> None:
         _print(result)
         results.append(result)
     if len(kernels) > 1 and args.scenes > 0:
-        for kernel in ("numpy", "numba"):
-            rates = [r["seeds_per_s"] for r in results if r["settings"].get("kernel") == kernel]
-            print(f"CHOMP kernel {kernel}: seeds/s {', '.join(f'{x:.1f}' for x in rates)} "
-                  f"({args.workers} workers)")
+        _compare_kernels([r for r in results if r["optimizer"] == "chomp"], args.workers)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)

@@ -1,12 +1,13 @@
 """The manipulation configuration as its evaluations depend on it (the evaluation key).
 
-The key is the configuration's dump with four rules that keep it about content, not place or
-history: files by their content (a seed library by its sha256, a fixed mesh by its bytes, a
-scene file by the obstacles Drake reads from it, a problem folder of one's own by its files'
-bytes), fields added after evaluations were first stored left out at their neutral value
-(:data:`NEUTRAL_VALUES`), and such a field left out too while the switch it belongs to is
-off (:data:`INERT_WHILE`), whatever its value. Plain data and file reads; Drake only parses
-scene files.
+The key is the configuration's dump with five rules that keep it about content, not place,
+history or means: files by their content (a seed library by its sha256, a fixed mesh by its
+bytes, a scene file by the obstacles Drake reads from it, a problem folder of one's own by its
+files' bytes), fields added after evaluations were first stored left out at their neutral
+value (:data:`NEUTRAL_VALUES`), such a field left out too while the switch it belongs to is
+off (:data:`INERT_WHILE`), whatever its value, and fields that choose only how the same
+numbers are computed left out at every value (:data:`MEANS_ONLY`). Plain data and file reads;
+Drake only parses scene files.
 """
 
 from __future__ import annotations
@@ -32,8 +33,14 @@ NEUTRAL_VALUES: dict[tuple[str, ...], Any] = {
     ("optimizer", "early_stop_ends"): False,
     ("optimizer", "stall_iterations"): 0,
     ("optimizer", "stall_improvement"): 0.01,
-    ("optimizer", "kernel"): "numpy",
 }
+
+#: Fields that choose how an evaluation's numbers are computed, not which: left out of the key
+#: whatever their value, so stored evaluations and saved models serve every value. CHOMP's
+#: ``kernel``: the compiled loops measure the numpy path's pairs in its order and agree with it
+#: to rounding (tests/manipulation/optimize/test_kernels.py); ``benchmarks/seed_evaluation.py
+#: --kernel both`` counts the outcomes that differ.
+MEANS_ONLY: tuple[tuple[str, ...], ...] = (("optimizer", "kernel"),)
 
 #: Fields of :data:`NEUTRAL_VALUES` that change nothing while another field (their switch)
 #: has the value given here: CHOMP's stall threshold while the stall test is off, the ends'
@@ -102,7 +109,8 @@ def _scene_files_by_content(scenes: dict) -> None:
 def config_for_key(manipulation) -> dict:
     """The configuration as evaluations depend on it: a library file by its content (the
     sha256 beside it), not by where it lies, so a moved checkout reuses its evaluations;
-    the fields of :data:`NEUTRAL_VALUES` left out at their neutral value."""
+    the fields of :data:`NEUTRAL_VALUES` left out at their neutral value, those of
+    :data:`MEANS_ONLY` at every value."""
     config = manipulation.model_dump(mode="json")
     if config["seeds"]["library_file"] is not None:
         config["seeds"]["library_file"] = "sha256"
@@ -114,6 +122,8 @@ def config_for_key(manipulation) -> dict:
             from toolbox.safe_files import read_bytes
 
             entry["file"] = _digest([read_bytes(entry["file"], MAX_MESH_BYTES, "mesh file")])
+    for *parents, leaf in MEANS_ONLY:
+        _section(config, parents).pop(leaf, None)  # absent for another optimizer kind
     for path, (switch, off) in INERT_WHILE.items():
         *parents, leaf = path
         section = _section(config, parents)
@@ -131,4 +141,4 @@ def config_for_key(manipulation) -> dict:
     return config
 
 
-__all__ = ["INERT_WHILE", "NEUTRAL_VALUES", "config_for_key"]
+__all__ = ["INERT_WHILE", "MEANS_ONLY", "NEUTRAL_VALUES", "config_for_key"]

@@ -9,16 +9,16 @@ import pytest
 
 pytest.importorskip("numba")
 
-from tests.manipulation.scene.test_broad_phase import _configurations, _scenes  # noqa: E402
-from toolbox.manipulation.optimize import chomp, kernels  # noqa: E402
-from toolbox.manipulation.optimize.config import ChompConfig  # noqa: E402
-from toolbox.manipulation.optimize.self_collision import (  # noqa: E402
+from tests.manipulation.scene.test_broad_phase import _configurations, _scenes
+from toolbox.manipulation.optimize import chomp, kernels
+from toolbox.manipulation.optimize.config import ChompConfig
+from toolbox.manipulation.optimize.self_collision import (
     self_collision_pairs,
     self_forces,
 )
-from toolbox.manipulation.robot.plant import DEFAULT_ROBOT  # noqa: E402
-from toolbox.manipulation.scene.broad_phase import near_obstacles  # noqa: E402
-from toolbox.manipulation.scene.obstacles import (  # noqa: E402
+from toolbox.manipulation.robot.plant import DEFAULT_ROBOT
+from toolbox.manipulation.scene.broad_phase import near_obstacles
+from toolbox.manipulation.scene.obstacles import (
     Box,
     Cylinder,
     ObstacleSet,
@@ -26,7 +26,7 @@ from toolbox.manipulation.scene.obstacles import (  # noqa: E402
     pair_signed_distance,
     signed_distance_gradient,
 )
-from toolbox.manipulation.seeds.library import straight_line  # noqa: E402
+from toolbox.manipulation.seeds.library import straight_line
 
 RTOL, ATOL = 1e-10, 1e-13
 _TILT = tuple(float(v) for v in np.array([0.9, 0.1, 0.3, 0.2]) / np.linalg.norm([0.9, 0.1, 0.3, 0.2]))
@@ -106,7 +106,8 @@ def test_the_obstacle_term_on_the_arm_is_the_references(kin, scene):
     v_ref = np.zeros_like(centers)
     np.add.at(v_ref, (b[active], s[active]), g)
     v, c, smallest = kernels.obstacle_forces(kin, poses, centers, obstacles, 0.06)
-    assert np.isnan(smallest[7]) and np.isnan(exact[7])  # its first links still pay
+    assert np.isnan(smallest[7]) and np.isnan(exact[7])
+    assert c[7] == 0.0 and not v[7].any()  # its bounds are NaN: nothing is measured there
     _close(smallest, exact)
     _close(c, np.bincount(b[active], cost, minlength=len(q)))
     _close(v, v_ref)
@@ -120,7 +121,8 @@ def test_the_obstacle_term_on_the_arm_is_the_references(kin, scene):
     v_ref = np.zeros_like(centers)
     np.add.at(v_ref, (b[active], s[active]), g)
     _close(c, np.bincount(b[active], cost, minlength=len(q)))
-    _close(v, v_ref)  # the NaN configuration's finite spheres pay here
+    _close(v, v_ref)
+    assert c[7] > 0.0  # capped, the NaN configuration's finite spheres pay
 
 
 def test_the_self_collision_term_is_the_references(kin, pairs):

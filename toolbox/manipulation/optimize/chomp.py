@@ -17,8 +17,10 @@ o, ``(z × (p − o))·v = z·(p × v) − z·(o × v)``, summed over the sphere
 
 Distances are measured only for the sphere pairs a broad phase cannot rule out
 (:mod:`toolbox.manipulation.scene.broad_phase`); every value is the dense computation's. With
-``kernel: numba`` the obstacle and self-collision terms and the clearances come from the
-compiled loops of :mod:`toolbox.manipulation.optimize.kernels` instead (equal to rounding).
+``kernel: numba`` the link poses, the sphere centres, the obstacle and self-collision terms,
+the clearances and the chain rule come from the compiled loops of
+:mod:`toolbox.manipulation.optimize.kernels` and
+:mod:`toolbox.manipulation.optimize.chain_kernels` instead (equal to rounding).
 
 CHOMP stops on its iteration budget, once clear (``early_stop``; with ``early_stop_ends`` the
 clearance asked for is at most what the fixed ends allow) or, with ``stall_iterations``, once
@@ -133,11 +135,14 @@ def compiled_obstacle_gradient(
     kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet, eps: float,
     self_term: SelfTerm | None = None, cap_m: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`obstacle_gradient` with the terms from the compiled kernels (``kernel: numba``)."""
-    poses = kin.link_poses(q)
-    centers = kin.sphere_centers(q, poses)
+    """:func:`obstacle_gradient` from the compiled kernels (``kernel: numba``): the link poses,
+    the sphere centres, the obstacle and self-collision terms and the chain rule."""
+    from toolbox.manipulation.optimize import chain_kernels
+
+    poses = chain_kernels.link_poses(kin, q)
+    centers = chain_kernels.sphere_centers(kin, poses)
     v, costs, clearances = _compiled_terms(kin, poses, centers, boxes, eps, self_term, cap_m)
-    return _joint_gradient(kin, poses, centers, v), costs, clearances
+    return chain_kernels.joint_gradient(kin, poses, centers, v), costs, clearances
 
 
 def _gradient(kernel: str):
@@ -198,11 +203,15 @@ def min_clearance(kin: ArmKinematics, q: np.ndarray, boxes: ObstacleSet,
                   self_term: SelfTerm | None = None, kernel: str = "numpy") -> float:
     """Smallest sphere-to-box clearance over all configurations ``q`` (with ``self_term``,
     the smallest pair distance too)."""
-    poses = kin.link_poses(np.atleast_2d(q))  # once, for both distances
-    centers = kin.sphere_centers(None, poses)
     if kernel == "numba":  # an ε of -inf: no pair pays, the clearances are exact
+        from toolbox.manipulation.optimize import chain_kernels
+
+        poses = chain_kernels.link_poses(kin, q)
+        centers = chain_kernels.sphere_centers(kin, poses)
         return float(_compiled_terms(kin, poses, centers, boxes, -np.inf, None if self_term is None
                                      else SelfTerm(self_term.pairs, 0.0, -np.inf), None)[2].min())
+    poses = kin.link_poses(np.atleast_2d(q))  # once, for both distances
+    centers = kin.sphere_centers(None, poses)
     smallest = float(clearance(kin, q, boxes, poses, centers).min())
     if self_term is not None:
         smallest = min(smallest, float(pair_clearance(kin, self_term.pairs, poses, centers).min()))

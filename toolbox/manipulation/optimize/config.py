@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 from typing import Annotated, Literal
 
 from pydantic import Field, field_validator, model_validator
@@ -101,16 +101,21 @@ class ChompConfig(StrictModel):
     stall_improvement: float = Field(default=0.01, gt=0.0, lt=1.0)
     """The relative fall of the obstacle cost that counts as progress for ``stall_iterations``."""
     kernel: Literal["numpy", "numba"] = "numpy"
-    """How the obstacle and self-collision terms are computed: ``numpy`` (the reference, through
-    the broad phase) or ``numba`` (compiled loops, :mod:`toolbox.manipulation.optimize.kernels`;
-    equal to rounding, not bit for bit, so a scenario that sets it has its own evaluations).
-    ``numba`` needs the numba package installed."""
+    """How CHOMP's hot path is computed: ``numpy`` (the reference) or ``numba`` (compiled loops
+    for the link poses, sphere centres, obstacle and self-collision terms and the chain rule,
+    :mod:`toolbox.manipulation.optimize.kernels`, :mod:`toolbox.manipulation.optimize.chain_kernels`;
+    the same pairs measured in the same order, equal to rounding). Not in the evaluation key:
+    stored evaluations and saved models serve either. ``numba`` needs numba to import."""
 
     @field_validator("kernel")
     @classmethod
     def _kernel_installed(cls, kernel: str) -> str:
-        if kernel == "numba" and importlib.util.find_spec("numba") is None:
-            raise ValueError("numba is not installed (pip install numba), or use kernel: numpy")
+        if kernel == "numba":
+            try:
+                importlib.import_module("numba")
+            except ImportError as exc:  # not installed, or built for another numpy
+                raise ValueError(f"numba cannot be imported ({type(exc).__name__}: {exc}); "
+                                 "install it (pip install numba) or use kernel: numpy") from None
         return kernel
 
 

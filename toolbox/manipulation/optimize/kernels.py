@@ -5,20 +5,22 @@ The numpy path (:func:`toolbox.manipulation.scene.broad_phase.near_obstacles`,
 :func:`toolbox.manipulation.optimize.self_collision.self_forces`) is the reference; these
 kernels compute the same quantities in one compiled loop per term, with the broad phase's
 bounding spheres (links', clusters') deciding which pairs are measured and each shape's
-expressions written out in the order numpy evaluates them. Sums over pairs run in the reference's order, so the results agree with
-it to rounding (tests/manipulation/optimize/test_kernels.py), not bit for bit: CHOMP with
-``kernel: numba`` is its own configuration, with its own evaluation key.
+expressions written out in the order numpy evaluates them. Sums over pairs run in the
+reference's order, so the results agree with it to rounding
+(tests/manipulation/optimize/test_kernels.py), not necessarily bit for bit.
 
 A configuration whose sphere centres hold a NaN gets a NaN clearance, as in the reference; its
 finite spheres take their forces when the clearance is capped, none when it is exact (the
-reference's broad phase then has NaN bounds and measures nothing there). Compiled with ``cache=True`` and without fastmath.
+broad phase's bounds are then NaN and nothing is measured there). Compiled without fastmath
+(:mod:`toolbox.manipulation.optimize.jit`).
 """
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from toolbox.manipulation.optimize import chain_kernels
+from toolbox.manipulation.optimize.jit import compiled
 from toolbox.manipulation.robot.kinematics import ArmKinematics
 from toolbox.manipulation.scene.broad_phase import arm_clusters, link_bounds, pair_table
 from toolbox.manipulation.scene.obstacles import ObstacleSet
@@ -26,28 +28,28 @@ from toolbox.manipulation.scene.obstacles import ObstacleSet
 _NAN = np.nan
 
 
-@numba.njit(cache=True)
+@compiled
 def _nan_max(a, b):
     """np.maximum: NaN when either is NaN."""
-    if a != a or b != b:
+    if np.isnan(a) or np.isnan(b):
         return _NAN
-    return a if a >= b else b
+    return max(a, b)
 
 
-@numba.njit(cache=True)
+@compiled
 def _nan_min(a, b):
     """np.minimum: NaN when either is NaN."""
-    if a != a or b != b:
+    if np.isnan(a) or np.isnan(b):
         return _NAN
-    return a if a <= b else b
+    return min(a, b)
 
 
-@numba.njit(cache=True)
+@compiled
 def _sign(v):
     return 1.0 if v >= 0.0 else -1.0
 
 
-@numba.njit(cache=True)
+@compiled
 def _distance(p, kind, center, rot, size, planes, grad):
     """Signed distance of point ``p`` to one obstacle; with ``grad`` of length 3 its gradient
     is written there (``grad`` of length 0: the distance only)."""
@@ -94,9 +96,9 @@ def _distance(p, kind, center, rot, size, planes, grad):
         best, d = 0, -np.inf
         for m in range(planes.shape[0]):
             face = planes[m, 0] * lx + planes[m, 1] * ly + planes[m, 2] * lz + planes[m, 3]
-            if face > d or face != face:
+            if face > d or np.isnan(face):
                 best, d = m, face
-                if face != face:
+                if np.isnan(face):
                     break
         if want:
             for i in range(3):
@@ -138,7 +140,7 @@ def _distance(p, kind, center, rot, size, planes, grad):
     return d
 
 
-@numba.njit(cache=True)
+@compiled
 def _hinge(d, eps):
     """CHOMP's ε-smoothed cost and its derivative (chomp._hinge, one value)."""
     if d < 0.0:
@@ -148,7 +150,7 @@ def _hinge(d, eps):
     return 0.0, 0.0
 
 
-@numba.njit(cache=True)
+@compiled
 def _mark_near_spheres(near, b, link_centers, link_radius, link_start, link_members,
                        cluster_centers, cluster_radius, cluster_slack, cluster_start,
                        cluster_members, kinds, obstacle_centers, rotations, sizes, planes,
@@ -190,7 +192,7 @@ def _mark_near_spheres(near, b, link_centers, link_radius, link_start, link_memb
                         near[cluster_members[m], k] = True
 
 
-@numba.njit(cache=True)
+@compiled
 def obstacle_term(centers, radius, link_centers, link_radius, link_start, link_members,
                   cluster_centers, cluster_radius, cluster_slack, cluster_start, cluster_members,
                   kinds, obstacle_centers, rotations, sizes, planes, eps, cap):
@@ -217,7 +219,7 @@ def obstacle_term(centers, radius, link_centers, link_radius, link_start, link_m
         has_nan = False
         for s in range(n_s):
             p = centers[b, s]
-            if p[0] != p[0] or p[1] != p[1] or p[2] != p[2]:
+            if np.isnan(p[0]) or np.isnan(p[1]) or np.isnan(p[2]):
                 has_nan = True
             for k in range(n_k):
                 if not near[s, k]:
@@ -237,7 +239,7 @@ def obstacle_term(centers, radius, link_centers, link_radius, link_start, link_m
     return v, cost, smallest
 
 
-@numba.njit(cache=True)
+@compiled
 def pair_term(centers, base_centers, first, second, radius_sum, group_centers, group_first,
               group_second, group_radius, group_slack, group_start, group_pairs, eps, cap):
     """The self-collision hinge term for sphere pairs (``first`` moving, ``second`` a moving
@@ -262,7 +264,7 @@ def pair_term(centers, base_centers, first, second, radius_sum, group_centers, g
         has_nan = False
         for s in range(n_s):
             for i in range(3):
-                if centers[b, s, i] != centers[b, s, i]:
+                if np.isnan(centers[b, s, i]):
                     has_nan = True
         upper = np.inf
         for q in range(n_q):
@@ -292,7 +294,7 @@ def pair_term(centers, base_centers, first, second, radius_sum, group_centers, g
             smallest[b] = _nan_min(smallest[b], d)
             if d < eps:
                 h, dc = _hinge(d, eps)
-                scale = length if length > 1e-12 else 1e-12
+                scale = max(1e-12, length)
                 for i in range(3):
                     push[p, i] = diff[i] / scale * dc
                     v[b, a, i] += push[p, i]
@@ -349,9 +351,9 @@ def obstacle_forces(kin: ArmKinematics, link_poses: np.ndarray, centers: np.ndar
     clusters, bounds = arm_clusters(kin), link_bounds(kin)
     return obstacle_term(
         centers, np.asarray(kin.sphere_radius, dtype=float),
-        np.ascontiguousarray(bounds.world_centers(link_poses)), bounds.radius,
+        chain_kernels.points(link_poses, bounds.link, bounds.center_L), bounds.radius,
         _ints(bounds.start), _ints(bounds.members),
-        np.ascontiguousarray(clusters.world_centers(link_poses)), clusters.radius,
+        chain_kernels.points(link_poses, clusters.link, clusters.center_L), clusters.radius,
         clusters.slack, _ints(clusters.start), _ints(clusters.members),
         *packed_obstacles(obstacles), float(eps), float(cap))
 
@@ -369,7 +371,8 @@ def pair_forces(kin: ArmKinematics, link_poses: np.ndarray, centers: np.ndarray,
     base = np.asarray(pairs.base_center_W, dtype=float).reshape(-1, 3)
     return pair_term(np.ascontiguousarray(centers, dtype=float), base, _ints(pairs.first),
                      _ints(pairs.second), np.asarray(pairs.radius_sum, dtype=float),
-                     np.ascontiguousarray(table.clusters.world_centers(link_poses)),
+                     chain_kernels.points(link_poses, table.clusters.link,
+                                          table.clusters.center_L),
                      _ints(table.first), _ints(table.second), table.clusters.radius,
                      table.slack, _ints(table.start), _ints(table.pairs), float(eps), float(cap))
 
@@ -388,7 +391,9 @@ def single_cluster(points: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 def warm_up() -> None:
-    """Compile the kernels (or load them from numba's cache) on a tiny problem."""
+    """Compile the kernels, the chain's too (or load them from numba's cache), on a tiny
+    problem."""
+    chain_kernels.warm_up()
     at, *arrays = single_cluster(np.zeros((1, 3)))
     box = np.zeros((1, 3))
     obstacle_term(at, np.zeros(1), *arrays, np.zeros(1, dtype=np.int64), box,
