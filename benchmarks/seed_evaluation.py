@@ -315,7 +315,7 @@ def main() -> None:
                         help="re-check every success on a fresh plant and checker (zero "
                              "padding) sampling each edge at STEP_RAD, e.g. 0.005; 0 skips it")
     parser.add_argument("--kernel", choices=("numpy", "numba", "both"), default=None,
-                        help="CHOMP's obstacle terms: numpy, numba (compiled) or both in "
+                        help="CHOMP's hot path: numpy, numba (compiled) or both in "
                              "alternation; default: the scenario's (numpy)")
     parser.add_argument("--rounds", type=int, default=1,
                         help="with --kernel both: runs of each kernel, alternating")

@@ -50,16 +50,18 @@ def _sign(v):
 
 
 @compiled
-def _distance(p, kind, center, rot, size, planes, grad):
-    """Signed distance of point ``p`` to one obstacle; with ``grad`` of length 3 its gradient
-    is written there (``grad`` of length 0: the distance only)."""
-    rx, ry, rz = p[0] - center[0], p[1] - center[1], p[2] - center[2]
+def _distance(x, y, z, k, kinds, centers, rotations, sizes, planes, grad):
+    """Signed distance of the point ``(x, y, z)`` to obstacle ``k`` of the packed arrays; with
+    ``grad`` of length 3 its gradient is written there (``grad`` of length 0: the distance
+    only). Indexed element by element: views of the arrays cost more than the distance."""
+    kind = kinds[k]
+    rx, ry, rz = x - centers[k, 0], y - centers[k, 1], z - centers[k, 2]
     want = grad.shape[0] == 3
     if kind == 0:  # a box turned about z: _yaw_box_parts / _yaw_box_gradient
-        cos, sin = rot[0, 0], rot[1, 0]
+        cos, sin = rotations[k, 0, 0], rotations[k, 1, 0]
         lx = cos * rx + sin * ry
         ly = cos * ry - sin * rx
-        qx, qy, qz = abs(lx) - size[0], abs(ly) - size[1], abs(rz) - size[2]
+        qx, qy, qz = abs(lx) - sizes[k, 0], abs(ly) - sizes[k, 1], abs(rz) - sizes[k, 2]
         px, py, pz = _nan_max(qx, 0.0), _nan_max(qy, 0.0), _nan_max(qz, 0.0)
         outside = np.sqrt(px * px + py * py + pz * pz)
         q_max = _nan_max(_nan_max(qx, qy), qz)
@@ -88,32 +90,32 @@ def _distance(p, kind, center, rot, size, planes, grad):
             grad[0] = 1.0 if at_centre else rx * inv
             grad[1] = ry * inv
             grad[2] = rz * inv
-        return norm - size[0]
-    lx = rx * rot[0, 0] + ry * rot[1, 0] + rz * rot[2, 0]  # R_WL^T r
-    ly = rx * rot[0, 1] + ry * rot[1, 1] + rz * rot[2, 1]
-    lz = rx * rot[0, 2] + ry * rot[1, 2] + rz * rot[2, 2]
+        return norm - sizes[k, 0]
+    lx = rx * rotations[k, 0, 0] + ry * rotations[k, 1, 0] + rz * rotations[k, 2, 0]  # R_WL^T r
+    ly = rx * rotations[k, 0, 1] + ry * rotations[k, 1, 1] + rz * rotations[k, 2, 1]
+    lz = rx * rotations[k, 0, 2] + ry * rotations[k, 1, 2] + rz * rotations[k, 2, 2]
     if kind == 4:  # a convex hull: its largest face distance
         best, d = 0, -np.inf
-        for m in range(planes.shape[0]):
-            face = planes[m, 0] * lx + planes[m, 1] * ly + planes[m, 2] * lz + planes[m, 3]
+        for m in range(planes.shape[1]):
+            face = planes[k, m, 0] * lx + planes[k, m, 1] * ly + planes[k, m, 2] * lz + planes[k, m, 3]
             if face > d or np.isnan(face):
                 best, d = m, face
                 if np.isnan(face):
                     break
         if want:
             for i in range(3):
-                grad[i] = rot[i, 0] * planes[best, 0] + rot[i, 1] * planes[best, 1] \
-                    + rot[i, 2] * planes[best, 2]
+                grad[i] = rotations[k, i, 0] * planes[k, best, 0] + rotations[k, i, 1] * planes[k, best, 1] \
+                    + rotations[k, i, 2] * planes[k, best, 2]
         return d
     radial = 0.0
     if kind == 1:  # a box
-        q0, q1, q2 = abs(lx) - size[0], abs(ly) - size[1], abs(lz) - size[2]
+        q0, q1, q2 = abs(lx) - sizes[k, 0], abs(ly) - sizes[k, 1], abs(lz) - sizes[k, 2]
         p0, p1, p2 = _nan_max(q0, 0.0), _nan_max(q1, 0.0), _nan_max(q2, 0.0)
         outside = np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
         q_max = _nan_max(_nan_max(q0, q1), q2)
     else:  # a cylinder
         radial = np.sqrt(lx * lx + ly * ly)
-        q0, q1, q2 = radial - size[0], abs(lz) - size[1], -np.inf
+        q0, q1, q2 = radial - sizes[k, 0], abs(lz) - sizes[k, 1], -np.inf
         p0, p1, p2 = _nan_max(q0, 0.0), _nan_max(q1, 0.0), 0.0
         outside = np.sqrt(p0 * p0 + p1 * p1)
         q_max = _nan_max(q0, q1)
@@ -136,7 +138,7 @@ def _distance(p, kind, center, rot, size, planes, grad):
             gy = g0 * ly * safe
             gz = g1 * _sign(lz)
         for i in range(3):
-            grad[i] = rot[i, 0] * gx + rot[i, 1] * gy + rot[i, 2] * gz
+            grad[i] = rotations[k, i, 0] * gx + rotations[k, i, 1] * gy + rotations[k, i, 2] * gz
     return d
 
 
@@ -154,20 +156,20 @@ def _hinge(d, eps):
 def _mark_near_spheres(near, b, link_centers, link_radius, link_start, link_members,
                        cluster_centers, cluster_radius, cluster_slack, cluster_start,
                        cluster_members, kinds, obstacle_centers, rotations, sizes, planes,
-                       within, exact):
+                       within, exact, lower, none):
     """Mark in ``near`` (S, K) the sphere–obstacle pairs of configuration ``b`` the broad
-    phase measures (:func:`~toolbox.manipulation.scene.broad_phase.near_obstacles`)."""
+    phase measures (:func:`~toolbox.manipulation.scene.broad_phase.near_obstacles`); ``lower``
+    (G, K) is room for the clusters' lower bounds, ``none`` an empty array."""
     n_k = kinds.shape[0]
-    none = np.empty(0)
     near[:, :] = False
     if exact:  # every cluster, against the smallest upper bound
         n_g = cluster_radius.shape[0]
-        lower = np.empty((n_g, n_k))
         upper = np.inf
         for g in range(n_g):
             for k in range(n_k):
-                d = _distance(cluster_centers[b, g], kinds[k], obstacle_centers[k], rotations[k],
-                              sizes[k], planes[k], none)
+                d = _distance(cluster_centers[b, g, 0], cluster_centers[b, g, 1],
+                              cluster_centers[b, g, 2], k, kinds, obstacle_centers, rotations,
+                              sizes, planes, none)
                 lower[g, k] = d - cluster_radius[g]
                 upper = _nan_min(upper, d + cluster_slack[g])
         threshold = _nan_max(upper, within)
@@ -179,14 +181,16 @@ def _mark_near_spheres(near, b, link_centers, link_radius, link_start, link_memb
         return
     for link in range(link_radius.shape[0]):  # each link's bounding sphere first
         for k in range(n_k):
-            d = _distance(link_centers[b, link], kinds[k], obstacle_centers[k], rotations[k],
-                          sizes[k], planes[k], none)
+            d = _distance(link_centers[b, link, 0], link_centers[b, link, 1],
+                          link_centers[b, link, 2], k, kinds, obstacle_centers, rotations, sizes,
+                          planes, none)
             if not d - link_radius[link] < within:
                 continue
             for e in range(link_start[link], link_start[link + 1]):
                 g = link_members[e]
-                d = _distance(cluster_centers[b, g], kinds[k], obstacle_centers[k],
-                              rotations[k], sizes[k], planes[k], none)
+                d = _distance(cluster_centers[b, g, 0], cluster_centers[b, g, 1],
+                              cluster_centers[b, g, 2], k, kinds, obstacle_centers, rotations,
+                              sizes, planes, none)
                 if d - cluster_radius[g] < within:
                     for m in range(cluster_start[g], cluster_start[g + 1]):
                         near[cluster_members[m], k] = True
@@ -209,28 +213,25 @@ def obstacle_term(centers, radius, link_centers, link_radius, link_start, link_m
     cost = np.zeros(n_b)
     smallest = np.full(n_b, np.inf if exact else cap)
     near = np.zeros((n_s, n_k), dtype=np.bool_)
-    grad = np.empty(3)
-    none = np.empty(0)
+    grad, none, lower = np.empty(3), np.empty(0), np.empty((cluster_radius.shape[0], n_k))
     for b in range(n_b):
         _mark_near_spheres(near, b, link_centers, link_radius, link_start, link_members,
                            cluster_centers, cluster_radius, cluster_slack, cluster_start,
                            cluster_members, kinds, obstacle_centers, rotations, sizes, planes,
-                           within, exact)
+                           within, exact, lower, none)
         has_nan = False
         for s in range(n_s):
-            p = centers[b, s]
-            if np.isnan(p[0]) or np.isnan(p[1]) or np.isnan(p[2]):
+            x, y, z = centers[b, s, 0], centers[b, s, 1], centers[b, s, 2]
+            if np.isnan(x) or np.isnan(y) or np.isnan(z):
                 has_nan = True
             for k in range(n_k):
                 if not near[s, k]:
                     continue
-                d = _distance(p, kinds[k], obstacle_centers[k], rotations[k], sizes[k],
-                              planes[k], none) - radius[s]
+                d = _distance(x, y, z, k, kinds, obstacle_centers, rotations, sizes, planes,
+                              grad) - radius[s]
                 smallest[b] = _nan_min(smallest[b], d)
                 if d < eps:
                     c, dc = _hinge(d, eps)
-                    _distance(p, kinds[k], obstacle_centers[k], rotations[k], sizes[k],
-                              planes[k], grad)
                     for i in range(3):
                         v[b, s, i] += grad[i] * dc
                     cost[b] += c
