@@ -7,8 +7,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-pytest.importorskip("numba")
-
 from tests.manipulation.optimize.test_kernels import _close
 from tests.manipulation.toy_robots import write_toy_robots
 from toolbox.manipulation.optimize import chain_kernels, chomp

@@ -9,8 +9,6 @@ import sys
 
 import pytest
 
-pytest.importorskip("numba")
-
 _PROBE = ("from toolbox.manipulation.optimize import chain_kernels, kernels; "
           "print(type(kernels.obstacle_term._cache).__name__, "
           "type(chain_kernels.chain_poses._cache).__name__)")

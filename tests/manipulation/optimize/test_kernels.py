@@ -7,8 +7,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-pytest.importorskip("numba")
-
 from tests.manipulation.scene.test_broad_phase import _configurations, _scenes
 from toolbox.manipulation.optimize import chomp, kernels
 from toolbox.manipulation.optimize.config import ChompConfig
