@@ -17,6 +17,13 @@ certifies and post-processes every result, and prints:
   rate, and how often the most frequent best seed is the best one; per scene family too.
 
     python benchmarks/seed_evaluation.py --scenes 24 --trajopt-scenes 6 --workers 2
+
+``--kernel both`` runs CHOMP with its numpy and its compiled (numba) hot path in alternation
+(``--rounds`` times each, on the same scenes and seeds) and prints both seeds/s, both CHOMP
+times per seed and how many seed outcomes differ between the kernels, e.g.
+
+    python benchmarks/seed_evaluation.py --scenario scenarios/mbm_panda_data_library_approach.yaml \
+        --scenes 4 --trajopt-scenes 0 --workers 2 --kernel both --rounds 2
 """
 
 from __future__ import annotations
@@ -213,6 +220,7 @@ def run(optimizer: dict, n_scenes: int, workers: int, base: dict, entropy: int,
         "median_query_latency_n3_ms": float(np.median(latency) * 1e3),
         "query_failures_n3": float(np.mean(~success[:, order].any(axis=1))),
         "success_rate": float(success.mean()),
+        "per_seed": {"success": success.tolist(), "cost": cost.tolist()},  # scene × action
         **_dataset_figures(success, cost),
         "families": {
             f: {"scenes": len(ix), **_dataset_figures(success[ix], cost[ix])}
@@ -260,6 +268,33 @@ def _print(result: dict) -> None:
               f"  top seeds {f['top_seeds_by_success']} best {f['top_seeds_by_best']}")
 
 
+def _compare_kernels(results: list[dict], workers: int) -> None:
+    """Both kernels' seeds/s and CHOMP time per seed side by side, and how many seed outcomes
+    (certified success) of each numba run differ from the first numpy run's, same scenes."""
+    by_kernel = {k: [r for r in results if r["settings"]["kernel"] == k] for k in ("numpy", "numba")}
+    for kernel, runs in by_kernel.items():
+        rates = ", ".join(f"{r['seeds_per_s']:.1f}" for r in runs)
+        optimize = ", ".join(f"{r['mean_seed_phase_ms']['optimize']:.1f}" for r in runs)
+        print(f"CHOMP kernel {kernel}: seeds/s {rates}; optimize ms per seed {optimize} "
+              f"({workers} workers)")
+    reference = by_kernel["numpy"][0]["per_seed"]
+    success, cost = np.array(reference["success"]), np.array(reference["cost"])
+    for r in by_kernel["numba"]:
+        other, other_cost = np.array(r["per_seed"]["success"]), np.array(r["per_seed"]["cost"])
+        both = success & other
+        rel = np.abs(other_cost[both] - cost[both]) / np.maximum(np.abs(cost[both]), 1e-12)
+        print(f"numba vs numpy: {int((other != success).sum())} of {success.size} seed outcomes "
+              f"differ; cost where both succeed: {int((rel > 0).sum())} differ, largest "
+              f"relative difference {rel.max() if rel.size else 0.0:.2g}")
+
+
+def _warm_kernels() -> None:
+    """Compile (or load from numba's cache) the kernels once, before the workers fork."""
+    from toolbox.manipulation.optimize.kernels import warm_up
+
+    warm_up()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenes", type=int, default=24, help="scenes for CHOMP")
@@ -279,6 +314,11 @@ def main() -> None:
     parser.add_argument("--independent-check", type=float, default=0.0, metavar="STEP_RAD",
                         help="re-check every success on a fresh plant and checker (zero "
                              "padding) sampling each edge at STEP_RAD, e.g. 0.005; 0 skips it")
+    parser.add_argument("--kernel", choices=("numpy", "numba", "both"), default=None,
+                        help="CHOMP's hot path: numpy, numba (compiled) or both in "
+                             "alternation; default: the scenario's (numpy)")
+    parser.add_argument("--rounds", type=int, default=1,
+                        help="with --kernel both: runs of each kernel, alternating")
     parser.add_argument("--json", help="also write the figures to this file")
     args = parser.parse_args()
     base = json.loads(args.config)
@@ -294,7 +334,12 @@ def main() -> None:
     if not args.fallback:
         base.setdefault("fallback", {"enabled": False})
     results = []
-    runs = [({**json.loads(args.chomp), "kind": "chomp"}, args.scenes)] if args.scenes > 0 else []
+    chomp = {**json.loads(args.chomp), "kind": "chomp"}
+    kernels = {None: [chomp.get("kernel", "numpy")], "both": ["numpy", "numba"] * args.rounds}.get(
+        args.kernel, [args.kernel])
+    if "numba" in kernels:
+        _warm_kernels()
+    runs = [({**chomp, "kernel": k}, args.scenes) for k in kernels] if args.scenes > 0 else []
     if args.trajopt_scenes > 0:
         runs.append(({**json.loads(args.trajopt), "kind": "kinematic_trajopt"}, args.trajopt_scenes))
     for optimizer, n in runs:
@@ -303,6 +348,8 @@ def main() -> None:
                      independent_step=args.independent_check)
         _print(result)
         results.append(result)
+    if len(kernels) > 1 and args.scenes > 0:
+        _compare_kernels([r for r in results if r["optimizer"] == "chomp"], args.workers)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)

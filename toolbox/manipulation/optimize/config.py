@@ -3,9 +3,10 @@
 
 from __future__ import annotations
 
+import importlib
 from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from toolbox.manipulation.bounds import (
     MAX_ITERATIONS,
@@ -99,6 +100,23 @@ class ChompConfig(StrictModel):
     did not end stops too; the certificate still decides success). 0: never. At most 10000."""
     stall_improvement: float = Field(default=0.01, gt=0.0, lt=1.0)
     """The relative fall of the obstacle cost that counts as progress for ``stall_iterations``."""
+    kernel: Literal["numpy", "numba"] = "numpy"
+    """How CHOMP's hot path is computed: ``numpy`` (the reference) or ``numba`` (compiled loops
+    for the link poses, sphere centres, obstacle and self-collision terms and the chain rule,
+    :mod:`toolbox.manipulation.optimize.kernels`, :mod:`toolbox.manipulation.optimize.chain_kernels`;
+    the same pairs measured in the same order, equal to rounding). Not in the evaluation key:
+    stored evaluations and saved models serve either. ``numba`` needs numba to import."""
+
+    @field_validator("kernel")
+    @classmethod
+    def _kernel_installed(cls, kernel: str) -> str:
+        if kernel == "numba":
+            try:
+                importlib.import_module("numba")
+            except ImportError as exc:  # not installed, or built for another numpy
+                raise ValueError(f"numba cannot be imported ({type(exc).__name__}: {exc}); "
+                                 "install it (pip install numba) or use kernel: numpy") from None
+        return kernel
 
 
 class KinematicTrajoptConfig(RangeModel):
