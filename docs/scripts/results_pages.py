@@ -18,6 +18,13 @@ sys.path.insert(0, str(ROOT))
 from toolbox.report.__main__ import claims_from  # the checkout's toolbox, after sys.path
 from toolbox.report.markdown import study_page
 
+ABLATION = (("mbm_panda", None), ("mbm_panda_data_library", "mbm_panda"),
+            ("mbm_panda_data_library_chomp100", "mbm_panda_data_library"),
+            ("mbm_panda_data_library_edges", "mbm_panda_data_library_chomp100"),
+            ("mbm_panda_both_libraries", "mbm_panda_data_library_edges"),
+            ("mbm_panda_data_library_approach", "mbm_panda_data_library_edges"))
+"""The MotionBenchMaker Panda runs as one ablation: each study and the run it changes."""
+ABLATION_PAGE = ROOT / "docs" / "results" / "mbm_panda_ablation.md"
 DATASETS = ("motionbenchmaker",)
 """Datasets a study may need fetched first (named in its scenario's settings)."""
 
@@ -45,9 +52,22 @@ def page(folder: Path) -> str:
     return study_page(results, folder.name, scenario.as_posix() if (ROOT / scenario).is_file() else None, needs)
 
 
+def ablation() -> str:
+    """The page of :data:`ABLATION`, the settings' defaults taken from today's models."""
+    from toolbox.manipulation.config import ManipulationConfig
+    from toolbox.report.ablation import ablation_page, flat
+
+    runs = [(name, parent, json.loads((ROOT / "reports" / name / "results.json").read_text(encoding="utf-8")))
+            for name, parent in ABLATION]
+    defaults = flat({"domain": ManipulationConfig().model_dump(mode="json")})
+    return ablation_page("MotionBenchMaker Panda: what each setting bought", runs, defaults)
+
+
 def pages() -> dict[Path, str]:
-    """``{docs/results/NAME.md: text}`` for every study."""
-    return {ROOT / "docs" / "results" / f"{folder.name}.md": page(folder) for folder in studies()}
+    """``{docs/results/NAME.md: text}`` for every study, and the ablation page."""
+    out = {ROOT / "docs" / "results" / f"{folder.name}.md": page(folder) for folder in studies()}
+    out[ABLATION_PAGE] = ablation()
+    return out
 
 
 if __name__ == "__main__":
