@@ -186,3 +186,19 @@ def test_the_kernel_is_a_chomp_setting(kin):
     assert ChompConfig().kernel == "numpy"
     assert ChompConfig(kernel="numba").kernel == "numba"
     kernels.warm_up()  # the benchmark's warm-up runs
+
+
+def test_the_kernels_are_compiled_before_a_numba_run_is_timed(known_scene, small_config, kin, monkeypatch):
+    scene, _ = known_scene
+    seed = straight_line(scene.q_start, scene.q_goal, small_config.seeds.n_waypoints)
+    config = small_config.optimizer.model_copy(update={"kernel": "numba"})
+    monkeypatch.setattr(chomp, "_WARMED", set())
+    calls = []
+    real = chomp.optimize
+    monkeypatch.setattr(chomp, "optimize", lambda *a, **k: calls.append(a[3]) or real(*a, **k))
+    first = real(seed.waypoints, kin, scene.obstacle_set(), config)
+    again = real(seed.waypoints, kin, scene.obstacle_set(), config)
+    dry = [c for c in calls if c.max_iterations == 2 and c.time_limit_s == float("inf")]
+    assert len(dry) == 1 and len(chomp._WARMED) == 1  # once per process and code path
+    np.testing.assert_array_equal(first.trajectory, again.trajectory)
+    assert first.status == again.status and "time limit" not in first.status

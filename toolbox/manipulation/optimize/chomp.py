@@ -258,6 +258,24 @@ def _with_edge_samples(kin: ArmKinematics, q_start: np.ndarray, xi: np.ndarray,
     return (g[:n] + spread[1:-1]) / (1 + samples), c[:n], float(c[n:].min()), float(cost.sum())
 
 
+_WARMED: set[tuple[bool, ...]] = set()
+"""The code paths whose compiled kernels this process has run (see :func:`_warm_up`)."""
+
+
+def _warm_up(seed_waypoints, kin, boxes, config: ChompConfig, limit_margin_rad, self_pairs) -> None:
+    """With ``kernel: numba``, run the code paths of ``config`` once per process before any
+    optimization is timed: numba compiles a kernel at its first call (seconds, or a cache
+    load), which must not count against the wall-clock safety net of a real run. A run
+    without a time limit and of two iterations; its result is dropped."""
+    paths = (config.edge_samples > 0, config.self_collision_weight > 0.0, config.early_stop,
+             config.early_stop_ends)
+    if config.kernel != "numba" or paths in _WARMED:
+        return
+    _WARMED.add(paths)
+    dry = config.model_copy(update={"max_iterations": 2, "time_limit_s": float("inf")})
+    optimize(seed_waypoints, kin, boxes, dry, limit_margin_rad, self_pairs)
+
+
 def optimize(
     seed_waypoints: np.ndarray,
     kin: ArmKinematics,
@@ -269,6 +287,7 @@ def optimize(
     """Run CHOMP from the seed's waypoints; the ends stay fixed. ``self_pairs`` (needed when
     ``config.self_collision_weight`` is positive) are the sphere pairs its self-collision
     term keeps apart."""
+    _warm_up(seed_waypoints, kin, boxes, config, limit_margin_rad, self_pairs)
     t0 = time.perf_counter()
     traj = np.array(seed_waypoints, dtype=float)
     q_start, q_goal = traj[0], traj[-1]
