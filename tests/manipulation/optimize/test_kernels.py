@@ -170,7 +170,7 @@ def test_no_obstacles_and_no_pairs_give_the_references_empty_answers(kin):
 def test_a_chomp_run_with_numba_ends_as_the_numpy_one(known_scene, small_config, kin, update):
     scene, _ = known_scene
     seed = straight_line(scene.q_start, scene.q_goal, small_config.seeds.n_waypoints)
-    config = small_config.optimizer.model_copy(update=update)
+    config = small_config.optimizer.model_copy(update={**update, "kernel": "numpy"})  # the reference
     pairs = self_collision_pairs(DEFAULT_ROBOT) if update else None
     reference = chomp.optimize(seed.waypoints, kin, scene.obstacle_set(), config,
                                self_pairs=pairs)
@@ -183,8 +183,8 @@ def test_a_chomp_run_with_numba_ends_as_the_numpy_one(known_scene, small_config,
 
 
 def test_the_kernel_is_a_chomp_setting(kin):
-    assert ChompConfig().kernel == "numpy"
-    assert ChompConfig(kernel="numba").kernel == "numba"
+    assert ChompConfig().kernel == "numba"
+    assert ChompConfig(kernel="numpy").kernel == "numpy"
     kernels.warm_up()  # the benchmark's warm-up runs
 
 

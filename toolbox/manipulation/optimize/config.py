@@ -100,12 +100,14 @@ class ChompConfig(StrictModel):
     did not end stops too; the certificate still decides success). 0: never. At most 10000."""
     stall_improvement: float = Field(default=0.01, gt=0.0, lt=1.0)
     """The relative fall of the obstacle cost that counts as progress for ``stall_iterations``."""
-    kernel: Literal["numpy", "numba"] = "numpy"
-    """How CHOMP's hot path is computed: ``numpy`` (the reference) or ``numba`` (compiled loops
+    kernel: Literal["numpy", "numba"] = "numba"
+    """How CHOMP's hot path is computed: ``numba`` (the default: compiled loops
     for the link poses, sphere centres, obstacle and self-collision terms and the chain rule,
     :mod:`toolbox.manipulation.optimize.kernels`, :mod:`toolbox.manipulation.optimize.chain_kernels`;
-    the same pairs measured in the same order, equal to rounding). Not in the evaluation key:
-    stored evaluations and saved models serve either. ``numba`` needs numba to import."""
+    the same pairs measured in the same order, equal to rounding; compiled once per machine
+    into numba's cache) or ``numpy`` (the reference the tests compare with). Not in the
+    evaluation key: stored evaluations and saved models serve either. ``numba`` needs numba to
+    import."""
 
     @field_validator("kernel")
     @classmethod

@@ -1,5 +1,6 @@
 """The decorator CHOMP's compiled kernels are built with: numba's ``njit``, without fastmath
-(every expression rounds as written), cached on disk where numba finds a writable place.
+(every expression rounds as written), cached on disk where numba finds a writable place; and
+the scalar helpers the kernels share (NaN-propagating min and max as numpy's, a sign).
 
 numba keeps its cache next to the source (``__pycache__``), else in ``NUMBA_CACHE_DIR`` or the
 user's cache folder; where none of them can be written, ``cache=True`` fails at import. The
@@ -10,6 +11,7 @@ changes no value.
 from __future__ import annotations
 
 import numba
+import numpy as np
 
 
 def compiled(func):
@@ -20,4 +22,28 @@ def compiled(func):
         return numba.njit(func)
 
 
-__all__ = ["compiled"]
+NAN = np.nan
+
+
+@compiled
+def nan_max(a, b):
+    """np.maximum: NaN when either is NaN."""
+    if np.isnan(a) or np.isnan(b):
+        return NAN
+    return max(a, b)
+
+
+@compiled
+def nan_min(a, b):
+    """np.minimum: NaN when either is NaN."""
+    if np.isnan(a) or np.isnan(b):
+        return NAN
+    return min(a, b)
+
+
+@compiled
+def sign(v):
+    return 1.0 if v >= 0.0 else -1.0
+
+
+__all__ = ["NAN", "compiled", "nan_max", "nan_min", "sign"]

@@ -20,34 +20,10 @@ from __future__ import annotations
 import numpy as np
 
 from toolbox.manipulation.optimize import chain_kernels
-from toolbox.manipulation.optimize.jit import compiled
+from toolbox.manipulation.optimize.jit import NAN, compiled, nan_max, nan_min, sign
 from toolbox.manipulation.robot.kinematics import ArmKinematics
 from toolbox.manipulation.scene.broad_phase import arm_clusters, link_bounds, pair_table
 from toolbox.manipulation.scene.obstacles import ObstacleSet
-
-_NAN = np.nan
-
-
-@compiled
-def _nan_max(a, b):
-    """np.maximum: NaN when either is NaN."""
-    if np.isnan(a) or np.isnan(b):
-        return _NAN
-    return max(a, b)
-
-
-@compiled
-def _nan_min(a, b):
-    """np.minimum: NaN when either is NaN."""
-    if np.isnan(a) or np.isnan(b):
-        return _NAN
-    return min(a, b)
-
-
-@compiled
-def _sign(v):
-    return 1.0 if v >= 0.0 else -1.0
-
 
 @compiled
 def _distance(x, y, z, k, kinds, centers, rotations, sizes, planes, grad):
@@ -62,10 +38,10 @@ def _distance(x, y, z, k, kinds, centers, rotations, sizes, planes, grad):
         lx = cos * rx + sin * ry
         ly = cos * ry - sin * rx
         qx, qy, qz = abs(lx) - sizes[k, 0], abs(ly) - sizes[k, 1], abs(rz) - sizes[k, 2]
-        px, py, pz = _nan_max(qx, 0.0), _nan_max(qy, 0.0), _nan_max(qz, 0.0)
+        px, py, pz = nan_max(qx, 0.0), nan_max(qy, 0.0), nan_max(qz, 0.0)
         outside = np.sqrt(px * px + py * py + pz * pz)
-        q_max = _nan_max(_nan_max(qx, qy), qz)
-        d = outside + _nan_min(q_max, 0.0)
+        q_max = nan_max(nan_max(qx, qy), qz)
+        d = outside + nan_min(q_max, 0.0)
         if want:
             if outside > 1e-12:
                 gx, gy, gz = px / outside, py / outside, pz / outside
@@ -77,7 +53,7 @@ def _distance(x, y, z, k, kinds, centers, rotations, sizes, planes, grad):
                     gy = 1.0
                 else:
                     gz = 1.0
-            gx, gy, gz = gx * _sign(lx), gy * _sign(ly), gz * _sign(rz)
+            gx, gy, gz = gx * sign(lx), gy * sign(ly), gz * sign(rz)
             grad[0] = cos * gx - sin * gy
             grad[1] = sin * gx + cos * gy
             grad[2] = gz
@@ -110,16 +86,16 @@ def _distance(x, y, z, k, kinds, centers, rotations, sizes, planes, grad):
     radial = 0.0
     if kind == 1:  # a box
         q0, q1, q2 = abs(lx) - sizes[k, 0], abs(ly) - sizes[k, 1], abs(lz) - sizes[k, 2]
-        p0, p1, p2 = _nan_max(q0, 0.0), _nan_max(q1, 0.0), _nan_max(q2, 0.0)
+        p0, p1, p2 = nan_max(q0, 0.0), nan_max(q1, 0.0), nan_max(q2, 0.0)
         outside = np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
-        q_max = _nan_max(_nan_max(q0, q1), q2)
+        q_max = nan_max(nan_max(q0, q1), q2)
     else:  # a cylinder
         radial = np.sqrt(lx * lx + ly * ly)
         q0, q1, q2 = radial - sizes[k, 0], abs(lz) - sizes[k, 1], -np.inf
-        p0, p1, p2 = _nan_max(q0, 0.0), _nan_max(q1, 0.0), 0.0
+        p0, p1, p2 = nan_max(q0, 0.0), nan_max(q1, 0.0), 0.0
         outside = np.sqrt(p0 * p0 + p1 * p1)
-        q_max = _nan_max(q0, q1)
-    d = outside + _nan_min(q_max, 0.0)
+        q_max = nan_max(q0, q1)
+    d = outside + nan_min(q_max, 0.0)
     if want:
         is_out = outside > 1e-12
         inv = 1.0 / outside if is_out else 0.0
@@ -130,13 +106,13 @@ def _distance(x, y, z, k, kinds, centers, rotations, sizes, planes, grad):
         g1 = p1 * inv if is_out else (1.0 if f1 else 0.0)
         g2 = p2 * inv if is_out else (1.0 if f2 else 0.0)
         if kind == 1:
-            gx, gy, gz = g0 * _sign(lx), g1 * _sign(ly), g2 * _sign(lz)
+            gx, gy, gz = g0 * sign(lx), g1 * sign(ly), g2 * sign(lz)
         else:
             on_axis = radial <= 1e-12
             safe = 1.0 / (1.0 if on_axis else radial)
             gx = g0 * (1.0 if on_axis else lx * safe)
             gy = g0 * ly * safe
-            gz = g1 * _sign(lz)
+            gz = g1 * sign(lz)
         for i in range(3):
             grad[i] = rotations[k, i, 0] * gx + rotations[k, i, 1] * gy + rotations[k, i, 2] * gz
     return d
@@ -171,8 +147,8 @@ def _mark_near_spheres(near, b, link_centers, link_radius, link_start, link_memb
                               cluster_centers[b, g, 2], k, kinds, obstacle_centers, rotations,
                               sizes, planes, none)
                 lower[g, k] = d - cluster_radius[g]
-                upper = _nan_min(upper, d + cluster_slack[g])
-        threshold = _nan_max(upper, within)
+                upper = nan_min(upper, d + cluster_slack[g])
+        threshold = nan_max(upper, within)
         for g in range(n_g):
             for k in range(n_k):
                 if lower[g, k] <= threshold:
@@ -229,14 +205,14 @@ def obstacle_term(centers, radius, link_centers, link_radius, link_start, link_m
                     continue
                 d = _distance(x, y, z, k, kinds, obstacle_centers, rotations, sizes, planes,
                               grad) - radius[s]
-                smallest[b] = _nan_min(smallest[b], d)
+                smallest[b] = nan_min(smallest[b], d)
                 if d < eps:
                     c, dc = _hinge(d, eps)
                     for i in range(3):
                         v[b, s, i] += grad[i] * dc
                     cost[b] += c
         if has_nan:
-            smallest[b] = _NAN
+            smallest[b] = NAN
     return v, cost, smallest
 
 
@@ -275,8 +251,8 @@ def pair_term(centers, base_centers, first, second, radius_sum, group_centers, g
             z = group_centers[b, a, 2] - group_centers[b, c, 2]
             length = np.sqrt(x * x + y * y + z * z)
             lower[q] = length - (group_radius[a] + group_radius[c])
-            upper = _nan_min(upper, length + group_slack[q])
-        threshold = _nan_max(upper, within)
+            upper = nan_min(upper, length + group_slack[q])
+        threshold = nan_max(upper, within)
         near[:] = False
         for q in range(n_q):
             if (lower[q] <= threshold) if exact else (lower[q] < within):
@@ -292,7 +268,7 @@ def pair_term(centers, base_centers, first, second, radius_sum, group_centers, g
                 diff[i] = centers[b, a, i] - other
             length = np.sqrt(diff[0] * diff[0] + diff[1] * diff[1] + diff[2] * diff[2])
             d = length - radius_sum[p]
-            smallest[b] = _nan_min(smallest[b], d)
+            smallest[b] = nan_min(smallest[b], d)
             if d < eps:
                 h, dc = _hinge(d, eps)
                 scale = max(1e-12, length)
@@ -306,7 +282,7 @@ def pair_term(centers, base_centers, first, second, radius_sum, group_centers, g
                 for i in range(3):
                     v[b, c, i] -= push[p, i]
         if has_nan:
-            smallest[b] = _NAN
+            smallest[b] = NAN
     return v, cost, smallest
 
 
