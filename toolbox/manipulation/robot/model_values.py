@@ -7,7 +7,10 @@ a model, :func:`robot_problem` reads ``domain.robot.model`` and ``collision_sphe
 
 * a revolute or prismatic joint's limits that are not numbers, NaN, or lower above upper;
 * a collision mesh (OBJ) whose vertices are not finite numbers
-  (:func:`~toolbox.manipulation.robot.mesh_check.obj_vertex_problem`).
+  (:func:`~toolbox.manipulation.robot.mesh_check.obj_vertex_problem`);
+* a URDF's STL collision mesh that cannot be converted to OBJ (it is converted here, once:
+  :func:`~toolbox.manipulation.robot.drake_urdf.stl_collision_problem`);
+* a collision mesh of a format Drake does not read for collision (``.dae``, ``.ply``, ...).
 
 Mesh files are found as Drake finds them: ``package://NAME/...`` in ``robot.packages`` or the
 shipped ``toolbox_robots``, paths relative to the model file; a file that cannot be found (an
@@ -25,11 +28,14 @@ import xml.parsers.expat
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from toolbox.manipulation.robot.drake_urdf import stl_collision_problem
 from toolbox.manipulation.robot.mesh_check import obj_vertex_problem
 
 MAX_MODEL_BYTES = 16 * 1024 * 1024
 """Largest model file read here (a URDF is tens of kilobytes)."""
 _LIMITED = ("revolute", "prismatic")
+DRAKE_MESH_SUFFIXES = (".obj", ".vtk", ".gltf")
+"""The collision meshes Drake takes the convex hull of."""
 
 
 @dataclass
@@ -85,10 +91,21 @@ def model_problem(path: Path, packages: dict[str, Path]) -> str | None:
                     f"its upper limit {values['upper']:g}")
     for uri, line in model.meshes:
         mesh = _resolve(uri, packages, path.parent)
-        if mesh is not None and mesh.suffix.lower() == ".obj":
+        suffix = Path(uri).suffix.lower()
+        if mesh is None:
+            continue
+        if suffix == ".obj":
             problem = obj_vertex_problem(mesh)
             if problem is not None:
                 return f"{problem} (a collision mesh of {path}:{line})"
+        elif suffix == ".stl" and path.suffix.lower() == ".urdf":
+            problem = stl_collision_problem(path, line, uri, packages)
+            if problem is not None:
+                return problem
+        elif suffix not in DRAKE_MESH_SUFFIXES:
+            return (f"{path}:{line}: collision mesh {mesh}: Drake reads collision meshes only as "
+                    f"{', '.join(DRAKE_MESH_SUFFIXES)} (and the toolbox converts .stl in a URDF); "
+                    "convert this file to .obj and name that in the model")
     return None
 
 

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.common import Parallelism
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.parsing import PackageMap, Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex, PrismaticJoint, RevoluteJoint
@@ -33,9 +33,14 @@ from pydrake.planning import (
 from pydrake.systems.framework import Context
 
 from toolbox.domain import ConfigError
-from toolbox.manipulation.robot.model_files import MAX_PACKAGE_XML_BYTES, check_robot_files
 from toolbox.manipulation.robot import drake_log
 from toolbox.manipulation.robot.config import RobotConfig
+from toolbox.manipulation.robot.drake_urdf import MeshProblem, urdf_for_drake
+from toolbox.manipulation.robot.model_files import (
+    MAX_PACKAGE_XML_BYTES,
+    check_robot_files,
+    package_folders,
+)
 from toolbox.safe_files import FileProblem, check_folder, check_regular_file
 
 logging.getLogger("drake").setLevel(logging.WARNING)  # not an INFO line per checker
@@ -117,20 +122,35 @@ def make_parser(plant: MultibodyPlant, robot: RobotConfig = DEFAULT_ROBOT) -> Pa
 _PARSED: set[str] = set()
 
 
-def _parse(parser: Parser, reference: str) -> list[ModelInstanceIndex]:
-    """Parse the robot; Drake's warnings about the file are shown the first time only (a
-    worker builds the same robot for every scene)."""
+def _parse(parser: Parser, robot: RobotConfig) -> list[ModelInstanceIndex]:
+    """Parse the robot's model; Drake's warnings about the file are shown the first time only
+    (a worker builds the same robot for every scene). A URDF with STL collision meshes is
+    parsed as its text with the meshes converted to OBJ
+    (:func:`~toolbox.manipulation.robot.drake_urdf.urdf_for_drake`)."""
+    reference = robot.model
+    path = resolve_reference(reference, parser.package_map())
+    text = None
+    if path.suffix.lower() == ".urdf":
+        try:
+            text = urdf_for_drake(path, package_folders(robot.packages))
+        except (MeshProblem, FileProblem) as problem:
+            raise ConfigError(("robot", "model"), str(problem)) from None
     drake_log = logging.getLogger("drake")
     level = drake_log.level
     if reference in _PARSED:
         drake_log.setLevel(logging.ERROR)
     try:
-        if reference.startswith("package://"):
+        if text is not None:
+            models = parser.AddModelsFromString(text, "urdf")
+        elif reference.startswith("package://"):
             models = parser.AddModelsFromUrl(reference)
         else:
-            models = parser.AddModels(str(resolve_reference(reference)))
+            models = parser.AddModels(str(path))
     except RuntimeError as error:  # Drake's parser reports a bad file as RuntimeError
-        raise ConfigError(("robot", "model"), f"{reference}: {_first_line(error)}") from None
+        message = _first_line(error)
+        if text is not None:  # the lines of the text are the file's
+            message = message.replace("<literal-string>.urdf:", f"{path}:")
+        raise ConfigError(("robot", "model"), f"{reference}: {message}") from None
     finally:
         drake_log.setLevel(level)
     _PARSED.add(reference)
@@ -161,7 +181,7 @@ def add_robot(plant: MultibodyPlant, robot: RobotConfig = DEFAULT_ROBOT) -> Mode
     problem = check_robot_files(robot, ("model",))
     if problem is not None:
         raise ConfigError(("robot", problem[0]), problem[1])
-    models = _parse(parser, robot.model)
+    models = _parse(parser, robot)
     arm = models[0]
     if robot.base_link is not None and not plant.HasBodyNamed(robot.base_link, arm):
         raise ConfigError(("robot", "base_link"), f"no body {robot.base_link!r} in {robot.model}")
