@@ -63,6 +63,14 @@ def write_ascii_stl(path: Path, triangles: np.ndarray) -> Path:
     return path
 
 
+def write_ascii_stl_in_two_solids(path: Path, triangles: np.ndarray) -> Path:
+    write_ascii_stl(path, triangles[:5])
+    first = path.read_text()
+    write_ascii_stl(path, triangles[5:])
+    path.write_text(first + path.read_text().replace("solid box", "solid lid"))
+    return path
+
+
 def write_urdf(folder: Path, mesh: str, name: str = "box.urdf") -> Path:
     path = folder / name
     path.write_text(f"""<?xml version="1.0"?>
@@ -97,7 +105,8 @@ SPHERE_SDF = """<sdf version="1.9"><model name="probe"><static>true</static><lin
 </sphere></geometry></collision></link></model></sdf>"""
 
 
-@pytest.mark.parametrize("write", [write_binary_stl, write_ascii_stl], ids=["binary", "ascii"])
+@pytest.mark.parametrize("write", [write_binary_stl, write_ascii_stl, write_ascii_stl_in_two_solids],
+                         ids=["binary", "ascii", "ascii-two-solids"])
 def test_an_stl_box_becomes_its_hull_in_drake(tmp_path, write, cache):
     write(tmp_path / "box.stl", _box_triangles())
     probe = CENTER + [0.6, 0.0, 0.0]
@@ -193,6 +202,8 @@ def test_a_dae_collision_mesh_says_what_to_do(tmp_path):
     assert problem == (f"model: {tmp_path}/box.urdf:5: collision mesh {tmp_path}/part.dae: Drake reads "
                        "collision meshes only as .obj, .vtk, .gltf (and the toolbox converts .stl in a "
                        "URDF); convert this file to .obj and name that in the model")
+    with pytest.raises(ConfigError, match=r"part\.dae.*Convert that collision mesh to \.obj"):
+        build_robot_diagram(None, _robot(tmp_path / "box.urdf"))  # built in code: Drake's line
 
 
 def test_a_scenario_with_a_corrupt_stl_stops_in_one_line(tmp_path, cache):

@@ -12,7 +12,7 @@ own folder and the robot's packages.
 While it rewrites, it also defines a material that a visual names without a colour and that
 the URDF never defines (the MotionBenchMaker UR5's ``<material name="black"/>``): Drake refuses
 the whole file for it, and the material only colours the picture. It is defined in the colour
-Drake draws a visual without material in, and said once in the log (INFO: ``run.log``).
+Drake draws a visual without material in, and said once per process on the log (INFO).
 
 A mesh problem is :class:`MeshProblem`, one line ``URDF:LINE: collision mesh PATH: what is
 wrong``.

@@ -150,6 +150,8 @@ def _parse(parser: Parser, robot: RobotConfig) -> list[ModelInstanceIndex]:
         message = _first_line(error)
         if text is not None:  # the lines of the text are the file's
             message = message.replace("<literal-string>.urdf:", f"{path}:")
+        if "MakeConvexHull only applies to" in message:
+            message += " Convert that collision mesh to .obj (a URDF's .stl is converted here)."
         raise ConfigError(("robot", "model"), f"{reference}: {message}") from None
     finally:
         drake_log.setLevel(level)
