@@ -35,6 +35,7 @@ import numpy as np
 
 from toolbox.manipulation.robot.mesh_check import MAX_VERTEX
 from toolbox.manipulation.robot.model_files import MAX_MESH_BYTES
+from toolbox.manipulation.robot.packages import first_line
 from toolbox.safe_files import FileProblem, check_regular_file, read_bytes
 
 MAX_STL_BYTES = MAX_MESH_BYTES
@@ -110,7 +111,7 @@ def stl_triangles(data: bytes, path) -> tuple[np.ndarray, np.ndarray]:
             warnings.simplefilter("error")  # numpy's partial read of a bad number is a warning
             loaded = load_stl(io.BytesIO(data))
     except Exception as error:  # noqa: BLE001 - any failure of the reader is a bad file
-        raise FileProblem(path, f"not a readable STL file ({_first_line(error)})") from None
+        raise FileProblem(path, f"not a readable STL file ({first_line(error)})") from None
     parts = list(loaded["geometry"].values()) if "geometry" in loaded else [loaded]
     corners = (np.concatenate([np.asarray(p["vertices"], dtype=float)[np.asarray(p["faces"])]
                                for p in parts]).reshape(-1, 3) if parts else np.zeros((0, 3)))
@@ -171,11 +172,6 @@ def _write_obj(target: Path, vertices: np.ndarray, faces: np.ndarray, source: st
         raise FileProblem(target.parent, f"cannot write the converted mesh "
                                          f"({error.strerror or error}); set TOOLBOX_DATA to a "
                                          "writable folder") from None
-
-
-def _first_line(error: Exception) -> str:
-    text = str(error).strip()
-    return text.splitlines()[0] if text else type(error).__name__
 
 
 __all__ = ["CONVERSION_VERSION", "MAX_STL_BYTES", "MAX_STL_TRIANGLES", "cache_folder", "obj_for_stl",

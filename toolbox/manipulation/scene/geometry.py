@@ -114,7 +114,7 @@ def scene_file_obstacles(path: str, packages: tuple[tuple[str, str], ...] = ()) 
     for a shape with no obstacle kind.
     """
     from toolbox.manipulation.robot.model_files import check_model_files, package_folders
-    from toolbox.manipulation.robot.plant import _first_line, add_packages
+    from toolbox.manipulation.robot.packages import add_packages, first_line
 
     builder = RobotDiagramBuilder(time_step=0.0)
     parser = builder.parser()
@@ -125,7 +125,7 @@ def scene_file_obstacles(path: str, packages: tuple[tuple[str, str], ...] = ()) 
         parser.AddModels(path)
         builder.plant().Finalize()
     except RuntimeError as error:  # Drake's parser reports a bad file as RuntimeError
-        raise ValueError(f"{path}: Drake cannot parse it: {_first_line(error)}") from None
+        raise ValueError(f"{path}: Drake cannot parse it: {first_line(error)}") from None
     diagram = builder.Build()
     try:
         return proximity_obstacles(diagram, diagram.CreateDefaultContext())
