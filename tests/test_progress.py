@@ -49,3 +49,29 @@ def test_a_piped_run_shows_its_progress_on_stderr(tmp_path):
     assert done.stderr == ""
     log = (tmp_path / "out" / "run.log").read_text()
     assert all(line.split(": ", 1)[-1] in log for line in progress)
+
+
+def test_a_runs_lines_never_reach_a_root_handler_another_library_installed(tmp_path):
+    import logging
+
+    from toolbox.run import _setup_logging
+
+    seen: list[str] = []
+
+    class Catch(logging.Handler):
+        def emit(self, record):
+            seen.append(record.getMessage())
+
+    root, catch = logging.getLogger(), Catch()
+    root.addHandler(catch)  # as logging.basicConfig() by Drake's log sink would
+    logger = logging.getLogger("toolbox")
+    saved = logger.handlers[:], logger.propagate, logger.level
+    try:
+        handler = _setup_logging(tmp_path, verbose=False)
+        logger.info("a line of the run")
+        handler.close()
+    finally:
+        root.removeHandler(catch)
+        logger.handlers[:], logger.propagate = saved[0], saved[1]
+        logger.setLevel(saved[2])
+    assert seen == [] and "a line of the run" in (tmp_path / "run.log").read_text()

@@ -80,6 +80,9 @@ def _setup_logging(out_dir: Path, verbose: bool) -> _LogFile:
     logger = logging.getLogger("toolbox")
     logger.setLevel(logging.INFO)
     logger.handlers.clear()
+    # only these handlers: Drake's Python log sink calls logging.basicConfig() at its first
+    # message (a parser warning), and a root handler would repeat every line on stderr
+    logger.propagate = False
     handler = _LogFile(out_dir / "run.log")
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
     logger.addHandler(handler)
