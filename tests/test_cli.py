@@ -6,7 +6,7 @@ import sys
 import pytest
 
 COMMANDS = ["toolbox.run", "toolbox.report", "toolbox.view", "toolbox.datasets", "toolbox.scenario",
-            "toolbox.manipulation.library"]
+            "toolbox.manipulation.library", "toolbox.manipulation.report.rerecording"]
 
 
 @pytest.mark.parametrize("module", COMMANDS)

@@ -160,6 +160,7 @@ OVERLAY_CSS = """
 #toolbox-panel .key{display:inline-block;margin:2px 10px 0 0;max-width:100%}
 #toolbox-panel .sw{display:inline-block;width:18px;height:4px;margin:0 5px 2px 0;vertical-align:middle}
 #toolbox-panel .sw.box{width:11px;height:11px} #toolbox-panel .sw.thin{height:1px}
+#toolbox-panel .sw.dot{width:10px;height:10px;border-radius:50%}
 #toolbox-panel button{float:right;border:0;background:none;cursor:pointer;color:#5b6670}
 .toolbox-label{position:fixed;transform:translate(-50%,-120%);padding:0 5px;border-radius:8px;
  font:bold 12px/16px Helvetica,Arial,sans-serif;color:#fff;pointer-events:none;z-index:9;display:none;
@@ -195,7 +196,7 @@ OVERLAY_JS = """
 
 @dataclass(frozen=True)
 class Key:
-    """One legend entry: a label and its colour, drawn as a ``line``, ``thin`` line or ``box``."""
+    """One legend entry: a label and its colour, drawn as a ``line``, ``thin`` line, ``box`` or ``dot``."""
 
     label: str
     colour: Colour

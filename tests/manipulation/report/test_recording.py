@@ -2,14 +2,11 @@
 sees the arm, the target and the hand past the obstacles, the chosen seeds drawn over the
 library in their own colours, a caption and a legend; the live view serves one scene."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from tests.conftest import external_references
 from tests.report import meshcat_file
-from toolbox.manipulation.scene.obstacles import Box
 from toolbox.manipulation.domain import ManipulationDomain
 from toolbox.manipulation.report.recording import (
     EXECUTED,
@@ -23,6 +20,7 @@ from toolbox.manipulation.report.recording import (
     serve_environment,
     sight_blocked,
 )
+from toolbox.manipulation.scene.obstacles import Box
 from toolbox.manipulation.scene.obstacles import obstacles_to_sdf as boxes_to_sdf
 
 
@@ -125,7 +123,7 @@ def test_chosen_seeds_are_drawn_after_the_library_thicker_and_in_their_own_colou
     assert target == meshcat_file.hex_colour(TARGET)
     assert colours["/drake/routes/5_executed"] == meshcat_file.hex_colour(EXECUTED)
     # numbered by slot on the page, with a caption and a legend
-    assert [label["text"] for label in meshcat_file.labels(out)] == ["1", "2", "target"]
+    assert [label["text"] for label in meshcat_file.labels(out)] == ["1", "2", "start", "goal", "target"]
     page = out.read_text()
     for text in ("Test scene 0 (known): learned", "slot 1: left_01 (collides)", "slot 2: right_00 (succeeds)",
                  "executed (optimized) trajectory", "Seeds learned tried, in order"):
@@ -138,79 +136,3 @@ def test_serve_environment_shows_the_scene_live(known_scene, small_config):
     assert handle.web_url().startswith("http://localhost:")
     with pytest.raises(AttributeError):
         handle.nonexistent_method  # the handle is the live Meshcat itself, not a copy
-
-
-CUBE_OBJ = """mtllib {mtl}
-o cube
-v -0.05 -0.05 -0.05
-v 0.05 -0.05 -0.05
-v 0.05 0.05 -0.05
-v -0.05 0.05 -0.05
-v -0.05 -0.05 0.05
-v 0.05 -0.05 0.05
-v 0.05 0.05 0.05
-v -0.05 0.05 0.05
-usemtl skin
-f 1 2 3 4
-f 5 6 7 8
-f 1 2 6 5
-f 2 3 7 6
-f 3 4 8 7
-f 4 1 5 8
-"""
-
-
-def test_a_mesh_whose_material_names_a_missing_texture_is_drawn_in_its_colour(tmp_path):
-    """Meshcat draws such a mesh black: the recording draws a copy without materials, in the
-    model's colour; a mesh whose textures are there keeps its own."""
-    from pydrake.geometry import Mesh, Role
-    from pydrake.planning import RobotDiagramBuilder
-
-    from toolbox.manipulation.report.recording import _names_missing_texture, _without_missing_textures
-    from toolbox.manipulation.robot.plant import add_arm_and_scene
-    from toolbox.manipulation.robot.config import RobotConfig
-
-    (tmp_path / "lost.mtl").write_text("newmtl skin\nKd 0.8 0.8 0.8\nmap_Kd colors.png\n")
-    (tmp_path / "kept.mtl").write_text("newmtl skin\nKd 0.8 0.8 0.8\nmap_Kd here.png\n")
-    (tmp_path / "here.png").write_bytes(b"\x89PNG\r\n")
-    (tmp_path / "lost.obj").write_text(CUBE_OBJ.format(mtl="lost.mtl"))
-    (tmp_path / "kept.obj").write_text(CUBE_OBJ.format(mtl="kept.mtl"))
-    (tmp_path / "bare.obj").write_text(CUBE_OBJ.format(mtl="absent.mtl"))
-    assert _names_missing_texture(tmp_path / "lost.obj")
-    assert not _names_missing_texture(tmp_path / "kept.obj")
-    assert not _names_missing_texture(tmp_path / "bare.obj")  # no materials: its own colour
-
-    def link(name, mesh, z):
-        return (f'<link name="{name}"><pose>0 0 {z} 0 0 0</pose>'
-                f'<visual name="v"><geometry><mesh><uri>{tmp_path / mesh}</uri></mesh></geometry>'
-                f'<material><diffuse>0.2 0.4 0.6 1</diffuse></material></visual>'
-                f'<collision name="c"><geometry><box><size>0.1 0.1 0.1</size></box></geometry></collision></link>')
-
-    (tmp_path / "arm.sdf").write_text(
-        '<?xml version="1.0"?><sdf version="1.9"><model name="textured">'
-        + link("base", "kept.obj", 0.0) + link("upper", "lost.obj", 0.3)
-        + '<joint name="j" type="revolute"><parent>base</parent><child>upper</child>'
-          '<axis><xyz>0 0 1</xyz><limit><lower>-2</lower><upper>2</upper></limit></axis></joint>'
-          '</model></sdf>')
-    builder = RobotDiagramBuilder(time_step=0.0)
-    plant, scene_graph = builder.plant(), builder.scene_graph()
-    arm = add_arm_and_scene(plant, None, RobotConfig(model=str(tmp_path / "arm.sdf"),
-                                                     base_link="base", tool_frame=None))
-    plant.Finalize()
-    folder = tmp_path / "copies"
-    folder.mkdir()
-    _without_missing_textures(plant, scene_graph, arm, folder)
-    inspector = scene_graph.model_inspector()
-
-    def drawn(body):
-        frame = plant.GetBodyFrameIdOrThrow(plant.GetBodyByName(body, arm).index())
-        return inspector.GetGeometries(frame, Role.kIllustration)
-
-    (kept,) = drawn("base")
-    assert Path(inspector.GetShape(kept).source().path()) == tmp_path / "kept.obj"
-    (copy,) = drawn("upper")
-    shape = inspector.GetShape(copy)
-    assert isinstance(shape, Mesh) and Path(shape.source().path()).parent == folder
-    assert "mtllib" not in Path(shape.source().path()).read_text()
-    colour = inspector.GetIllustrationProperties(copy).GetProperty("phong", "diffuse")
-    assert (colour.r(), colour.g(), colour.b()) == pytest.approx((0.2, 0.4, 0.6))

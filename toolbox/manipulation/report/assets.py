@@ -100,60 +100,66 @@ def _outcome(success: bool, cost: float) -> str:
 
 def recordings(domain, context: ReportContext, results: Mapping | None = None) -> list[dict]:
     """One meshcat recording per episode of :func:`episodes_to_record`, in ``recordings/``."""
-    from toolbox.manipulation.report.recording import Episode, record_episode
-
     folder = Path(context.out_dir) / "recordings"
     folder.mkdir(exist_ok=True)
     for stale in folder.glob("test_*.html"):  # an earlier run's episodes, not this one's
         stale.unlink()
+    return [record_test_episode(domain, context, i, why, results)
+            for i, why in episodes_to_record(context, results)]
+
+
+def record_test_episode(domain, context: ReportContext, i: int, why: str,
+                        results: Mapping | None = None) -> dict:
+    """Record test scene ``i`` as ``recordings/test_{i:03d}.html`` (shown because ``why``)
+    from the outcomes and arrays of its evaluations the context holds: of the main method's
+    list, the straight line and the fixed list. Returns the report's asset."""
+    from toolbox.manipulation.report.recording import Episode, record_episode
+
+    folder = Path(context.out_dir) / "recordings"
+    folder.mkdir(exist_ok=True)
     success = context.outcomes["test"]["success"]
     cost = context.outcomes["test"]["cost"]
     ids = context.action_ids
     straight = ids.index(STRAIGHT_LINE) if STRAIGHT_LINE in ids else None
     fixed = fixed_list_name(context, results or {})
     speed = domain.config.max_speed_rad_s
-    assets = []
-    for i, why in episodes_to_record(context, results):
-        scene = context.environment("test", i)
-        arrays = context.arrays("test", i)
-        seeds = domain.seeds(scene)
-        chosen = [] if context.main_method is None else [int(j) for j in context.lists[context.main_method][i]]
-        ok = [j for j in chosen if success[i, j]]
-        best = min(ok, key=lambda j: cost[i, j]) if ok else (chosen[0] if chosen else None)
-        trajectory = None if best is None or ids[best] not in arrays else arrays[ids[best]]["trajectory"]
-        failed = None
-        if straight is not None and not success[i, straight] and STRAIGHT_LINE in arrays:
-            failed = domain.tool_path(arrays[STRAIGHT_LINE]["trajectory"])
-        tried = "; ".join(f"{k + 1}. {ids[j]} {_outcome(success[i, j], cost[i, j])}" for k, j in enumerate(chosen))
-        result = (f"{context.main_method} succeeds: the arm executes {ids[best]}, the fastest success of "
-                  f"its list, in {cost[i, best]:.2f} s at {speed:g} rad/s." if ok else
-                  f"{context.main_method} fails: no seed of its list is collision-free after "
-                  f"optimization (shown: slot 1, {ids[best]}, optimized)." if best is not None else "")
-        lines = [f"Shown because {why}." if why else "", f"Seeds {context.main_method} tried, in order: {tried}.",
-                 result]
-        if straight is not None:
-            lines.append(f"Straight line (No Seed): {_outcome(success[i, straight], cost[i, straight])}.")
-        if fixed is not None:
-            f_list = [int(j) for j in context.lists[fixed][i]]
-            f_ok = [j for j in f_list if success[i, j]]
-            lines.append(f"Fixed list ({fixed}): {', '.join(ids[j] for j in f_list)}: " +
-                         (f"succeeds, {min(cost[i, j] for j in f_ok):.2f} s." if f_ok else "fails."))
-        title = f"Test scene {i} ({scene.family}): {context.main_method}" if context.main_method else f"Test scene {i}"
-        episode = Episode(
-            scene_sdf=scene.to_sdf(), boxes=scene.boxes,
-            library_paths=[domain.tool_path(seeds.by_id(a).waypoints) for a in ids[: context.n_library]],
-            straight_path=domain.tool_path(seeds.straight.waypoints),
-            chosen_paths=[domain.tool_path(seeds.by_id(ids[j]).waypoints) for j in chosen],
-            chosen_labels=[f"{ids[j]} ({'succeeds' if success[i, j] else 'collides'})" for j in chosen],
-            trajectory=trajectory, failed_path=failed, max_speed_rad_s=speed,
-            executed_path=None if trajectory is None else domain.tool_path(trajectory),
-            executed_succeeds=bool(ok), title=title, caption=[line for line in lines if line],
-            robot=domain.config.robot)
-        name = f"test_{i:03d}.html"
-        record_episode(episode, folder / name)
-        assets.append({
-            "kind": "recording", "section": "Meshcat recordings", "path": f"recordings/{name}",
+    scene = context.environment("test", i)
+    arrays = context.arrays("test", i)
+    seeds = domain.seeds(scene)
+    chosen = [] if context.main_method is None else [int(j) for j in context.lists[context.main_method][i]]
+    ok = [j for j in chosen if success[i, j]]
+    best = min(ok, key=lambda j: cost[i, j]) if ok else (chosen[0] if chosen else None)
+    trajectory = None if best is None or ids[best] not in arrays else arrays[ids[best]]["trajectory"]
+    failed = None
+    if straight is not None and not success[i, straight] and STRAIGHT_LINE in arrays:
+        failed = domain.tool_path(arrays[STRAIGHT_LINE]["trajectory"])
+    tried = "; ".join(f"{k + 1}. {ids[j]} {_outcome(success[i, j], cost[i, j])}" for k, j in enumerate(chosen))
+    result = (f"{context.main_method} succeeds: the arm executes {ids[best]}, the fastest success of "
+              f"its list, in {cost[i, best]:.2f} s at {speed:g} rad/s." if ok else
+              f"{context.main_method} fails: no seed of its list is collision-free after "
+              f"optimization (shown: slot 1, {ids[best]}, optimized)." if best is not None else "")
+    lines = [f"Shown because {why}." if why else "", f"Seeds {context.main_method} tried, in order: {tried}.",
+             result]
+    if straight is not None:
+        lines.append(f"Straight line (No Seed): {_outcome(success[i, straight], cost[i, straight])}.")
+    if fixed is not None:
+        f_list = [int(j) for j in context.lists[fixed][i]]
+        f_ok = [j for j in f_list if success[i, j]]
+        lines.append(f"Fixed list ({fixed}): {', '.join(ids[j] for j in f_list)}: " +
+                     (f"succeeds, {min(cost[i, j] for j in f_ok):.2f} s." if f_ok else "fails."))
+    title = f"Test scene {i} ({scene.family}): {context.main_method}" if context.main_method else f"Test scene {i}"
+    episode = Episode(
+        scene_sdf=scene.to_sdf(), boxes=scene.boxes,
+        library_paths=[domain.tool_path(seeds.by_id(a).waypoints) for a in ids[: context.n_library]],
+        straight_path=domain.tool_path(seeds.straight.waypoints),
+        chosen_paths=[domain.tool_path(seeds.by_id(ids[j]).waypoints) for j in chosen],
+        chosen_labels=[f"{ids[j]} ({'succeeds' if success[i, j] else 'collides'})" for j in chosen],
+        trajectory=trajectory, failed_path=failed, max_speed_rad_s=speed,
+        executed_path=None if trajectory is None else domain.tool_path(trajectory),
+        executed_succeeds=bool(ok), title=title, caption=[line for line in lines if line],
+        robot=domain.config.robot)
+    name = f"test_{i:03d}.html"
+    record_episode(episode, folder / name)
+    return {"kind": "recording", "section": "Meshcat recordings", "path": f"recordings/{name}",
             "title": f"test scene {i} ({scene.family})" + (f": {why}" if why else ""),
-            "caption": " ".join(line for line in lines[1:] if line),
-        })
-    return assets
+            "caption": " ".join(line for line in lines[1:] if line)}

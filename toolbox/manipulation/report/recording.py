@@ -4,11 +4,14 @@ A recording replays stored data only (no optimization): the scene (table, green 
 obstacles), the arm, the library's seeds as thin end-effector traces, the straight-line seed
 (black) and its optimized result when it collides (red), the seeds a method chose drawn on top
 as thick tubes in one colour per slot and numbered by slot, and the optimized trajectory the
-arm executes (gold), timed at the joint speed limit. The camera is placed from the scene's
-geometry (:func:`choose_camera`) so the arm, the target and the routes are in view and no
-obstacle stands in the line of sight to the target and the hand; the viewer stays free to
-orbit. A caption and a legend are part of the page. The file opens from disk
-(:class:`toolbox.report.meshcat.Canvas`).
+arm executes (gold), timed at the joint speed limit, and spheres at the hand's start and goal.
+The camera is placed from the scene's geometry (:func:`choose_camera`) so the arm, the target
+and the routes are in view and no obstacle stands in the line of sight to the target and the
+hand on its way; an obstacle that still does is drawn see-through (:func:`see_through`). The
+viewer stays free to orbit. A caption and a legend are part of the page. The file opens from
+disk (:class:`toolbox.report.meshcat.Canvas`); the arm is drawn light
+(:mod:`toolbox.manipulation.report.arm_drawing`) and the animation has at most
+:data:`MAX_FRAMES` frames, so a recording is 2.5-3 MB, most of it meshcat's viewer.
 """
 
 from __future__ import annotations
@@ -21,17 +24,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import (GeometryInstance, IllustrationProperties, Mesh, Meshcat,
-                              MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role)
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.planning import RobotDiagramBuilder
 
-from toolbox.manipulation.robot.model_files import MAX_MESH_BYTES
+from toolbox.manipulation.report.arm_drawing import simplify_arm
 from toolbox.manipulation.scene.obstacles import Box, Convex, Cylinder
 from toolbox.manipulation.robot.plant import DEFAULT_ROBOT, add_arm_and_scene
 from toolbox.manipulation.robot.chain import arm_kinematics
 from toolbox.manipulation.robot.config import RobotConfig
 from toolbox.report.meshcat import RED, Canvas, CameraView, Colour, Key, fit_distance, overlay
-from toolbox.safe_files import FileProblem, check_regular_file, read_bytes
 
 LIBRARY: Colour = (0.35, 0.45, 0.75, 0.45)
 STRAIGHT: Colour = (0.05, 0.05, 0.05, 1.0)
@@ -41,8 +42,18 @@ OBSTACLE: Colour = (0.45, 0.5, 0.7, 1.0)
 SLOTS: tuple[Colour, ...] = ((0.85, 0.1, 0.75, 1.0), (0.0, 0.6, 0.9, 1.0), (0.5, 0.25, 0.95, 1.0),
                              (0.55, 0.33, 0.15, 1.0), (1.0, 0.45, 0.55, 1.0), (0.2, 0.2, 0.45, 1.0))
 """One colour per slot of a chosen list (slot 1 first); none is green, gold, red or black."""
+START: Colour = (1.0, 0.55, 0.0, 0.9)
+GOAL: Colour = (0.55, 0.95, 0.1, 0.9)
+"""Colours of the markers at the hand's start and goal."""
+MARKER_RADIUS_M = 0.03
+SEE_THROUGH = 0.25
+"""Opacity of an obstacle that stands between the camera and the hand or the target."""
 ASPECT = 4 / 3
 """The narrowest window the camera is placed for (width / height)."""
+FPS = 15.0
+MAX_FRAMES = 150
+"""Frames of a recording's animation per second, and at most (each frame adds every moving
+body's pose to the file; the viewer interpolates between frames)."""
 MIN_DISTANCE_M = 1.5
 """The camera stays this far from the middle of the scene: the near links do not fill the view."""
 
@@ -67,13 +78,20 @@ class Episode:
     robot: RobotConfig = DEFAULT_ROBOT
 
 
-def _timed(trajectory: np.ndarray, max_speed_rad_s: float, fps: float = 30.0) -> tuple[np.ndarray, np.ndarray]:
-    """Times of the waypoints when every joint moves at most ``max_speed_rad_s``, resampled."""
+def _timed(trajectory: np.ndarray, max_speed_rad_s: float, fps: float = FPS,
+           max_frames: int = MAX_FRAMES) -> tuple[np.ndarray, np.ndarray]:
+    """Times of the waypoints when every joint moves at most ``max_speed_rad_s``, resampled
+    at ``fps`` (fewer when the motion would take more than ``max_frames``; the viewer
+    interpolates between frames)."""
     steps = np.abs(np.diff(trajectory, axis=0)).max(axis=1) / max_speed_rad_s
     t = np.concatenate([[0.0], np.cumsum(steps)])
     if t[-1] <= 0:
         return np.array([0.0]), trajectory[:1]
     grid = np.arange(0.0, t[-1] + 1e-9, 1.0 / fps)
+    if len(grid) >= max_frames:
+        grid = np.linspace(0.0, t[-1], max_frames)
+    elif grid[-1] < t[-1] - 1e-9:  # the last frame is the end of the motion
+        grid = np.append(grid, t[-1])
     q = np.column_stack([np.interp(grid, t, trajectory[:, j]) for j in range(trajectory.shape[1])])
     return grid, q
 
@@ -205,24 +223,32 @@ def arm_points(trajectory: np.ndarray | None, samples: int = 8,
     return np.vstack([links, kin.tool_positions(q)])
 
 
+def hand_path(episode: Episode) -> np.ndarray:
+    """Where the hand goes: the executed trajectory's tool path, else the straight line's."""
+    return np.asarray(episode.straight_path if episode.executed_path is None else episode.executed_path)
+
+
+def must_see(episode: Episode, samples: int = 12) -> np.ndarray:
+    """The points a recording's camera must see: the hand's start and goal, ``samples``
+    points of its path, and the target's top."""
+    path = hand_path(episode)
+    straight = np.asarray(episode.straight_path)
+    points = [straight[0], straight[-1], *path[np.unique(np.linspace(0, len(path) - 1, samples).round().astype(int))]]
+    points += [np.array(b.center_m) + [0.0, 0.0, 0.5 * b.size_m[2]] for b in episode.boxes if b.name == "target"]
+    return np.asarray(points)
+
+
 def _scene_camera(episode: Episode) -> CameraView:
     boxes = [bounding_box(b) for b in episode.boxes]
-    target = next((b for b in boxes if b.name == "target"), None)
     routes = [episode.straight_path, *episode.chosen_paths]
     if episode.executed_path is not None:
         routes.append(episode.executed_path)
-    kin = arm_kinematics(episode.robot)
-    hand = kin.tool_positions(np.zeros((1, kin.n_joints)) if episode.trajectory is None
-                              else np.asarray(episode.trajectory)[[0, -1]])
-    must_see = list(hand)
-    if target is not None:
-        top = np.array(target.center_m) + [0.0, 0.0, 0.5 * target.size_m[2]]
-        must_see.append(top)
-    points = np.vstack([arm_points(episode.trajectory, robot=episode.robot), must_see])
+    seen = must_see(episode)
+    points = np.vstack([arm_points(episode.trajectory, robot=episode.robot), seen])
     table = next((b for b in boxes if b.name == "table"), None)
     floor = 0.0 if table is None else table.center_m[2] + 0.5 * table.size_m[2]
     obstacles = [b for b in boxes if b.name != "target"]
-    view = choose_camera(obstacles, points, np.asarray(must_see),
+    view = choose_camera(obstacles, points, seen,
                          routes=np.vstack([np.asarray(r)[::3] for r in routes]), floor_z=floor)
     return view.shifted(0.2, ASPECT)
 
@@ -248,8 +274,10 @@ def _page(episode: Episode) -> str:
     if any(b.name == "target" for b in episode.boxes):
         keys.append(Key("target", TARGET, "box"))
     keys.append(Key("obstacles", OBSTACLE, "box"))
+    keys += [Key("hand at start", START, "dot"), Key("hand at goal", GOAL, "dot")]
     labels = [(str(i + 1), _apex(p, episode.straight_path), SLOTS[i % len(SLOTS)])
               for i, p in enumerate(episode.chosen_paths)]
+    labels += [("start", episode.straight_path[0], START), ("goal", episode.straight_path[-1], GOAL)]
     target = next((b for b in episode.boxes if b.name == "target"), None)
     if target is not None:
         labels.append(("target", np.array(target.center_m) + [0.0, 0.0, 0.5 * target.size_m[2]], TARGET))
@@ -268,67 +296,6 @@ def _show(episode: Episode, animate: bool) -> tuple[Canvas, str]:
         drake_log.setLevel(level)
 
 
-def _names_missing_texture(obj: Path) -> bool:
-    """Whether an OBJ file's material library, or a texture it names, is not there or is not a
-    regular file of at most ``MAX_MESH_BYTES`` (Meshcat would read it as it is)."""
-    try:
-        lines = _text(obj).splitlines()
-    except FileProblem:
-        return False  # the model's build checked its meshes; this one changed since
-    for line in lines:
-        if line.startswith("mtllib "):
-            mtl = obj.parent / line.split(None, 1)[1].strip()
-            try:
-                entries = _text(mtl, "material file").splitlines()
-            except FileProblem as problem:
-                if problem.missing:
-                    continue  # no materials at all: meshcat draws the geometry's own colour
-                return True
-            for entry in entries:
-                words = entry.split()
-                if words and words[0].startswith("map_"):
-                    try:
-                        check_regular_file(mtl.parent / words[-1], MAX_MESH_BYTES, "texture")
-                    except FileProblem:
-                        return True
-    return False
-
-
-def _text(path: Path, what: str = "mesh file") -> str:
-    """A mesh's or material's text, as ``read_text(errors="replace")`` reads it, within bounds."""
-    text = read_bytes(path, MAX_MESH_BYTES, what).decode("utf-8", "replace")
-    return text.replace("\r\n", "\n").replace("\r", "\n")
-
-
-def _without_missing_textures(plant, scene_graph, arm, folder: Path) -> None:
-    """Meshcat draws a mesh black when its material names a texture that is not there (the
-    MotionBenchMaker Panda's visual meshes name a ``colors.png`` its files lack). Each such
-    mesh of the arm is drawn instead from a copy of its OBJ without materials, in the model's
-    own colour for it."""
-    inspector = scene_graph.model_inspector()
-    source = plant.get_source_id()
-    for body_index in plant.GetBodyIndices(arm):
-        for geometry in plant.GetVisualGeometriesForBody(plant.get_body(body_index)):
-            shape = inspector.GetShape(geometry)
-            if not isinstance(shape, Mesh) or not shape.source().is_path():
-                continue
-            path = Path(shape.source().path())
-            if not _names_missing_texture(path):
-                continue
-            copy = folder / f"{geometry.get_value()}_{path.name}"
-            copy.write_text("".join(line for line in _text(path).splitlines(True)
-                                    if not line.startswith(("mtllib ", "usemtl "))))
-            colour = inspector.GetIllustrationProperties(geometry).GetPropertyOrDefault(
-                "phong", "diffuse", Rgba(0.9, 0.9, 0.9, 1.0))
-            plain = scene_graph.RegisterGeometry(source, inspector.GetFrameId(geometry), GeometryInstance(
-                inspector.GetPoseInFrame(geometry), Mesh(str(copy), shape.scale3()),
-                f"{inspector.GetName(geometry)}_untextured"))
-            properties = IllustrationProperties()
-            properties.AddProperty("phong", "diffuse", colour)
-            scene_graph.AssignRole(source, plain, properties)
-            scene_graph.RemoveRole(source, geometry, Role.kIllustration)
-
-
 def _build_show(episode: Episode, animate: bool) -> tuple[Canvas, str]:
     with tempfile.TemporaryDirectory(prefix="toolbox_meshes_") as folder:
         return _build_show_in(episode, animate, Path(folder))
@@ -342,7 +309,7 @@ def _build_show_in(episode: Episode, animate: bool, folder: Path) -> tuple[Canva
     plant = builder.plant()
     arm = add_arm_and_scene(plant, episode.scene_sdf, episode.robot)
     plant.Finalize()
-    _without_missing_textures(plant, builder.scene_graph(), arm, folder)
+    simplify_arm(plant, builder.scene_graph(), arm, folder)
     visualizer = MeshcatVisualizer.AddToBuilder(
         builder.builder(), builder.scene_graph(), canvas.meshcat,
         MeshcatVisualizerParams(role=Role.kIllustration, prefix="scene"))
@@ -361,6 +328,10 @@ def _build_show_in(episode: Episode, animate: bool, folder: Path) -> tuple[Canva
         canvas.tube(f"routes/4_chosen/slot_{i + 1}", p, 0.006, SLOTS[i % len(SLOTS)])
     if episode.executed_path is not None:
         canvas.tube("routes/5_executed", episode.executed_path, 0.009, EXECUTED)
+    for name, point, colour in (("start", episode.straight_path[0], START),
+                                ("goal", episode.straight_path[-1], GOAL)):
+        canvas.sphere(f"markers/{name}", MARKER_RADIUS_M, colour)
+        canvas.place(f"markers/{name}", point)
 
     trajectory = episode.trajectory
     q0 = np.zeros(plant.num_positions(arm)) if trajectory is None else np.asarray(trajectory)[0]
@@ -378,16 +349,18 @@ def _build_show_in(episode: Episode, animate: bool, folder: Path) -> tuple[Canva
     return canvas, _page(episode)
 
 
+def see_through(episode: Episode, view: CameraView) -> list[str]:
+    """The obstacles that still stand between the camera and the target or the hand on its
+    way (when no candidate viewpoint has a clear line of sight): the recording draws them
+    translucent."""
+    points = must_see(episode, samples=40)
+    return [b.name for b in episode.boxes if b.name not in ("table", "target")
+            and sight_blocked(view.position, points, [bounding_box(b)]).any()]
+
+
 def _see_through(canvas: Canvas, episode: Episode, view: CameraView) -> None:
-    """Obstacles that still stand between the camera and the target or the hand become
-    translucent (when no candidate viewpoint has a clear line of sight)."""
     match = re.search(r'<model name="([^"]+)"', episode.scene_sdf)
-    if match is None or episode.trajectory is None:
+    if match is None:
         return
-    hand = arm_kinematics(episode.robot).tool_positions(np.asarray(episode.trajectory)[[0, -1]])
-    target = [np.array(b.center_m) + [0.0, 0.0, 0.5 * b.size_m[2]] for b in episode.boxes if b.name == "target"]
-    points = np.vstack([hand, *target])
-    boxes = [bounding_box(b) for b in episode.boxes]
-    for box in boxes:
-        if box.name not in ("table", "target") and sight_blocked(view.position, points, [box]).any():
-            canvas.opacity(f"scene/{match[1]}/obstacles/{match[1]}/{box.name}", 0.3)
+    for name in see_through(episode, view):
+        canvas.opacity(f"scene/{match[1]}/obstacles/{match[1]}/{name}", SEE_THROUGH)
