@@ -24,6 +24,7 @@ COMMANDS = [
     ("toolbox.datasets", "fetch robots and benchmark problems"),
     ("toolbox.datasets fetch", "fetch one dataset"),
     ("toolbox.manipulation.library", "learn a seed library from a finished run"),
+    ("toolbox.manipulation.report.rerecording", "make a report's recordings again with today's code"),
 ]
 
 
