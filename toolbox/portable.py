@@ -106,11 +106,32 @@ def training_scores(scenario, fitted: list, train) -> dict[str, float]:
             chosen = method.selection["chosen"]
             scores[method.name] = float(method.selection["candidates"][chosen]["mean_value"])
         else:
-            makers[method.name] = lambda m=method: build_method(m.spec, m.index, scenario, train)
+            makers[method.name] = _choice_fixed(
+                method, lambda m=method: build_method(m.spec, m.index, scenario, train))
     if makers:
         _, folds = cross_validated_scores(makers, train, SCORE_FOLDS, success, objective)
         scores.update({name: float(np.mean(values)) for name, values in folds.items()})
     return {m.name: scores[m.name] for m in fitted if m.name in scores}
+
+
+def _choice_fixed(method, maker):
+    """``maker``, or for a learner that chose its own base estimator (``estimator="auto"``) a
+    maker whose base is fixed to the candidate that fit chose on all training environments, so
+    the scoring folds do not cross-validate once more inside every fold (the choice then saw
+    the held-out fold: a small optimism, shared by no fixed-estimator method)."""
+    from sklearn.base import clone
+
+    chosen = getattr(method.estimator, "estimator_", None) if getattr(
+        method.estimator, "cv_results_", None) is not None else None
+    if chosen is None:
+        return maker
+
+    def fixed():
+        built = maker()
+        built.estimator.set_params(estimator=clone(chosen))
+        return built
+
+    return fixed
 
 
 def default_method(methods: list[dict]) -> str:
