@@ -109,14 +109,14 @@ def ablation_page(title: str, studies: Sequence[tuple[str, str | None, Mapping]]
             cells.append("–" if not (here and there) else f"{here['mean'] - there['mean']:+.0f}")
         rows.append(cells)
     envs = first["sizes"]["test"]
-    head = ["study", "changes", "settings changed from it"]
+    head = ["study", "starts from", "settings changed from it"]
     for k in sorted({1, k_last}):
         head += [f"best learned failures at k = {k} [95% CI]", f"its mean {w['cost_label']} at k = {k}",
                  f"fixed list failures at k = {k}"]
     head += ["library oracle failures", f"best learned failures at k = {k_last} vs the parent's"]
     lines = [f"# {title}", "",
              f"One row per run, each on the same {envs} test problems unless its settings say "
-             "otherwise; \"changes\" names the run it starts from, and the settings column lists "
+             "otherwise; \"starts from\" names the run it changes, and the settings column lists "
              "every setting that differs (a field an older run did not have counts as its "
              "default); a row that changes several settings measures them together, not each "
              "alone. The runs are separate, so the last column is a difference of two "
