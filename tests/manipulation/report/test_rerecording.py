@@ -20,10 +20,11 @@ def test_the_recorded_scenes_and_why_they_were_shown():
 
 
 def test_the_scenario_of_a_committed_report_evaluates_as_its_run():
-    from toolbox.evaluation import build_domain, evaluation_key
+    from toolbox.evaluation import build_domain, environments_key
 
     results = json.loads((ROOT / "reports" / "manipulation_paper" / "results.json").read_text())
     assert results["scenario"]["path"] != str(ROOT / "scenarios" / "manipulation_paper.yaml")  # another checkout
     scenario = run_scenario(results, ROOT)
-    assert evaluation_key(scenario, build_domain(scenario)) == results["evaluation"]["key"]
+    # the run predates the measures' version in the key: its key is today's environments key
+    assert environments_key(scenario, build_domain(scenario)) == results["evaluation"]["key"]
     assert [i for i, _, _ in recorded_scenes(results)] == [2, 18, 27]

@@ -59,18 +59,19 @@ def rerecord(report_dir: Path, scenario_path: Path | None = None,
              checkout: Path = Path(".")) -> list[tuple[int, bool]]:
     """Record again every test episode ``report_dir/results.json`` names; ``(scene, whether
     its caption is the stored one)`` for each."""
-    from toolbox.evaluation import environment_seed, evaluation_key
-    from toolbox.pipeline import prepare
+    from toolbox.evaluation import build_domain, environment_seed, environments_key, evaluation_key
     from toolbox.scenario.loading import load_scenario
 
     report_dir = Path(report_dir)
     results = json.loads((report_dir / "results.json").read_text(encoding="utf-8"))
     scenario = run_scenario(results, checkout) if scenario_path is None else load_scenario(scenario_path)
-    domain = prepare(scenario)
+    domain = build_domain(scenario)
     key = evaluation_key(scenario, domain)
     stored = (results.get("evaluation") or {}).get("key")
+    # a run from before the measures' version entered the key has today's environments key
+    same = stored in (key, environments_key(scenario, domain))
     print(f"{report_dir}: {scenario_path or 'the scenario of results.json'}, evaluation key "
-          f"{'as the run' if key == stored else f'{key[:12]} (the run: {str(stored)[:12]})'}")
+          f"{'as the run' if same else f'{key[:12]} (the run: {str(stored)[:12]})'}")
     ids = tuple(results["action_ids"])
     if list(ids) != list(domain.action_ids()) + list(domain.reference_ids()):
         raise ValueError(f"{scenario.source}: its actions are not the run's")
