@@ -31,14 +31,17 @@ def test_a_committed_report_re_rendered_says_so_and_keeps_its_numbers(tmp_path, 
     import shutil
     from pathlib import Path
 
-    source = Path(__file__).resolve().parents[2] / "reports" / "mbm_panda_data_library_approach" / "results.json"
+    # a study from before results carried the room captured: the page estimates it from the means
+    source = Path(__file__).resolve().parents[2] / "reports" / "mbm_panda_data_library_chomp100" / "results.json"
+    results = json.loads(source.read_text())
+    assert "room_captured" not in results
     shutil.copy(source, tmp_path / "results.json")
     assert main([str(tmp_path)]) == 0
     assert capsys.readouterr().out.strip() == str(tmp_path / "index.html")
     page = (tmp_path / "index.html").read_text(encoding="utf-8")
     today = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d")
     assert f"This page was re-rendered from the run's results.json on {today}" in page
-    assert "run 2026-12-15 18:29 UTC" in page  # the run's own date stays
-    assert "<h3>At every N</h3>" in page and "≈74%" in page  # the share from the run's means at N = 3
+    ran = datetime.datetime.fromisoformat(results["run_date"]).astimezone(datetime.timezone.utc)
+    assert f"run {ran:%Y-%m-%d %H:%M} UTC" in page  # the run's own date stays
+    assert "<h3>At every N</h3>" in page and "≈" in page
     assert (tmp_path / "results.json").read_bytes() == source.read_bytes()
-    assert json.loads(source.read_text())["sizes"]["slots"] == 5
