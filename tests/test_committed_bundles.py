@@ -3,9 +3,9 @@ environments key that its scenario gives today is the one the run wrote into the
 scenario field must not change it: see ``toolbox.manipulation.config_key.NEUTRAL_VALUES``),
 and each of its model files passes the checks of a bundle from a stranger (manifest fields,
 checksum, zip structure, every schema node on the allow-list). The versions a bundle must
-match are checked apart: a committed bundle predates portable bundles (it holds no refit
-data), so on another scikit-learn ``toolbox.load`` refuses it with a message saying so and
-how to rewrite it; on the same versions it loads as it always did."""
+match are checked apart: a committed bundle that predates portable bundles (it holds no refit
+data) is refused on another scikit-learn with a message saying so and how to rewrite it; a
+portable one loads there (refitted, its lists verified); on the same versions both load."""
 
 from __future__ import annotations
 
@@ -67,7 +67,8 @@ def test_a_committed_bundle_loads_on_its_versions_and_says_how_to_rewrite_it_on_
     manifest = _manifest(folder)
     differ = [k for k in STRICT_VERSIONS if versions()[k] != manifest["versions"][k]]
     present = [m["name"] for m in manifest["methods"] if (folder / m["file"]).is_file()]
-    if not differ:
+    portable = any(m.get("refit") for m in manifest["methods"])
+    if not differ or portable:  # a portable bundle refits on other versions and verifies its lists
         assert toolbox.load(folder, present[0]).name == present[0]
         return
     written = ", ".join(f"{k} {manifest['versions'][k]} (this installation: {versions()[k]})" for k in differ)
