@@ -58,11 +58,11 @@ nav:
       - Reference results: results/index.md
       - manipulation_paper: results/manipulation_paper.md
       - mbm_panda: results/mbm_panda.md
+      - mbm_panda_paper_seeds: results/mbm_panda_paper_seeds.md
       - mbm_panda_data_library: results/mbm_panda_data_library.md
       - mbm_panda_data_library_chomp100: results/mbm_panda_data_library_chomp100.md
       - mbm_panda_data_library_edges: results/mbm_panda_data_library_edges.md
       - mbm_panda_both_libraries: results/mbm_panda_both_libraries.md
-      - mbm_panda_data_library_approach: results/mbm_panda_data_library_approach.md
       - mbm_panda_family_holdout: results/mbm_panda_family_holdout.md
       - "MotionBenchMaker Panda: the ablation": results/mbm_panda_ablation.md
       - navigation_paper: results/navigation_paper.md

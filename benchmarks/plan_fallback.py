@@ -4,14 +4,11 @@ Loads a bundle (``DIR/model``) and plans each of the first ``--queries`` test en
 the scenario it was trained by, the way a user would: ``plan(environment, budget, mode=...,
 fallback=False)``; for every query that none of the listed actions solved, it then runs what
 ``plan(..., fallback=True)`` runs next, the domain's complete planner (for the arm RRTConnect
-with proven edges, budgeted by the scenario's ``fallback.max_queries``). A scenario trained
-with ``fallback: {enabled: false}`` offers no fallback to ``plan()``; ``--enable-fallback``
-then plans the failures with the same domain and the fallback's configured (or default)
-settings turned on, which changes nothing else of the domain. Prints the counts, the
+with proven edges, budgeted by the scenario's ``fallback.max_queries``, offered to a query
+whether or not the run evaluated it on every scene). Prints the counts, the
 seconds spent, and each query the fallback answered.
 
-    python benchmarks/plan_fallback.py reports/mbm_panda_data_library_approach/model \\
-        --budget 5 --enable-fallback
+    python benchmarks/plan_fallback.py reports/mbm_panda/model --budget 3
 """
 
 from __future__ import annotations
@@ -32,8 +29,6 @@ def main() -> int:
     parser.add_argument("--budget", type=int, default=None, help="actions listed (default: the run's N)")
     parser.add_argument("--mode", choices=("first", "best"), default="first")
     parser.add_argument("--queries", type=int, default=None, help="default: every test environment")
-    parser.add_argument("--enable-fallback", action="store_true",
-                        help="turn the fallback on where the scenario turned it off")
     args = parser.parse_args()
     import toolbox
     from toolbox.domain import QueryEvaluation
@@ -41,13 +36,6 @@ def main() -> int:
     planner = toolbox.load(args.model, args.method)
     domain = planner.domain
     backup = domain.fallback_action() if isinstance(domain, QueryEvaluation) else None
-    if backup is None and args.enable_fallback:
-        from toolbox.manipulation.domain import ManipulationDomain
-
-        config = domain.config.model_copy(update={"fallback": domain.config.fallback.model_copy(
-            update={"enabled": True})})
-        domain = ManipulationDomain(config, domain.random_seed)
-        backup = domain.fallback_action()
     n = planner.scenario.test if args.queries is None else min(args.queries, planner.scenario.test)
     solved = rescued = 0
     listed_s = fallback_s = 0.0
@@ -69,7 +57,7 @@ def main() -> int:
           f"mode {args.mode}:")
     print(f"  solved without the fallback: {solved}/{n} ({listed_s:.1f} s)")
     if backup is None:
-        print("  the scenario offers no fallback (--enable-fallback turns it on)")
+        print("  the domain has no fallback")
     else:
         print(f"  solved with the fallback ({backup}): {solved + rescued}/{n} "
               f"(+{rescued}, {fallback_s:.1f} s on the {n - solved} failures)")

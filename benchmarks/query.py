@@ -14,8 +14,18 @@ actions, and (``plan``) evaluating the listed actions in order until one succeed
   evaluation time of the listed actions), and the ratio loaded / in-run;
 - whether every loaded list equals the list the run reported.
 
+``--compare`` (an arm bundle) then answers the same test environments three ways in one
+process, alternating per environment so load drifts hit all three alike: the bundle's planner
+(CHOMP's compiled kernel, the scenario's default), the same planner with CHOMP's numpy
+reference kernel, and OMPL RRTConnect alone (on a Drake ``SceneGraphCollisionChecker``, each
+motion proven free, budgeted by collision queries, its path through the same post-processing
+and certificate). It prints each one's solved count and the whole distribution of its query
+time, failures included (median, p90, max), and the planner's median as a fraction of the
+others'.
+
     python -m toolbox.run scenarios/quickstart_manipulation.yaml --out /tmp/q
     python benchmarks/query.py /tmp/q --budget 3
+    python benchmarks/query.py reports/mbm_panda --queries 40 --compare
 """
 
 from __future__ import annotations
@@ -37,12 +47,61 @@ def _ms(values) -> str:
     return f"median {np.median(a):8.2f} ms, p90 {np.percentile(a, 90):8.2f} ms"
 
 
+def _spread(values) -> str:
+    a = 1e3 * np.asarray(values)
+    return (f"median {np.median(a):8.1f} ms, p90 {np.percentile(a, 90):8.1f} ms, "
+            f"max {a.max():8.1f} ms")
+
+
+def compare(planner, n: int, budget: int) -> None:
+    """The planner, its numpy-kernel twin and RRTConnect alone on the first ``n`` test
+    environments, alternating per environment (see the module docstring)."""
+    from toolbox.manipulation.domain import ManipulationDomain
+
+    domain = planner.domain
+    config = domain.config
+    numpy_config = config.model_copy(update={"optimizer": config.optimizer.model_copy(update={"kernel": "numpy"})})
+    rrt_config = config.model_copy(update={"fallback": config.fallback.model_copy(update={"enabled": True})})
+    numpy_domain = ManipulationDomain(numpy_config, domain.random_seed)
+    rrt_domain = ManipulationDomain(rrt_config, domain.random_seed)
+    twin = type(planner)(planner.folder, planner.manifest, planner.method, planner.estimator)
+    twin._scenario, twin._domain = planner.scenario, numpy_domain
+    times = {"planner": [], "numpy kernel": [], "RRTConnect": []}
+    solved = dict.fromkeys(times, 0)
+    same_path = 0
+    for i in range(n):
+        environment = planner.environment("test", i)
+        answers = {}
+        for name in times:
+            t0 = time.perf_counter()
+            if name == "RRTConnect":
+                ok = rrt_domain.evaluate_for_query(environment, rrt_domain.fallback_action()).success
+            else:
+                result = (planner if name == "planner" else twin).plan(environment, budget, fallback=False)
+                ok, answers[name] = result.success, result.path
+            times[name].append(time.perf_counter() - t0)
+            solved[name] += bool(ok)
+        a, b = answers["planner"], answers["numpy kernel"]
+        same_path += (a is None and b is None) or (a is not None and b is not None and a.shape == b.shape
+                                                   and np.allclose(a, b, atol=1e-6))
+    print(f"  alternating per environment, {n} test environments, one core "
+          f"(RRTConnect: {rrt_config.fallback.max_queries} collision queries at most):")
+    for name, values in times.items():
+        print(f"    {name:13s} solved {solved[name]:3d}/{n}  {_spread(values)}")
+    ours = np.median(times["planner"])
+    for name in ("numpy kernel", "RRTConnect"):
+        print(f"  planner median / {name} median: {ours / np.median(times[name]):.3f}")
+    print(f"  planner and numpy kernel returned the same path (1e-6 rad) on {same_path}/{n}")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run_dir", type=Path)
     parser.add_argument("--method", default=None)
     parser.add_argument("--budget", type=int, default=3)
     parser.add_argument("--queries", type=int, default=50)
+    parser.add_argument("--compare", action="store_true",
+                        help="also the numpy kernel and RRTConnect alone, alternating (an arm bundle)")
     args = parser.parse_args()
     results_path = args.run_dir / "results.json"
     if not (args.run_dir / "model" / "manifest.json").is_file() or not results_path.is_file():
@@ -93,6 +152,11 @@ def main() -> int:
               f"(ratio {1e3 * np.median(total) / q['median']:.2f}; the run's figure adds stored "
               "evaluation times)")
     print(f"  lists equal to the run's: {same}/{n}")
+    if args.compare:
+        if not staged:
+            print("  --compare needs an arm bundle (a domain with CHOMP and RRTConnect)", file=sys.stderr)
+            return 2
+        compare(planner, n, args.budget)
     return 0
 
 

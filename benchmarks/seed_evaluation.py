@@ -22,7 +22,7 @@ certifies and post-processes every result, and prints:
 (``--rounds`` times each, on the same scenes and seeds) and prints both seeds/s, both CHOMP
 times per seed and how many seed outcomes differ between the kernels, e.g.
 
-    python benchmarks/seed_evaluation.py --scenario scenarios/mbm_panda_data_library_approach.yaml \
+    python benchmarks/seed_evaluation.py --scenario scenarios/mbm_panda.yaml \
         --scenes 4 --trajopt-scenes 0 --workers 2 --kernel both --rounds 2
 """
 

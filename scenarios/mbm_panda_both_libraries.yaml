@@ -1,4 +1,4 @@
-# Both 30-seed libraries in one (60 seeds: mbm_panda's paper-style seeds, then the seeds learned
+# Both 30-seed libraries in one (60 seeds: mbm_panda_paper_seeds' paper-style seeds, then the seeds learned
 # from data), with the optimizer and features of mbm_panda_data_library_edges (CHOMP 100
 # iterations, 3 samples inside every edge, the whole-seed features); the same 140 test problems. Most failed runs of the other
 # scenarios had every waypoint clear and an edge through a shelf board or a cage bar. Needs the

@@ -1,5 +1,5 @@
 # The Franka Panda on MotionBenchMaker with a seed library learned from data: 30 clusters of the
-# RRTConnect paths that solved mbm_panda's training problems (scenarios/libraries/mbm_panda_rrt30.json,
+# RRTConnect paths that solved mbm_panda_paper_seeds' training problems (scenarios/libraries/mbm_panda_rrt30.json,
 # python -m toolbox.manipulation.data_library); the same 140 test problems, N = 1..5. Needs the problems and the robot once:
 #   python -m toolbox.datasets fetch motionbenchmaker
 name: mbm_panda_data_library
@@ -36,4 +36,4 @@ methods:
   - {kind: oracle, actions: library, name: oracle (best of 30)}
   - {kind: oracle, name: oracle (best of everything)}
 report:
-  recordings: 1  # a Panda recording is about 15 MB (its visual meshes inlined)
+  recordings: 1

@@ -22,9 +22,8 @@ from toolbox.bundle.types import ALLOWED, KIND_CLASSES
 from toolbox.model import STRICT_VERSIONS, Planner, _checked_file, _estimator, _manifest, versions
 
 REPORTS = Path(__file__).resolve().parents[1] / "reports"
-COMMITTED = ("manipulation_paper", "mbm_panda", "mbm_panda_data_library", "mbm_panda_data_library_chomp100",
-             "mbm_panda_data_library_edges", "mbm_panda_both_libraries",
-             "mbm_panda_data_library_approach",
+COMMITTED = ("manipulation_paper", "mbm_panda", "mbm_panda_paper_seeds", "mbm_panda_data_library",
+             "mbm_panda_data_library_chomp100", "mbm_panda_data_library_edges", "mbm_panda_both_libraries",
              "mbm_panda_family_holdout", "navigation_paper", "navigation_paper_dagger",
              "navigation_paper_world_textons", "navigation_regimes")
 

@@ -243,7 +243,8 @@ class Planner:
         """List ``budget`` actions and evaluate them: until the first success (``mode="first"``,
         anytime) or all of them, keeping the cheapest success (``mode="best"``, the objective
         the list was learned for). When none succeeds and ``fallback`` is set, the domain's
-        complete planner answers if its scenario offers one.
+        complete planner answers if it has one (the arm's: RRTConnect with proven edges, budgeted
+        by collision queries, whether or not the run evaluated it on every scene).
 
         A domain with :class:`~toolbox.domain.QueryEvaluation` judges each action as in a run
         but skips what only a report reads, keys its random streams by the environment's

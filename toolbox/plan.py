@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--select-only", action="store_true", help="list the actions, evaluate none")
     parser.add_argument("--no-postprocess", action="store_true", help="return the certified optimizer output, without shortcuts and timing (domains with a post-processing stage)")
     parser.add_argument("--mode", choices=PLAN_MODES, default="first", help="first: stop at the first success (default); best: try every listed action, keep the cheapest success")
-    parser.add_argument("--no-fallback", action="store_true", help="do not run the scenario's fallback planner when every listed action fails")
+    parser.add_argument("--no-fallback", action="store_true", help="do not run the fallback planner (the arm's: RRTConnect) when every listed action fails")
     parser.add_argument("--out", default=None, metavar="TRAJ.npz", help="write the answer: times_s, positions, velocities, path, action")
     args = parser.parse_args(argv)
     from toolbox.domain import QueriesFromFiles, QueryEvaluation

@@ -24,6 +24,19 @@ ON_CONSOLE = {"progress": True}
 piped run's output then says it is alive), where other INFO lines go only to ``run.log``."""
 
 
+def progress_on_stdout() -> None:
+    """For a command that keeps no ``run.log``: its progress lines (off a terminal) on stdout,
+    once however often it is called."""
+    if not any(getattr(h, "toolbox_progress", False) for h in log.handlers):
+        handler = logging.StreamHandler(sys.stdout)
+        handler.addFilter(lambda record: getattr(record, "progress", False))
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        handler.toolbox_progress = True
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+        log.propagate = False
+
+
 def hidden(progress: bool | None) -> bool:
     """Whether to hide a bar: ``progress=None`` shows it only on a terminal."""
     return not sys.stderr.isatty() if progress is None else not progress

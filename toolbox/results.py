@@ -232,6 +232,14 @@ def offline_results(scenario: sc.Scenario, train: Dataset, test: Dataset, object
                  if m.role in ("learned", "baseline")}
         oracle = np.tile(test.cost[:, :n_known].min(axis=1, keepdims=True), (1, scenario.slots))
         results["room_captured"] = room_captured(costs, fixed, oracle, confidence, resamples)
+        # the same share on the training environments (in-sample): says whether a list that takes
+        # little room on test environments fits its own training data (and does not carry over)
+        # or does not even there (its inputs do not tell the environments apart)
+        in_sample = {m.name: _best_cost(m.predict(train), train.cost) for m in fitted
+                     if m.role in ("learned", "baseline") and m.available_columns(train) >= n_known}
+        if fixed in in_sample:
+            train_oracle = np.tile(train.cost[:, :n_known].min(axis=1, keepdims=True), (1, scenario.slots))
+            results["room_captured_train"] = room_captured(in_sample, fixed, train_oracle, confidence, resamples)
     library_outcomes = (train.library_success() if outcomes_test.dtype == bool else train.library_cost())
     results["context_headroom"] = context_headroom(
         train.context(), library_outcomes[:, :n_known], test.context(),

@@ -18,11 +18,11 @@ sys.path.insert(0, str(ROOT))
 from toolbox.report.__main__ import claims_from  # the checkout's toolbox, after sys.path
 from toolbox.report.markdown import study_page
 
-ABLATION = (("mbm_panda", None), ("mbm_panda_data_library", "mbm_panda"),
+ABLATION = (("mbm_panda_paper_seeds", None), ("mbm_panda_data_library", "mbm_panda_paper_seeds"),
             ("mbm_panda_data_library_chomp100", "mbm_panda_data_library"),
             ("mbm_panda_data_library_edges", "mbm_panda_data_library_chomp100"),
             ("mbm_panda_both_libraries", "mbm_panda_data_library_edges"),
-            ("mbm_panda_data_library_approach", "mbm_panda_data_library_edges"))
+            ("mbm_panda", "mbm_panda_data_library_edges"))
 """The MotionBenchMaker Panda runs as one ablation: each study and the run it changes."""
 ABLATION_PAGE = ROOT / "docs" / "results" / "mbm_panda_ablation.md"
 DATASETS = ("motionbenchmaker",)

@@ -178,8 +178,10 @@ def test_a_query_evaluation_is_the_runs_judgement_of_the_scene_keyed_by_content(
         domain.evaluate_for_query(scene, "left_99")
     without = ManipulationDomain(domain.config.model_copy(
         update={"fallback": domain.config.fallback.model_copy(update={"enabled": False})}), 3)
-    with pytest.raises(ValueError, match="unknown action id 'rrt_connect'"):
-        without.evaluate_for_query(scene, "rrt_connect")  # no fallback when it is off
+    assert "rrt_connect" not in without.action_ids()  # a run does not evaluate it on every scene
+    assert without.fallback_action() == "rrt_connect"  # a query still falls back on it
+    fell_back = without.evaluate_for_query(scene, "rrt_connect")
+    assert fell_back.status == domain.evaluate_for_query(scene, "rrt_connect").status
 
 
 def test_phase_seconds_split_the_evaluations_time(domain, scene):

@@ -9,6 +9,7 @@ from decimal import Decimal
 from html.parser import HTMLParser
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tests.conftest import ROOT, external_references
@@ -172,6 +173,11 @@ def test_the_headline_has_a_row_per_n_with_the_room_captured(run):
         else:
             mean, low, high = (100 * share[key][k - 1] for key in ("mean", "low", "high"))
             assert row[5].startswith(f"{mean:.0f}% [{low:.0f}, {high:.0f}]"), row
+    trained = results["room_captured_train"]  # the same lists on their training environments
+    assert set(trained["methods"]) == set(room["methods"])
+    for name, share in trained["methods"].items():
+        cost = np.asarray(results["methods"][name]["slots"]["best_cost"]["mean"])
+        assert len(share["mean"]) == len(cost) and any(v is not None for v in share["mean"]), name
 
 
 def test_the_first_section_is_the_headline_against_the_fixed_list(run):

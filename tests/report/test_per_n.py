@@ -3,7 +3,7 @@ list, the room captured with its CI when the results carry it, from the means wh
 
 import pytest
 
-from toolbox.report.per_n import per_n_headline, per_n_sentences, room_text, shown_slots
+from toolbox.report.per_n import per_n_headline, per_n_sentences, room_reason, room_text, shown_slots
 from toolbox.report.terminal import terminal_summary
 
 
@@ -57,6 +57,29 @@ def test_stored_shares_carry_their_interval():
     assert b2["room"] is None and room_text(None) == "–"
     b1 = next(r for r in k1["rows"] if r["method"] == "learned B")["room"]
     assert room_text(b1) == "25% [10, 40]"
+
+
+def test_a_list_taking_little_room_is_explained_by_its_share_on_its_training_environments():
+    test = {"oracle_gain_percent": [80.0, 60.0], "methods": {
+        "learned A": {"mean": [0.125, 0.2], "low": [0.05, 0.1], "high": [0.2, 0.3]},
+        "learned B": {"mean": [0.25, 0.7], "low": [-0.1, 0.55], "high": [0.4, 0.8]}}}
+    train = {"oracle_gain_percent": [70.0, 50.0], "methods": {
+        "learned A": {"mean": [0.9, 0.2], "low": [0.8, 0.1], "high": [1.0, 0.3]},
+        "learned B": {"mean": [0.3, 0.8], "low": [0.2, 0.7], "high": [0.4, 0.9]}}}
+    k1, k2 = per_n_headline(_results(room_captured=test, room_captured_train=train))
+    rows = {(e["k"], r["method"]): (e, r) for e in (k1, k2) for r in e["rows"]}
+    assert room_reason(*rows[1, "learned A"]) == ("on its training environments it takes 90%: it does "
+                                                  "not carry over to new ones")
+    assert room_reason(*rows[2, "learned A"]) == ("even on its training environments it takes only 20%: "
+                                                  "its inputs do not tell them apart")
+    assert room_reason(*rows[2, "learned B"]) is None  # 70% [55, 80] of the room: nothing to explain
+    assert "training environments" not in " ".join(per_n_sentences(
+        _results(room_captured=test)))  # results without the training share say nothing
+    assert "captured (on its training environments it takes 90%: it does not carry over to new ones)." \
+        in per_n_sentences(_results(room_captured=test, room_captured_train=train))[0]
+    k1, _ = per_n_headline(_results(room_captured={**test, "oracle_gain_percent": [5.0, 60.0]},
+                                    room_captured_train=train))
+    assert all(room_reason(k1, r) is None for r in k1["rows"])  # little room: nothing to explain
 
 
 def test_the_sentences_and_the_terminal_say_every_n():

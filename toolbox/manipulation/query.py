@@ -49,7 +49,7 @@ class QueryAnswers:
         (a report measure), keyed by the scene's content, with the certified float64 path;
         ``postprocess=False`` returns the certified optimizer output."""
         seeds = self.seeds(environment)
-        known = set(seeds.ids()) | set(self.reference_ids())
+        known = set(seeds.ids()) | set(self.reference_ids()) | {FALLBACK}
         if action_id not in known:
             raise ValueError(f"unknown action id {action_id!r}; choose from {sorted(known)}")
         key = content_key(environment)
@@ -60,8 +60,10 @@ class QueryAnswers:
                                   report_measures=False, query_key=key)
 
     def fallback_action(self) -> str | None:
-        """RRTConnect with proven edges, when the configuration offers it."""
-        return FALLBACK if FALLBACK in self.reference_ids() else None
+        """RRTConnect with proven edges, with the configuration's budget: the planner's own
+        complete planner, whether or not a run evaluates it on every scene as a reference
+        (``fallback.enabled``)."""
+        return FALLBACK
 
     def joint_limits_rate(self, environment) -> tuple[np.ndarray, np.ndarray]:
         """The arm's joint velocity and acceleration limits (as post-processing's TOPPRA uses

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from toolbox.report.per_n import MIN_ROOM_PERCENT, per_n_headline, room_text
+from toolbox.report.per_n import MIN_ROOM_PERCENT, per_n_headline, room_reason, room_text
 from toolbox.report.summary import (
     closed_loop_headline,
     closed_loop_sentences,
@@ -160,8 +160,9 @@ def per_n_table(results: Mapping, colors: Mapping[str, str], title: str = "At ev
         cells.append("<td>–</td>" if gain is None else f"<td>{gain:.1f}%</td>")
         room = best["room"]
         low_room = gain is not None and gain < MIN_ROOM_PERCENT
+        why = room_reason(e, best)
         cells.append(f"<td>{esc(room_text(room))}" + ("<br><span class=ci>little room</span>" if low_room else "")
-                     + "</td>")
+                     + (f"<br><span class=ci>why: {esc(why)}</span>" if why else "") + "</td>")
         n_learned = sum(1 for r in e["rows"] if r["best_cost"])
         beats = [f"{e['beats'][key]} of {n_learned} on {label}" for key, label in
                  (("failures", "failures"), ("best_cost", w["cost_label"]))
@@ -173,7 +174,8 @@ def per_n_table(results: Mapping, colors: Mapping[str, str], title: str = "At ev
             "that N, its numbers against the best fixed list's (paired per test environment, 95% "
             "bootstrap CI), and the share of the room it captured: (fixed − learned) / (fixed − "
             "oracle) in mean " + esc(w["cost_label"]) + ", the oracle being the cheapest library "
-            "action per environment."
+            "action per environment. Where a list takes less than half the room, \"why\" gives the "
+            "share the same list takes on its own training environments."
             + (" ≈: computed from the means, since these results predate the paired CI of the share."
                if estimated else ""))
     return (f"<h3>{esc(title)}</h3><div class=scroll><table><tr>{head}</tr>{''.join(rows)}</table></div>"

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from toolbox.report.paper import paper_rows
-from toolbox.report.per_n import per_n_headline, room_text, shown_slots
+from toolbox.report.per_n import per_n_headline, room_reason, room_text, shown_slots
 from toolbox.report.plots import role
 from toolbox.report.summary import closed_loop_headline, number, signed
 from toolbox.report.wording import closed_loop_info, cost_wording
@@ -75,7 +75,8 @@ def _per_n(results: Mapping) -> list[str]:
                 text += f": {diff_fmt(d['mean'])} [{diff_fmt(d['low'])}, {diff_fmt(d['high'])}], {d['verdict']}"
             cells.append(text)
         gain = e["oracle_gain_percent"]
-        cells += ["–" if gain is None else f"{gain:.1f}%", room_text(best["room"]),
+        why = room_reason(e, best)
+        cells += ["–" if gain is None else f"{gain:.1f}%", room_text(best["room"]) + (f" (why: {why})" if why else ""),
                   f"{e['beats']['failures']} / {e['beats']['best_cost']} of "
                   f"{sum(1 for r in e['rows'] if r['best_cost'])}"]
         rows.append(cells)
@@ -144,7 +145,9 @@ def study_page(results: Mapping, folder: str, scenario_file: str | None = None,
     """The Markdown page of the run in ``reports/<folder>/`` (``scenario_file`` and the dataset
     it ``needs`` name how to run it again)."""
     sc = results["scenario"]
-    lines = [f"# {sc['name']}", "", _cell(sc.get("description") or ""), ""]
+    lines = [f"# {folder}", "", _cell(sc.get("description") or ""), ""]
+    if sc["name"] != folder:  # a study renamed after its run keeps the run's own record
+        lines += [f"Run as scenario `{sc['name']}`; the study has since been renamed `{folder}`.", ""]
     lines += _facts(results, folder, scenario_file, needs)
     lines += _per_n(results) + _closed_loop(results) + _methods(results) + _paper(results)
     lines += ["Generated from the run's `results.json` by `python docs/scripts/results_pages.py`.", ""]

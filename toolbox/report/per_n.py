@@ -8,6 +8,13 @@ against the fixed list (95% CI, with the verdict), and the *room captured*,
 library action per environment. Results written by ``toolbox.run`` carry the captured share
 with a paired bootstrap CI (``results["room_captured"]``); for older results it is the point
 value from the means (``estimated``), since the per-environment costs are not in the file.
+
+Where the oracle leaves room (at least :data:`MIN_ROOM_PERCENT`) and the best learned list
+takes less than half of it, :func:`room_reason` says why, measured: the share the same list
+takes on its own training environments (``results["room_captured_train"]``, in-sample). A
+list that takes most of the room there but little on test environments fits its training
+environments and does not carry over; one that takes little even there gets no help from
+its inputs.
 """
 
 from __future__ import annotations
@@ -78,7 +85,8 @@ def per_n_headline(results: Mapping) -> list[dict]:
         for name in learned:
             slots = methods[name]["slots"]
             row = {"method": name, "failures": _at(slots.get("failures"), k),
-                   "best_cost": _at(slots.get("best_cost"), k), "room": _room(results, name, fixed, k)}
+                   "best_cost": _at(slots.get("best_cost"), k), "room": _room(results, name, fixed, k),
+                   "room_train": _at((results.get("room_captured_train") or {}).get("methods", {}).get(name), k)}
             for key in ("failures", "best_cost"):
                 d = _at((paired.get(name) or {}).get(key), k)
                 row[f"{key}_vs_fixed"] = d and {**d, "verdict": verdict(d["low"], d["high"])}
@@ -105,6 +113,20 @@ def room_text(room: Mapping | None) -> str:
     return f"{100 * room['mean']:.0f}% [{100 * room['low']:.0f}, {100 * room['high']:.0f}]"
 
 
+def room_reason(entry: Mapping, row: Mapping) -> str | None:
+    """Why ``row``'s list takes less than half the room at ``entry``'s k, measured; None where
+    it takes more, where there is little room, or where the results do not say."""
+    gain, room, train = entry["oracle_gain_percent"], row["room"], row.get("room_train")
+    if gain is None or gain < MIN_ROOM_PERCENT or not room or not train:
+        return None
+    if room["mean"] >= 0.5 and (room.get("low") is None or room["low"] > 0):
+        return None
+    share = f"{100 * train['mean']:.0f}%"
+    if train["mean"] >= 0.5:
+        return f"on its training environments it takes {share}: it does not carry over to new ones"
+    return f"even on its training environments it takes only {share}: its inputs do not tell them apart"
+
+
 def per_n_sentences(results: Mapping) -> list[str]:
     """One line per shown k: does the best learned list beat the fixed list, and its room."""
     w = cost_wording(results)
@@ -126,7 +148,8 @@ def per_n_sentences(results: Mapping) -> list[str]:
         gain = entry["oracle_gain_percent"]
         room = ("" if gain is None else
                 f"; the oracle is {gain:.1f}% cheaper than the fixed list"
-                + (f", {room_text(best['room'])} of that room captured" if best["room"] else ""))
+                + (f", {room_text(best['room'])} of that room captured" if best["room"] else "")
+                + (f" ({why})" if (why := room_reason(entry, best)) else ""))
         n_learned = sum(1 for r in entry["rows"] if r["best_cost"])
         tally = "; ".join(f"{entry['beats'][key]} of {n_learned} learned lists beat the fixed list on {label}"
                           for key, label in (("failures", "failures"), ("best_cost", w["cost_label"]))

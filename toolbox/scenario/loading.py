@@ -37,8 +37,11 @@ from toolbox.scenario.schema import is_model, iter_models, tag_key, tag_of, unio
 MAX_PROBLEMS = 20
 
 
-def load_scenario(path) -> Scenario:
-    """Load and validate a scenario file; raise :class:`ScenarioError` on any bad input."""
+def load_scenario(path, edit=None) -> Scenario:
+    """Load and validate a scenario file; raise :class:`ScenarioError` on any bad input.
+
+    ``edit``, if given, changes the file's data (a mapping, in place) before it is validated,
+    e.g. to leave out a file that a command is about to write; errors still point into the file."""
     path = Path(path)
     root, data = read_yaml(path)
     if root is None:
@@ -47,6 +50,8 @@ def load_scenario(path) -> Scenario:
     if not isinstance(data, dict):
         raise ScenarioError(line(_position(path, root), "the top level must be a mapping of keys; "
                                  f"found {type(data).__name__}"))
+    if edit is not None:
+        edit(data)
     context = {"base_dir": str(path.parent), "check_files": True}
     try:
         scenario = Scenario.model_validate_json(json.dumps(data), context=context)

@@ -23,11 +23,13 @@ from toolbox.scenario.schema import StrictModel
 
 
 class FallbackConfig(StrictModel):
-    """The complete planner behind the list: OMPL RRTConnect with proven edges (reference
-    action ``rrt_connect``), evaluated on every scene when ``enabled``; its path goes through
-    the same post-processing and certificate as every other result."""
+    """The complete planner behind the list: OMPL RRTConnect with proven edges, which a query
+    (``plan()``, ``python -m toolbox.plan``) falls back on when every listed seed fails, and
+    which a run evaluates on every scene as the reference action ``rrt_connect`` when
+    ``enabled``; its path goes through the same post-processing and certificate as every other
+    result."""
 
-    enabled: bool = Field(default=True, description="Offer the rrt_connect reference action and evaluate it on every scene.")
+    enabled: bool = Field(default=True, description="Evaluate RRTConnect on every scene of a run as the reference action rrt_connect (a query falls back on it either way).")
     max_queries: int = Field(default=20000, ge=1, le=MAX_QUERIES)
     """Budget of collision queries (state checks plus edge-proof queries) after which the
     planner gives up: the limit that binds, so that a plan does not depend on load (a failing

@@ -12,7 +12,7 @@ line plus residual ``i`` at every knot → goal (clipped into the joint limits).
 Only training environments are read (never test ones), from the evaluation store of a
 finished run whose scenario offers the complete planner (``fallback.enabled``)::
 
-    python -m toolbox.manipulation.library scenarios/mbm_panda.yaml --run reports/mbm_panda \\
+    python -m toolbox.manipulation.library scenarios/mbm_panda_paper_seeds.yaml --run reports/mbm_panda_paper_seeds \\
         --out scenarios/libraries/mbm_panda_rrt30.json
 
 A scenario then names the file in ``seeds.library_file``; its seeds are ``data_00`` ...
