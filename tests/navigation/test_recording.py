@@ -53,7 +53,11 @@ def test_rover_run_opens_offline_and_frames_every_rover_the_start_and_the_goal(t
     assert view.sees(points, aspect=4 / 3, margin=1.0).all()
     paths = [p for p, _, _ in meshcat_file.objects(out)]
     assert {"/drake/drives/0/rover", "/drake/drives/1/rover", "/drake/markers/goal", "/drake/markers/start"} <= set(paths)
-    assert sum("/drake/drives/1/step_" in p and p.endswith("/followed") for p in paths) == 2
+    steps = meshcat_file.stepped_paths(out)
+    assert [len(s["costed"]) for s in steps] == [2, 2]
+    np.testing.assert_allclose(steps[1]["poses"], two, atol=1e-6)
+    np.testing.assert_allclose(steps[0]["costed"][1], fan + one[1, :2], atol=2e-3)
+    np.testing.assert_allclose(steps[0]["followed"][1], (fan + one[1, :2])[2], atol=2e-3)
     labels = {label["text"]: label for label in meshcat_file.labels(out)}
     assert labels["one"]["path"] == "drives/0/rover" and set(labels) == {"start", "goal", "one", "two"}
     assert "one: reaches" in page and "Test run 0" in page

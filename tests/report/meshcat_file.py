@@ -4,6 +4,7 @@ camera it opens with, the objects and their colours, and the labels of a page ov
 from __future__ import annotations
 
 import base64
+import itertools
 import json
 import re
 from pathlib import Path
@@ -55,3 +56,35 @@ def labels(path: str | Path) -> list[dict]:
 def hex_colour(rgba) -> int:
     """An RGBA in [0, 1] as meshcat stores it (each channel truncated to 0..255)."""
     return int("".join(f"{int(255 * c):02x}" for c in rgba[:3]), 16)
+
+
+def animations(path: str | Path) -> list[dict]:
+    """The file's animation: ``{"path", "clip"}`` per animated object."""
+    return next(c["animations"] for c in commands(path) if c.get("type") == "set_animation")
+
+
+def stepped_paths(path: str | Path) -> list[dict]:
+    """Per mover of the page's stepped paths (:mod:`toolbox.report.stepped_paths`), what its
+    script draws: ``poses`` ``(T, 3)``, and per step the ``costed`` paths ``(N, S, 2)`` and
+    the ``followed`` one ``(S, 2)``, in the world frame."""
+    page = Path(path).read_text(encoding="utf-8")
+    data = json.loads(re.search(r"<script id=toolbox-stepped-paths>\s*\(function\(\)\{\s*var D = (\{.*?\});", page, re.DOTALL)[1])
+
+    def array(text, dtype):
+        return np.frombuffer(base64.b64decode(text), dtype)
+
+    table = array(data["paths"], "<i2").reshape(-1, data["samples"], 2) * data["scale"]
+    out = []
+    for mover in data["movers"]:
+        poses = array(mover["poses"], "<f4").reshape(-1, 3).astype(float)
+        counts, picks, followed = (array(mover[k], "<i2") for k in ("counts", "picks", "followed"))
+        starts = np.concatenate([[0], np.cumsum(counts)])
+
+        def world(paths, pose):
+            c, s = np.cos(pose[2]), np.sin(pose[2])
+            return paths @ np.array([[c, s], [-s, c]]) + pose[:2]
+
+        out.append({"poses": poses,
+                    "costed": [world(table[picks[a:b]], poses[t]) for t, (a, b) in enumerate(itertools.pairwise(starts))],
+                    "followed": [world(table[j], poses[t]) for t, j in enumerate(followed)]})
+    return out

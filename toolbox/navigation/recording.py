@@ -3,7 +3,9 @@
 A replay shows several policies driving the same run side by side (the best learned list, the
 best fixed list and Green–Kelly): the terrain as a coloured mesh, the start and the goal
 marked, and for each policy its rover moving pose by pose, the trajectories it costed at every
-step (thin) and the one it followed (thick), in its colour. The camera frames the whole run;
+step (thin) and the one it followed (thick) and its trail, in its colour (the page draws
+these from each distinct path stored once, :mod:`toolbox.report.stepped_paths`, which keeps a
+run of 150 steps at N = 30 under 3 MB). The camera frames the whole run;
 a caption and a legend are part of the page. The file opens from disk
 (:class:`toolbox.report.meshcat.Canvas`). :func:`serve_environment` shows one rover state live
 (``python -m toolbox.view``).
@@ -20,6 +22,7 @@ import numpy as np
 from toolbox.navigation.domain import RoverState
 from toolbox.report.meshcat import (BLUE, CameraView, Canvas, Colour, Key, fit_distance, overlay,
                                     polyline_segments)
+from toolbox.report.stepped_paths import SteppedPaths, animate_clock, stepped_paths_html
 
 GOAL_COLOUR: Colour = (1.0, 0.85, 0.0, 1.0)
 START_COLOUR: Colour = (1.0, 1.0, 1.0, 1.0)
@@ -93,42 +96,22 @@ def record_rover_run(run: RoverRun, path: str | Path) -> Path:
     canvas.coloured_mesh("terrain", run.ground_vertices, run.ground_faces, _lit(run.ground_colours))
     _markers(canvas, run.start, run.goal)
     for k, drive in enumerate(run.drives):
-        base = f"drives/{k}"
-        lift = 0.1 + 0.04 * k
-        canvas.box(f"{base}/rover", (2.4, 1.5, 0.8), drive.colour)
-        for t, (paths, best) in enumerate(zip(drive.candidates, drive.chosen)):
-            start, end = polyline_segments(paths, lift)
-            canvas.segments(f"{base}/step_{t:03d}/costed", start, end, 1.0, drive.colour)
-            followed = np.asarray(paths, float)[best]
-            canvas.tube(f"{base}/step_{t:03d}/followed",
-                        np.column_stack([followed, np.full(len(followed), lift + 0.05)]), 0.12, drive.colour)
-            canvas.visible(f"{base}/step_{t:03d}", False)
-        for t in range(1, len(drive.poses)):  # the trail driven so far: one piece per step
-            canvas.tube(f"{base}/trail/{t:03d}", np.column_stack([drive.poses[t - 1:t + 1, :2], [lift, lift]]),
-                        0.3, drive.colour)
-            canvas.visible(f"{base}/trail/{t:03d}", False)
+        canvas.box(f"drives/{k}/rover", (2.4, 1.5, 0.8), drive.colour)
     canvas.start_recording(frames_per_second=1.0 / run.seconds_per_step)
     for k, drive in enumerate(run.drives):
-        base = f"drives/{k}"
-        for t in range(1, len(drive.candidates)):  # an animated property holds its first keyframe before it
-            canvas.visible(f"{base}/step_{t:03d}", False, 0.0)
-        for t in range(2, len(drive.poses)):
-            canvas.visible(f"{base}/trail/{t:03d}", False, 0.0)
         for t, pose in enumerate(drive.poses):
-            when = t * run.seconds_per_step
-            canvas.place(f"{base}/rover", [float(pose[0]), float(pose[1]), 0.4], yaw_rad=float(pose[2]), time_s=when)
-            if t < len(drive.candidates):
-                canvas.visible(f"{base}/step_{t:03d}", True, when)
-            if 0 < t <= len(drive.candidates):
-                canvas.visible(f"{base}/step_{t - 1:03d}", False, when)
-            if t > 0:
-                canvas.visible(f"{base}/trail/{t:03d}", True, when)
+            canvas.place(f"drives/{k}/rover", [float(pose[0]), float(pose[1]), 0.4], yaw_rad=float(pose[2]),
+                         time_s=t * run.seconds_per_step)
+    animate_clock(canvas, max(len(d.poses) for d in run.drives) - 1, run.seconds_per_step)
     canvas.finish_recording()
     keys = [Key(f"{d.label}{': ' + d.summary if d.summary else ''}", d.colour) for d in run.drives]
     keys += [Key("start", START_COLOUR, "box"), Key("goal", GOAL_COLOUR, "box")]
     labels = [("start", (*run.start[:2], 0.3), (0.3, 0.3, 0.3, 1.0)), ("goal", (*run.goal[:2], 4.2), (0.6, 0.5, 0.0, 1.0))]
     labels += [(d.label, f"drives/{k}/rover", d.colour) for k, d in enumerate(run.drives)]
-    return canvas.write_html(path, overlay(run.title or "closed-loop run", run.caption, keys, labels, lift_m=1.5))
+    movers = [SteppedPaths(d.colour, d.poses, d.candidates, d.chosen, lift=0.1 + 0.04 * k)
+              for k, d in enumerate(run.drives)]
+    return canvas.write_html(path, overlay(run.title or "closed-loop run", run.caption, keys, labels, lift_m=1.5)
+                             + stepped_paths_html(movers))
 
 
 def ground_mesh(terrain, max_vertices: int = 128) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -21,6 +21,8 @@ from toolbox.navigation.pictures import method_colours, navigation_pictures
 from toolbox.report.wording import closed_loop_info
 
 BASELINE = "green_kelly"
+RECORDING_MESH_VERTICES = 88
+"""Vertices along the longer side of a replay's terrain mesh."""
 
 
 def report_assets(domain, context: ReportContext, results: Mapping) -> list[dict]:
@@ -104,7 +106,7 @@ def rover_recordings(domain, context: ReportContext, results: Mapping) -> list[d
     for index, why in picks:
         run, drives = drive(domain, index, policies, n_slots, colours)
         terrain = domain.terrain("test", run["map_index"])
-        vertices, faces, ground = ground_mesh(terrain)
+        vertices, faces, ground = ground_mesh(terrain, RECORDING_MESH_VERTICES)
         caption = [f"Shown because {why}." if why else "",
                    f"Every step each rover costs N = {n_slots} trajectories of the library (thin lines) "
                    "and follows the cheapest (thick) for a short stretch.",
