@@ -57,19 +57,26 @@ def anytime(lists: np.ndarray, data: Dataset) -> dict[str, list[float]]:
     """Try a list's actions in order and stop at the first success: cost of quality.
 
     For every budget k = 1..K: the mean number of actions evaluated per query, the mean
-    measured compute seconds they took (the stored evaluation times), and the failures.
+    measured compute seconds they took (the stored evaluation times), the failures, and the
+    mean cost of what is returned (``first_success_cost``: the first success's cost, where
+    none of the first k succeeds the cheapest of them, as in best of k), which is what
+    ``plan(mode="first")`` returns where the slot metrics measure best of k.
     """
     rows = np.arange(data.n)[:, None]
     success = data.success[rows, lists]
     times = data.time_s[rows, lists]
+    costs = data.cost[rows, lists]
     first = np.where(success.any(axis=1), success.argmax(axis=1), lists.shape[1])
-    out = {"actions_per_query": [], "compute_s_per_query": [], "failures": []}
+    first_cost = costs[np.arange(data.n), np.minimum(first, lists.shape[1] - 1)]
+    out = {"actions_per_query": [], "compute_s_per_query": [], "failures": [], "first_success_cost": []}
     for k in range(1, lists.shape[1] + 1):
         used = np.minimum(first + 1, k)
         mask = np.arange(lists.shape[1])[None, :] < used[:, None]
         out["actions_per_query"].append(float(used.mean()))
         out["compute_s_per_query"].append(float((times * mask).sum(axis=1).mean()))
         out["failures"].append(int((first >= k).sum()))
+        returned = np.where(first < k, first_cost, costs[:, :k].min(axis=1))
+        out["first_success_cost"].append(float(returned.mean()))
     return out
 
 

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import ROOT, external_references
+from toolbox.report.summary import number
 from toolbox import pipeline
 from toolbox.report import render, write_report
 from toolbox.scenario import load_scenario
@@ -161,18 +162,25 @@ def test_the_headline_has_a_row_per_n_with_the_room_captured(run):
     assert rows[0][:3] == ["N", "best learned list at N", f"failures (of {envs}) vs the fixed list [95% CI]"]
     assert [int(row[0]) for row in rows[1:]] == list(range(1, min(n, 5) + 1))
     room = results["room_captured"]
+    column = {name: i for i, name in enumerate(rows[0])}
+    gain_at, room_at = column["oracle cheaper than the fixed list by"], column["room captured [95% CI]"]
+    (first_at,) = [i for name, i in column.items() if name.endswith("stopping at the first success")]
     for row in rows[1:]:
         k, best = int(row[0]), row[1]
         assert results["methods"][best]["role"] == "learned"
         fails = results["methods"][best]["slots"]["failures"]["mean"][k - 1]
         assert row[2].startswith(f"{fails:.0f} vs "), row
-        assert _shows(row[4], room["oracle_gain_percent"][k - 1] / 100), row
+        assert _shows(row[gain_at], room["oracle_gain_percent"][k - 1] / 100), row
+        # stopping at the first success returns a success no cheaper than the best of the first k
+        first = results["anytime"][best]["first_success_cost"][k - 1]
+        assert first >= results["methods"][best]["slots"]["best_cost"]["mean"][k - 1] - 1e-9
+        assert row[first_at].startswith(number(first)), row
         share = room["methods"][best]
         if share["mean"][k - 1] is None:
-            assert row[5] == "–"
+            assert row[room_at] == "–"
         else:
             mean, low, high = (100 * share[key][k - 1] for key in ("mean", "low", "high"))
-            assert row[5].startswith(f"{mean:.0f}% [{low:.0f}, {high:.0f}]"), row
+            assert row[room_at].startswith(f"{mean:.0f}% [{low:.0f}, {high:.0f}]"), row
     trained = results["room_captured_train"]  # the same lists on their training environments
     assert set(trained["methods"]) == set(room["methods"])
     for name, share in trained["methods"].items():

@@ -132,10 +132,12 @@ def per_n_table(results: Mapping, colors: Mapping[str, str], title: str = "At ev
     envs = results["sizes"]["test"]
     has_failures = any(e["fixed_failures"] and e["fixed_failures"]["mean"] for e in entries) or any(
         r["failures"] and r["failures"]["mean"] for e in entries for r in e["rows"])
+    first_mode = any(r["first_cost"] is not None for e in entries for r in e["rows"])
     head = ("<th>N</th><th style='text-align:left'>best learned list at N</th>"
             + (f"<th>failures (of {envs})<br>vs the fixed list [95% CI]</th>" if has_failures else "")
             + f"<th>mean {esc(w['cost_label'])}<br>vs the fixed list [95% CI]</th>"
-            "<th>oracle cheaper than the fixed list by</th><th>room captured [95% CI]</th>"
+            + (f"<th>mean {esc(w['cost_label'])} stopping<br>at the first success</th>" if first_mode else "")
+            + "<th>oracle cheaper than the fixed list by</th><th>room captured [95% CI]</th>"
             "<th>learned lists better than the fixed list</th>")
     rows = []
     for e in entries:
@@ -156,6 +158,10 @@ def per_n_table(results: Mapping, colors: Mapping[str, str], title: str = "At ev
                 cells.append(_cell(main, f"{diff} {ci}", VERDICT_CLASS[d["verdict"]], stacked=True))
             else:
                 cells.append(_cell(main))
+        if first_mode:
+            mine, theirs = best["first_cost"], e["fixed_first_cost"]
+            cells.append(_cell("–" if mine is None else number(mine) + unit
+                               + ("" if theirs is None else f" vs {number(theirs)}{unit}")))
         gain = e["oracle_gain_percent"]
         cells.append("<td>–</td>" if gain is None else f"<td>{gain:.1f}%</td>")
         room = best["room"]
@@ -175,7 +181,10 @@ def per_n_table(results: Mapping, colors: Mapping[str, str], title: str = "At ev
             "bootstrap CI), and the share of the room it captured: (fixed − learned) / (fixed − "
             "oracle) in mean " + esc(w["cost_label"]) + ", the oracle being the cheapest library "
             "action per environment. Where a list takes less than half the room, \"why\" gives the "
-            "share the same list takes on its own training environments."
+            "share the same list takes on its own training environments. Failures and costs are "
+            "best of N (all N actions evaluated, the cheapest success kept: plan(mode=\"best\"))"
+            + ("; stopping at the first success instead (plan's default, mode=\"first\") gives "
+               "the same failures and the cost of the column beside them." if first_mode else ".")
             + (" ≈: computed from the means, since these results predate the paired CI of the share."
                if estimated else ""))
     return (f"<h3>{esc(title)}</h3><div class=scroll><table><tr>{head}</tr>{''.join(rows)}</table></div>"

@@ -60,6 +60,7 @@ def _per_n(results: Mapping) -> list[str]:
         return []
     w = cost_wording(results)
     unit = f" {w['cost_unit']}" if w["cost_unit"] else ""
+    first_mode = any(r["first_cost"] is not None for e in entries for r in e["rows"])
     rows = []
     for e in entries:
         best = next((r for r in e["rows"] if r["method"] == e["best"]), None)
@@ -76,19 +77,28 @@ def _per_n(results: Mapping) -> list[str]:
             cells.append(text)
         gain = e["oracle_gain_percent"]
         why = room_reason(e, best)
+        if first_mode:
+            mine, theirs = best["first_cost"], e["fixed_first_cost"]
+            cells.append("–" if mine is None else number(mine) + unit
+                         + ("" if theirs is None else f" vs {number(theirs)}{unit}"))
         cells += ["–" if gain is None else f"{gain:.1f}%", room_text(best["room"]) + (f" (why: {why})" if why else ""),
                   f"{e['beats']['failures']} / {e['beats']['best_cost']} of "
                   f"{sum(1 for r in e['rows'] if r['best_cost'])}"]
         rows.append(cells)
     estimated = any(r["room"] and r["room"].get("estimated") for e in entries for r in e["rows"])
     head = ["N", "best learned list", "failures vs the fixed list (paired, 95% CI)",
-            f"mean {w['cost_label']} vs the fixed list", "oracle cheaper by", "room captured",
-            "learned lists better (failures / cost)"]
+            f"mean {w['cost_label']} vs the fixed list"]
+    head += [f"mean {w['cost_label']} stopping at the first success"] if first_mode else []
+    head += ["oracle cheaper by", "room captured", "learned lists better (failures / cost)"]
     return (["## At every N", "",
              f"Against the best fixed list, {entries[0]['fixed']}, on the {results['sizes']['test']} test "
              "environments. Room captured: (fixed − learned) / (fixed − oracle) in mean "
              f"{w['cost_label']}, the oracle being the cheapest library action per environment"
-             + (" (≈: from the means; these results predate its paired CI)." if estimated else "."), ""]
+             + (" (≈: from the means; these results predate its paired CI)." if estimated else ".")
+             + " Failures and costs are best of N (every listed action evaluated, the cheapest "
+             "success kept: `plan(mode=\"best\")`)"
+             + ("; stopping at the first success (`plan`'s default) gives the same failures and "
+                "the cost of its column." if first_mode else "."), ""]
             + _table(head, rows))
 
 

@@ -71,6 +71,13 @@ def _gain_percent(results: Mapping, fixed: str, k: int) -> float | None:
     return 100 * (base["mean"] - oracle[k - 1]) / base["mean"]
 
 
+def _first_cost(results: Mapping, name: str, k: int) -> float | None:
+    """Mean cost of what stopping at the first success returns after at most k actions (the
+    slot metrics measure best of k); None for results that predate it."""
+    values = ((results.get("anytime") or {}).get(name) or {}).get("first_success_cost")
+    return values[k - 1] if values and len(values) >= k else None
+
+
 def per_n_headline(results: Mapping) -> list[dict]:
     """One entry per shown k: the fixed list's numbers, every learned method's, and the best."""
     fixed = fixed_list(results)
@@ -86,7 +93,8 @@ def per_n_headline(results: Mapping) -> list[dict]:
             slots = methods[name]["slots"]
             row = {"method": name, "failures": _at(slots.get("failures"), k),
                    "best_cost": _at(slots.get("best_cost"), k), "room": _room(results, name, fixed, k),
-                   "room_train": _at((results.get("room_captured_train") or {}).get("methods", {}).get(name), k)}
+                   "room_train": _at((results.get("room_captured_train") or {}).get("methods", {}).get(name), k),
+                   "first_cost": _first_cost(results, name, k)}
             for key in ("failures", "best_cost"):
                 d = _at((paired.get(name) or {}).get(key), k)
                 row[f"{key}_vs_fixed"] = d and {**d, "verdict": verdict(d["low"], d["high"])}
@@ -94,7 +102,7 @@ def per_n_headline(results: Mapping) -> list[dict]:
         scored = [r for r in rows if r["best_cost"]]
         best = min(scored, key=lambda r: ((r["failures"] or {}).get("mean", 0), r["best_cost"]["mean"]),
                    default=None)
-        out.append({"k": k, "fixed": fixed,
+        out.append({"k": k, "fixed": fixed, "fixed_first_cost": _first_cost(results, fixed, k),
                     "fixed_failures": _at(methods[fixed]["slots"].get("failures"), k),
                     "fixed_best_cost": _at(methods[fixed]["slots"].get("best_cost"), k),
                     "oracle_gain_percent": _gain_percent(results, fixed, k),
