@@ -77,3 +77,22 @@ def test_rrtconnect_plans_for_an_arm_of_other_than_seven_joints(known_scene):
     assert result.success and "rrtconnect solved" in result.status, result.status
     assert result.trajectory.shape[1] == 6
     assert certify(certifier, result.trajectory).success
+
+
+def test_a_goal_in_collision_fails_at_once_not_at_the_safety_net(known_scene, kin):
+    """OMPL would wait for a valid goal until the wall clock stops it, spending no query."""
+    import dataclasses
+
+    scene, model = known_scene
+    inside = None
+    rng = np.random.default_rng(0)
+    for _ in range(2000):  # a configuration in collision with the scene's box
+        q = rng.uniform(kin.q_lower, kin.q_upper)
+        if not model.checker.CheckConfigCollisionFree(q):
+            inside = q
+            break
+    assert inside is not None
+    blocked = dataclasses.replace(scene, q_goal=inside)
+    _, result = _plan(model, blocked, kin, seed=11, config=FallbackConfig(time_limit_s=30.0))
+    assert not result.success and result.status == "rrtconnect: the goal is in collision (1 query)"
+    assert result.queries == 1 and "safety net" not in result.status

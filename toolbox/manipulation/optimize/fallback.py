@@ -83,6 +83,12 @@ def plan(
 ) -> FallbackResult:
     """Plan start → goal with RRTConnect (OMPL seeded with ``seed``) under the query budget."""
     t0 = time.perf_counter()
+    for name, q in (("start", q_start), ("goal", q_goal)):
+        # OMPL waits for a valid goal until the termination condition fires, and no query is
+        # spent while it waits: an invalid end would cost the whole wall-clock safety net
+        if not certifier.model.checker.CheckConfigCollisionFree(np.asarray(q, dtype=float)):
+            return FallbackResult(np.stack([q_start, q_goal]), False, time.perf_counter() - t0,
+                                  f"rrtconnect: the {name} is in collision (1 query)", 1)
     direct = certifier.prove_edge(q_start, q_goal, budget=config.edge_queries)
     if direct.proven:  # the trivial plan first
         return FallbackResult(np.stack([q_start, q_goal]), True, time.perf_counter() - t0,
