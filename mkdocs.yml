@@ -64,6 +64,7 @@ nav:
       - mbm_panda_data_library_edges: results/mbm_panda_data_library_edges.md
       - mbm_panda_both_libraries: results/mbm_panda_both_libraries.md
       - mbm_panda_family_holdout: results/mbm_panda_family_holdout.md
+      - mbm_ur5: results/mbm_ur5.md
       - "MotionBenchMaker Panda: the ablation": results/mbm_panda_ablation.md
       - navigation_paper: results/navigation_paper.md
       - navigation_paper_dagger: results/navigation_paper_dagger.md

@@ -23,7 +23,7 @@ from toolbox.model import STRICT_VERSIONS, Planner, _checked_file, _estimator, _
 
 REPORTS = Path(__file__).resolve().parents[1] / "reports"
 COMMITTED = ("manipulation_paper", "mbm_panda", "mbm_panda_paper_seeds", "mbm_panda_data_library",
-             "mbm_panda_data_library_chomp100", "mbm_panda_data_library_edges", "mbm_panda_both_libraries",
+             "mbm_panda_data_library_chomp100", "mbm_panda_data_library_edges", "mbm_panda_both_libraries", "mbm_ur5",
              "mbm_panda_family_holdout", "navigation_paper", "navigation_paper_dagger",
              "navigation_paper_world_textons", "navigation_regimes")
 

@@ -10,6 +10,7 @@ from pydrake.planning import RobotDiagramBuilder
 from toolbox.manipulation.report import arm_drawing
 from toolbox.manipulation.report.arm_drawing import (
     compact_obj,
+    hull_obj,
     names_missing_texture,
     simplify_arm,
 )
@@ -102,7 +103,8 @@ def test_a_body_with_heavy_visual_meshes_is_drawn_from_its_collision_geometry(tm
     (tmp_path / "heavy.obj").write_text(CUBE_OBJ.format(mtl="kept.mtl") + "# padding\n" * 50)
     (tmp_path / "light.obj").write_text(CUBE_OBJ.format(mtl="kept.mtl"))
     (tmp_path / "hull.obj").write_text(CUBE_OBJ.format(mtl="kept.mtl"))
-    monkeypatch.setattr(arm_drawing, "MAX_VISUAL_MESH_BYTES", (tmp_path / "light.obj").stat().st_size)
+    limit = max((tmp_path / "light.obj").stat().st_size, len(compact_obj(tmp_path / "hull.obj")))
+    monkeypatch.setattr(arm_drawing, "MAX_VISUAL_MESH_BYTES", limit)  # the collision copy fits
     drawn, folder = _drawn_arm(tmp_path, {"base": "light.obj", "upper": "heavy.obj"}, collision="hull.obj")
     ((light, _),) = drawn("base")
     assert Path(light.source().path()) == tmp_path / "light.obj"  # not over the limit: kept
@@ -119,3 +121,28 @@ def test_a_compact_obj_keeps_vertices_and_triangles_only(tmp_path):
     assert compact_obj(tmp_path / "m.obj") == (
         "v 0.1235 0 1\nv 1 2 3\nv 0 1 0\nv 1 1 1\n"
         "f 1 2 3\nf 1 3 4\nf 4 3 2\n")
+
+
+def test_a_collision_mesh_too_heavy_to_draw_is_drawn_as_its_convex_hull(tmp_path, monkeypatch):
+    """What Drake's collision queries use for a mesh: its hull, outward-facing."""
+    import numpy as np
+
+    corners = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+    inside = [(0.5, 0.5, 0.5), (0.2, 0.7, 0.4)]
+    text = "".join(f"v {x} {y} {z}\n" for x, y, z in corners + inside) + "f 1 2 9\nf 9 10 3\n"
+    hull = hull_obj(text)
+    vertices = np.array([[float(w) for w in line.split()[1:]] for line in hull.splitlines() if line.startswith("v ")])
+    faces = [[int(w) - 1 for w in line.split()[1:]] for line in hull.splitlines() if line.startswith("f ")]
+    assert sorted(map(tuple, vertices)) == sorted(corners) and len(faces) == 12
+    for a, b, c in faces:  # every normal points away from the centre
+        normal = np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a])
+        assert np.dot(normal, vertices[a] - vertices.mean(axis=0)) > 0
+    (tmp_path / "kept.mtl").write_text("newmtl skin\nKd 0.8 0.8 0.8\nmap_Kd here.png\n")
+    (tmp_path / "here.png").write_bytes(b"\x89PNG\r\n")
+    (tmp_path / "heavy.obj").write_text(CUBE_OBJ.format(mtl="kept.mtl") + "# padding\n" * 50)
+    (tmp_path / "light.obj").write_text(CUBE_OBJ.format(mtl="kept.mtl"))
+    (tmp_path / "hull.obj").write_text(CUBE_OBJ.format(mtl="kept.mtl"))
+    monkeypatch.setattr(arm_drawing, "MAX_VISUAL_MESH_BYTES", 10)  # every copy is over it
+    drawn, _ = _drawn_arm(tmp_path, {"base": "light.obj", "upper": "heavy.obj"}, collision="hull.obj")
+    ((drawn_hull, _),) = drawn("upper")
+    assert Path(drawn_hull.source().path()).read_text() == hull_obj(compact_obj(tmp_path / "hull.obj"))

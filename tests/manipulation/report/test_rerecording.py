@@ -19,12 +19,14 @@ def test_the_recorded_scenes_and_why_they_were_shown():
                                         (12, "", "")]
 
 
-def test_the_scenario_of_a_committed_report_evaluates_as_its_run():
-    from toolbox.evaluation import build_domain, environments_key
+def test_the_scenario_of_a_committed_report_evaluates_as_its_run(tmp_path):
+    from toolbox.evaluation import build_domain, evaluation_key
 
     results = json.loads((ROOT / "reports" / "manipulation_paper" / "results.json").read_text())
-    assert results["scenario"]["path"] != str(ROOT / "scenarios" / "manipulation_paper.yaml")  # another checkout
-    scenario = run_scenario(results, ROOT)
-    # the run predates the measures' version in the key: its key is today's environments key
-    assert environments_key(scenario, build_domain(scenario)) == results["evaluation"]["key"]
-    assert [i for i, _, _ in recorded_scenes(results)] == [2, 18, 27]
+    elsewhere = tmp_path / "another_checkout"  # the files it named are read from this checkout
+    ran_from = str(Path(results["scenario"]["path"]).parent.parent)
+    moved = json.loads(json.dumps(results).replace(ran_from, str(elsewhere)))
+    assert moved["scenario"]["path"] == str(elsewhere / "scenarios" / "manipulation_paper.yaml")
+    scenario = run_scenario(moved, ROOT)
+    assert evaluation_key(scenario, build_domain(scenario)) == results["evaluation"]["key"]
+    assert [i for i, _, _ in recorded_scenes(results)] == [0, 18, 8]

@@ -7,7 +7,9 @@ draws a body whose visual meshes exceed :data:`MAX_VISUAL_MESH_BYTES` from its c
 geometry instead (the geometry success is judged on; a few hundred triangles a link), in
 the model's colour for the body (:data:`ARM` if it gives none), each mesh copied without
 normals, texture coordinates or materials and with its coordinates rounded to 0.1 mm
-(:func:`compact_obj`). Other visual meshes are kept; one that names no materials, or a missing
+(:func:`compact_obj`); a collision mesh whose copy would still be larger than
+:data:`MAX_VISUAL_MESH_BYTES` is drawn as its convex hull, which is what Drake's collision
+queries (and so the certificate) use for it (:func:`hull_obj`). Other visual meshes are kept; one that names no materials, or a missing
 texture, is drawn from such a copy too, in the model's colour for it. Primitives (the shipped
 arm's capsules) are left as they are.
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 import functools
 from pathlib import Path
 
+import numpy as np
 from pydrake.geometry import GeometryInstance, IllustrationProperties, Mesh, Rgba, Role
 
 from toolbox.manipulation.robot.model_files import MAX_MESH_BYTES
@@ -96,7 +99,10 @@ def _redraw(scene_graph, source, geometry, folder: Path, colour: Rgba, suffix: s
     if isinstance(shape, Mesh) and shape.source().is_path():
         path = Path(shape.source().path())
         copy = folder / f"{geometry.get_value()}_{path.stem}.obj"
-        copy.write_text(compact_obj(path), encoding="utf-8")
+        text = compact_obj(path)
+        if suffix == "_drawn" and len(text) > MAX_VISUAL_MESH_BYTES:
+            text = hull_obj(text)
+        copy.write_text(text, encoding="utf-8")
         shape = Mesh(str(copy), shape.scale3())
     drawn = scene_graph.RegisterGeometry(source, inspector.GetFrameId(geometry), GeometryInstance(
         inspector.GetPoseInFrame(geometry), shape, f"{inspector.GetName(geometry)}{suffix}"))
@@ -129,6 +135,24 @@ def _compact(path: str, size: int, mtime_ns: int) -> str:
             ids = [i if i > 0 else n + 1 + i for i in ids]  # negative: counted back from here
             faces.extend(f"f {ids[0]} {ids[k]} {ids[k + 1]}" for k in range(1, len(ids) - 1))
     return "\n".join([*vertices, *faces, ""])
+
+
+def hull_obj(obj_text: str) -> str:
+    """The convex hull of a :func:`compact_obj` text's vertices, as OBJ text of the same kind
+    (outward-facing triangles)."""
+    from scipy.spatial import ConvexHull
+
+    points = np.array([[float(w) for w in line.split()[1:4]] for line in obj_text.splitlines()
+                       if line.startswith("v ")])
+    hull = ConvexHull(points)
+    centre = points[hull.vertices].mean(axis=0)
+    used = {int(v): i + 1 for i, v in enumerate(hull.vertices)}
+    lines = ["v " + " ".join(_number(repr(float(c))) for c in points[v]) for v in hull.vertices]
+    for a, b, c in hull.simplices:
+        if np.dot(np.cross(points[b] - points[a], points[c] - points[a]), points[a] - centre) < 0:
+            b, c = c, b  # outward normal
+        lines.append(f"f {used[int(a)]} {used[int(b)]} {used[int(c)]}")
+    return "\n".join([*lines, ""])
 
 
 def _number(word: str) -> str:
