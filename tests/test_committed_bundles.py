@@ -3,9 +3,10 @@ environments key that its scenario gives today is the one the run wrote into the
 scenario field must not change it: see ``toolbox.manipulation.config_key.NEUTRAL_VALUES``),
 and each of its model files passes the checks of a bundle from a stranger (manifest fields,
 checksum, zip structure, every schema node on the allow-list). The versions a bundle must
-match are checked apart: a committed bundle that predates portable bundles (it holds no refit
-data) is refused on another scikit-learn with a message saying so and how to rewrite it; a
-portable one loads there (refitted, its lists verified); on the same versions both load."""
+match are checked apart: on another scikit-learn a method with refit data loads (refitted, its
+lists verified), and one without is refused with a message saying why (the bundle predates
+portable bundles, or the method's arrays did not fit the bundle's size bound) and how to get
+it; on the same versions every method loads."""
 
 from __future__ import annotations
 
@@ -66,13 +67,19 @@ def test_a_committed_bundle_loads_on_its_versions_and_says_how_to_rewrite_it_on_
     manifest = _manifest(folder)
     differ = [k for k in STRICT_VERSIONS if versions()[k] != manifest["versions"][k]]
     present = [m["name"] for m in manifest["methods"] if (folder / m["file"]).is_file()]
-    portable = any(m.get("refit") for m in manifest["methods"])
-    if not differ or portable:  # a portable bundle refits on other versions and verifies its lists
+    if not differ:
         assert toolbox.load(folder, present[0]).name == present[0]
         return
+    refits = [m["name"] for m in manifest["methods"] if m.get("refit")]
+    if refits:  # a method with refit data refits on other versions and verifies its lists
+        assert toolbox.load(folder, refits[0]).name == refits[0]
+    stuck = [name for name in present if name not in refits]
+    if not stuck:
+        return
     written = ", ".join(f"{k} {manifest['versions'][k]} (this installation: {versions()[k]})" for k in differ)
-    with pytest.raises(toolbox.BundleError, match=re.escape(
-            f"{folder}: the bundle was written with {written} and predates portable bundles (it holds "
-            "no refit data); rewrite it on this installation with python -m toolbox.run SCENARIO.yaml "
-            "--out DIR")):
-        toolbox.load(folder, present[0])
+    why = (f"holds no refit data for {stuck[0]!r} (its arrays did not fit the bundle's size bound); retrain "
+           "with python -m toolbox.run on this installation" if manifest["schema"] >= 2 else
+           "predates portable bundles (it holds no refit data); rewrite it on this installation with "
+           "python -m toolbox.run SCENARIO.yaml --out DIR")
+    with pytest.raises(toolbox.BundleError, match=re.escape(f"{folder}: the bundle was written with {written} and {why}")):
+        toolbox.load(folder, stuck[0])
