@@ -76,7 +76,7 @@ def test_a_recording_of_the_motionbenchmaker_panda_is_small_in_colour_and_marked
     try:
         dataset_path("motionbenchmaker")
     except DatasetNotFound:
-        pytest.skip("python -m toolbox.datasets fetch motionbenchmaker was not run here")
+        pytest.skip("needs the MotionBenchMaker dataset: python -m toolbox.datasets fetch motionbenchmaker")
     domain = build_domain(load_scenario(SCENARIOS / "mbm_panda.yaml"))
     scene = domain.environment("test", 4, None)  # a cage: the hand goes in
     episode = _episode(domain, scene)

@@ -241,7 +241,7 @@ def _ur5() -> RobotConfig:
     try:
         dataset_path("motionbenchmaker")
     except DatasetError:  # not fetched on this machine
-        pytest.skip("python -m toolbox.datasets fetch motionbenchmaker was not run here")
+        pytest.skip("needs the MotionBenchMaker dataset: python -m toolbox.datasets fetch motionbenchmaker")
     return RobotConfig(model="dataset://motionbenchmaker/ur5/ur5.urdf",
                        packages={"meshes": "dataset://motionbenchmaker/ur5/meshes"},
                        base_link="offset_link", tool_frame=None)

@@ -273,7 +273,7 @@ def test_a_small_panda_run_on_motionbenchmaker(tmp_path):
     try:
         dataset_path("motionbenchmaker")
     except DatasetNotFound:
-        pytest.skip("python -m toolbox.datasets fetch motionbenchmaker was not run here")
+        pytest.skip("needs the MotionBenchMaker dataset: python -m toolbox.datasets fetch motionbenchmaker")
     scenario = tmp_path / "panda.yaml"
     scenario.write_text("""\
 name: panda_small
